@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.20)
+project(ffr VERSION 0.1.0 LANGUAGES C CXX)
+
+option(FFR_BUILD_TESTS "Build the test suite" ON)
+option(FFR_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SUNDIALS 6.0 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+
+add_library(ffr_warnings INTERFACE)
+target_compile_options(ffr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+if(FFR_WARNINGS_AS_ERRORS)
+  target_compile_options(ffr_warnings INTERFACE -Werror)
+endif()
+
+configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp @ONLY)
+
+add_subdirectory(lib)
+add_subdirectory(tools)
+
+if(FFR_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2.13 REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,20 @@
+# One library target per area; ffr_lib is the umbrella. The runtime areas (io, grid,
+# model, sim) link no design-time optimiser or SLICOT, so a runner can be deployed alone.
+function(ffr_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/lib ${CMAKE_BINARY_DIR}/generated)
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ffr_warnings)
+endfunction()
+
+ffr_library(ffr_io SOURCES io/errors.cpp io/json_reader.cpp io/json_matrix.cpp io/atomic_write.cpp io/hash.cpp
+  DEPS nlohmann_json::nlohmann_json Eigen3::Eigen)
+ffr_library(ffr_model SOURCES model/turbine_model.cpp model/steam_reheat.cpp model/gas_rowen.cpp model/hydro.cpp
+  model/grid.cpp model/grid_loader.cpp model/model_builder.cpp model/model_io.cpp
+  DEPS ffr_io)
+ffr_library(ffr_sim SOURCES sim/cvode_integrator.cpp sim/scenario.cpp sim/open_loop.cpp sim/metrics.cpp sim/sim_output.cpp
+  DEPS ffr_model SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+       SUNDIALS::sunlinsoldense_shared)
+
+add_library(ffr_lib INTERFACE)
+target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim)

@@ -1,0 +1,105 @@
+#pragma once
+/// @file json_reader.hpp
+/// The one place where JSON is mapped to typed values. A JsonView is a value together with the
+/// file it came from and its JSON pointer, so that every complaint names file, pointer, the
+/// offending value and what was expected, on one line:
+///
+///   configs/bad.json: /regions/1/units/0/inertia_h_s: got -2; expected a number > 0 (s)
+///
+/// Unknown keys are rejected (the key "note" is allowed in every object, for documentation).
+#include <initializer_list>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "io/errors.hpp"
+
+namespace ffr::io {
+
+using Json = nlohmann::json;
+
+/// Reads and parses a JSON file. Throws InputError if the file cannot be read, is not valid
+/// JSON (with the line and column), contains a duplicate key in any object, or contains a number
+/// that is not finite.
+Json parse_json_file(const std::string& path);
+
+/// Same as parse_json_file for text already in memory; `origin` names it in messages.
+Json parse_json_text(const std::string& text, const std::string& origin);
+
+/// An allowed interval for a number; the description is what error messages print.
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false;
+  bool hi_open = false;
+
+  static Range any() { return {}; }
+  static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
+  static Range nonnegative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
+  static Range closed(double a, double b) { return {a, b, false, false}; }
+  static Range open_closed(double a, double b) { return {a, b, true, false}; }
+  static Range open(double a, double b) { return {a, b, true, true}; }
+
+  bool contains(double v) const;
+  std::string describe() const;  ///< e.g. "> 0", "in [0, 1]"
+};
+
+class JsonView {
+ public:
+  JsonView(const Json& value, std::string file, std::string pointer = "");
+
+  const Json& json() const { return *value_; }
+  const std::string& file() const { return file_; }
+  /// JSON pointer of this value ("" for the root, shown as "/").
+  const std::string& pointer() const { return pointer_; }
+
+  bool has(const std::string& key) const;
+  /// The member `key`; throws "missing required key" naming what it should be.
+  JsonView at(const std::string& key, const std::string& what) const;
+  std::optional<JsonView> find(const std::string& key) const;
+  /// Element i of an array view.
+  JsonView element(std::size_t i) const;
+  std::size_t size() const { return value_->size(); }
+
+  /// Requires this value to be an object whose keys are all in `allowed` (plus "note").
+  void expect_object(std::initializer_list<const char*> allowed) const;
+  void expect_object(const std::vector<std::string>& allowed) const;
+  /// Requires this value to be an array; min_size elements at least.
+  void expect_array(std::size_t min_size = 0, const std::string& what = "an array") const;
+
+  double number(const std::string& key, Range range, const std::string& unit) const;
+  double number_or(const std::string& key, double fallback, Range range,
+                   const std::string& unit) const;
+  /// This value as a number in range.
+  double as_number(Range range, const std::string& unit) const;
+  std::string string(const std::string& key, const std::string& what) const;
+  std::string string_or(const std::string& key, const std::string& fallback,
+                        const std::string& what) const;
+  std::string as_string(const std::string& what) const;
+  /// A string that must be one of `choices`.
+  std::string choice_or(const std::string& key, const std::string& fallback,
+                        const std::vector<std::string>& choices) const;
+  bool boolean_or(const std::string& key, bool fallback) const;
+  long long integer_or(const std::string& key, long long fallback, long long lo,
+                       long long hi) const;
+
+  /// Throws InputError "<file>: <pointer>: got <value>; expected <expected>".
+  [[noreturn]] void fail(const std::string& expected) const;
+  /// Throws InputError "<file>: <pointer>: <message>" (no value shown).
+  [[noreturn]] void fail_message(const std::string& message) const;
+
+ private:
+  const Json* value_;
+  std::string file_;
+  std::string pointer_;
+};
+
+/// Compact, length-limited rendering of a JSON value for messages.
+std::string show_value(const Json& value);
+
+/// Escapes a key for use in a JSON pointer (RFC 6901).
+std::string pointer_escape(const std::string& key);
+
+}  // namespace ffr::io

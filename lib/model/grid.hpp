@@ -1,0 +1,76 @@
+#pragma once
+/// @file grid.hpp
+/// The grid description `ffr.grid/1` once loaded and validated (docs/grid.md documents every
+/// field). All quantities keep the units of their JSON keys; derived per-region quantities
+/// follow the paper's CoI formulas (eqs. CoI H, kappa, Renewable Share).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/turbine_model.hpp"
+
+namespace ffr::model {
+
+struct Unit {
+  std::string name;          ///< optional label; "" if none
+  std::string type;          ///< a unit type of unit_types()
+  std::string model;         ///< the turbine model that type uses
+  double capacity_gw = 0.0;  ///< rated capacity (proxy for apparent power, paper Sec. III-D)
+  double inertia_h_s = 0.0;  ///< H on the unit's own rating
+  bool governor = true;      ///< false: inertia only (governor blocked or unit at its limit)
+  std::string parameter_set; ///< name of the set used ("" = the model's defaults)
+  ParameterValues parameters;  ///< complete, after the unit's overrides
+};
+
+struct Region {
+  std::string name;
+  double damping_pu = 1.0;     ///< D_i on the region base
+  double ibr_capacity_gw = 0.0;
+  std::vector<Unit> units;
+  std::optional<double> reference_inertia_h_s;  ///< a published H_i to compare with, if any
+  std::string reference_source;
+
+  /// S_T(i) = Σ unit capacities + IBR capacity, GW.
+  double base_gw() const;
+  /// H_i = Σ S_m H_m / S_T (paper eq. CoI H), s.
+  double inertia_h_s() const;
+  /// λ_i = S_IBR / S_T (paper eq. Renewable Share).
+  double ibr_share() const;
+};
+
+struct TieLine {
+  std::string name;
+  std::string from, to;
+  std::size_t from_index = 0, to_index = 0;
+  double capacity_gw = 0.0;
+  double synchronizing_gw = 0.0;  ///< T_l, GW per rad (explicit or derived by the rule)
+  bool synchronizing_derived = true;
+  double limit_pu = 0.2;          ///< |ΔP_l| limit, pu of the system base
+};
+
+struct Grid {
+  std::string name;
+  std::string description;
+  std::string source_file;
+  std::string source_hash;  ///< io::fnv1a64_hex of the file's bytes
+  double f0_hz = 60.0;
+  double system_base_gw = 0.0;
+  double ufls_threshold_hz = 0.0;
+  double synchronizing_angle_deg = 30.0;
+  std::string tie_frequency_unit = "pu";  ///< "pu" (paper, literal) or "hz" (factor f0)
+  std::vector<Region> regions;
+  std::vector<TieLine> tie_lines;
+
+  /// UFLS threshold as a deviation from f0, Hz (negative).
+  double ufls_deviation_hz() const { return ufls_threshold_hz - f0_hz; }
+  /// Index of the region called `name`, or -1.
+  int region_index(const std::string& name) const;
+};
+
+/// Loads and validates a grid file. Throws InputError with file, JSON pointer, value and the
+/// expectation for every violation (see docs/grid.md).
+Grid load_grid(const std::string& path);
+/// Same, from a parsed document; `origin` names it in messages.
+Grid parse_grid(const io::Json& document, const std::string& origin);
+
+}  // namespace ffr::model

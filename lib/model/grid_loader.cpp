@@ -1,0 +1,293 @@
+// Loader and validator of `ffr.grid/1` (docs/grid.md). Every check names the file, the JSON
+// pointer, the value and what was expected, on one line (io::JsonView).
+#include <cmath>
+#include <map>
+#include <queue>
+#include <set>
+
+#include "io/hash.hpp"
+#include "model/grid.hpp"
+
+namespace ffr::model {
+namespace {
+
+using io::JsonView;
+using io::Range;
+
+constexpr const char* kSchema = "ffr.grid/1";
+
+bool valid_name(const std::string& s) {
+  if (s.empty() || s.size() > 64) return false;
+  for (char c : s) {
+    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '_' || c == '-' || c == '.';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+std::string read_name(const JsonView& obj, const std::string& key) {
+  const std::string what = "a name of 1-64 letters, digits, '_', '-' or '.'";
+  JsonView v = obj.at(key, what);
+  std::string s = v.as_string(what);
+  if (!valid_name(s)) v.fail(what);
+  return s;
+}
+
+std::string list_of(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& s : items) out += (out.empty() ? "" : ", ") + ("\"" + s + "\"");
+  return out;
+}
+
+// Reads the parameter keys of `model` present in `obj` into `values` (range-checked).
+void read_parameters(const JsonView& obj, const TurbineModel& model, ParameterValues& values) {
+  for (const auto& spec : model.parameters()) {
+    if (auto v = obj.find(spec.key)) values[spec.key] = v->as_number(spec.range, spec.unit);
+  }
+}
+
+std::vector<std::string> parameter_keys(const TurbineModel& model) {
+  std::vector<std::string> keys;
+  for (const auto& spec : model.parameters()) keys.push_back(spec.key);
+  return keys;
+}
+
+struct ParameterSet {
+  const TurbineModel* model;
+  ParameterValues values;
+};
+
+std::map<std::string, ParameterSet> read_parameter_sets(const JsonView& root) {
+  std::map<std::string, ParameterSet> sets;
+  auto v = root.find("turbine_parameter_sets");
+  if (!v) return sets;
+  if (!v->json().is_object()) v->fail("an object of named turbine parameter sets");
+  for (auto it = v->json().begin(); it != v->json().end(); ++it) {
+    if (it.key() == "note") continue;
+    JsonView set = *v->find(it.key());
+    if (!valid_name(it.key())) {
+      set.fail_message("parameter set name \"" + it.key() +
+                       "\" is not a name of 1-64 letters, digits, '_', '-' or '.'");
+    }
+    if (!set.json().is_object()) set.fail("an object with \"model\" and its parameters");
+    const std::string what = "one of " + list_of(turbine_model_names());
+    JsonView model_view = set.at("model", "the turbine model: " + what);
+    const TurbineModel* model = find_turbine_model(model_view.as_string(what));
+    if (!model) model_view.fail(what);
+    std::vector<std::string> allowed = parameter_keys(*model);
+    allowed.push_back("model");
+    allowed.push_back("source");
+    set.expect_object(allowed);
+    if (set.has("source")) set.find("source")->as_string("a string (where the values come from)");
+    ParameterSet ps{model, default_parameters(*model)};
+    read_parameters(set, *model, ps.values);
+    if (std::string bad = model->check(ps.values); !bad.empty()) set.fail_message(bad);
+    sets.emplace(it.key(), std::move(ps));
+  }
+  return sets;
+}
+
+Unit read_unit(const JsonView& uv, const std::map<std::string, ParameterSet>& sets) {
+  uv.expect_object(
+      {"name", "type", "capacity_gw", "inertia_h_s", "parameter_set", "parameters", "governor"});
+  Unit u;
+  if (uv.has("name")) u.name = read_name(uv, "name");
+  std::vector<std::string> type_names;
+  for (const auto& t : unit_types()) type_names.push_back(t.name);
+  const std::string what = "a unit type: one of " + list_of(type_names);
+  JsonView type_view = uv.at("type", what);
+  u.type = type_view.as_string(what);
+  const UnitType* type = find_unit_type(u.type);
+  if (!type) type_view.fail(what);
+  u.model = type->model;
+  const TurbineModel& model = *find_turbine_model(type->model);
+  u.capacity_gw = uv.number("capacity_gw", Range::nonnegative(), "GW");
+  u.inertia_h_s = uv.number("inertia_h_s", Range::positive(), "s");
+  u.governor = uv.boolean_or("governor", true);
+  u.parameters = default_parameters(model);
+  if (auto ps = uv.find("parameter_set")) {
+    std::vector<std::string> names;
+    for (const auto& [n, s] : sets) {
+      if (s.model == &model) names.push_back(n);
+    }
+    std::string expected_set =
+        "the name of a turbine_parameter_sets entry with model \"" + model.name() + "\"" +
+        (names.empty() ? std::string(" (none defined)") : " (" + list_of(names) + ")");
+    u.parameter_set = ps->as_string(expected_set);
+    auto it = sets.find(u.parameter_set);
+    if (it == sets.end() || it->second.model != &model) ps->fail(expected_set);
+    u.parameters = it->second.values;
+  }
+  if (auto ov = uv.find("parameters")) {
+    ov->expect_object(parameter_keys(model));
+    read_parameters(*ov, model, u.parameters);
+    if (std::string bad = model.check(u.parameters); !bad.empty()) ov->fail_message(bad);
+  }
+  return u;
+}
+
+Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>& sets) {
+  rv.expect_object({"name", "damping_pu", "ibr_capacity_gw", "units", "reference"});
+  Region r;
+  r.name = read_name(rv, "name");
+  r.damping_pu = rv.number("damping_pu", Range::nonnegative(), "pu on the region base");
+  r.ibr_capacity_gw = rv.number_or("ibr_capacity_gw", 0.0, Range::nonnegative(), "GW");
+  JsonView units = rv.at("units", "an array of synchronous units");
+  units.expect_array(1, "a non-empty array of synchronous units");
+  for (std::size_t k = 0; k < units.size(); ++k) {
+    r.units.push_back(read_unit(units.element(k), sets));
+  }
+  double sh = 0.0;
+  for (const auto& u : r.units) sh += u.capacity_gw * u.inertia_h_s;
+  if (!(sh > 0.0)) {
+    units.fail_message("region \"" + r.name +
+                       "\" has no synchronous unit with capacity_gw > 0; expected at least one "
+                       "(the swing equation needs inertia H_i > 0)");
+  }
+  if (auto ref = rv.find("reference")) {
+    ref->expect_object({"inertia_h_s", "source"});
+    if (ref->has("inertia_h_s")) {
+      r.reference_inertia_h_s = ref->number("inertia_h_s", Range::positive(), "s");
+    }
+    r.reference_source = ref->string_or("source", "", "a string (where the values come from)");
+  }
+  return r;
+}
+
+void check_connected(const Grid& g, const JsonView& root) {
+  const std::size_t n = g.regions.size();
+  std::vector<std::vector<std::size_t>> adj(n);
+  for (const auto& t : g.tie_lines) {
+    adj[t.from_index].push_back(t.to_index);
+    adj[t.to_index].push_back(t.from_index);
+  }
+  std::vector<bool> seen(n, false);
+  std::queue<std::size_t> q;
+  q.push(0);
+  seen[0] = true;
+  while (!q.empty()) {
+    std::size_t i = q.front();
+    q.pop();
+    for (std::size_t j : adj[i]) {
+      if (!seen[j]) {
+        seen[j] = true;
+        q.push(j);
+      }
+    }
+  }
+  std::vector<std::string> unreached;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!seen[i]) unreached.push_back(g.regions[i].name);
+  }
+  if (!unreached.empty()) {
+    std::string at = root.has("tie_lines") ? "/tie_lines" : "/";
+    throw InputError(root.file() + ": " + at + ": the grid is not connected: " +
+                     list_of(unreached) + " cannot be reached from \"" + g.regions[0].name +
+                     "\"; expected tie-lines that join every region");
+  }
+}
+
+}  // namespace
+
+Grid parse_grid(const io::Json& document, const std::string& origin) {
+  JsonView root(document, origin);
+  root.expect_object({"schema", "name", "description", "f0_hz", "system_base_gw",
+                      "ufls_threshold_hz", "tie_line_model", "turbine_parameter_sets", "regions",
+                      "tie_lines"});
+  JsonView schema = root.at("schema", "\"" + std::string(kSchema) + "\"");
+  if (schema.as_string("\"" + std::string(kSchema) + "\"") != kSchema) {
+    schema.fail("\"" + std::string(kSchema) + "\"");
+  }
+  Grid g;
+  g.source_file = origin;
+  g.name = read_name(root, "name");
+  g.description = root.string_or("description", "", "a string");
+  g.f0_hz = root.number("f0_hz", Range::positive(), "Hz");
+  {
+    JsonView u = root.at("ufls_threshold_hz", "a number in (0, f0_hz), Hz");
+    g.ufls_threshold_hz = u.as_number(Range::open(0.0, g.f0_hz), "Hz, below f0_hz");
+  }
+  if (auto tm = root.find("tie_line_model")) {
+    tm->expect_object({"synchronizing_angle_deg", "frequency_unit", "default_limit_pu"});
+    g.synchronizing_angle_deg =
+        tm->number_or("synchronizing_angle_deg", 30.0, Range::open(0.0, 90.0), "degrees");
+    g.tie_frequency_unit = tm->choice_or("frequency_unit", "pu", {"pu", "hz"});
+  }
+  const double default_limit =
+      root.find("tie_line_model")
+          ? root.find("tie_line_model")->number_or("default_limit_pu", 0.2, Range::positive(),
+                                                   "pu of system_base_gw")
+          : 0.2;
+
+  const auto sets = read_parameter_sets(root);
+
+  JsonView regions = root.at("regions", "a non-empty array of regions");
+  regions.expect_array(1, "a non-empty array of regions");
+  std::set<std::string> region_names;
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    JsonView rv = regions.element(i);
+    Region r = read_region(rv, sets);
+    if (!region_names.insert(r.name).second) {
+      rv.find("name")->fail("a region name not used before (duplicate)");
+    }
+    g.regions.push_back(std::move(r));
+  }
+
+  double total = 0.0;
+  for (const auto& r : g.regions) total += r.base_gw();
+  g.system_base_gw = root.number_or("system_base_gw", total, Range::positive(), "GW");
+
+  if (auto tl = root.find("tie_lines")) {
+    tl->expect_array(0, "an array of tie-lines");
+    std::set<std::string> line_names;
+    for (std::size_t k = 0; k < tl->size(); ++k) {
+      JsonView lv = tl->element(k);
+      lv.expect_object(
+          {"name", "from", "to", "capacity_gw", "synchronizing_coefficient_gw", "limit_pu"});
+      TieLine t;
+      const std::string what = "the name of a region (" + [&] {
+        std::vector<std::string> v(region_names.begin(), region_names.end());
+        return list_of(v);
+      }() + ")";
+      JsonView from = lv.at("from", what), to = lv.at("to", what);
+      t.from = from.as_string(what);
+      t.to = to.as_string(what);
+      int fi = g.region_index(t.from), ti = g.region_index(t.to);
+      if (fi < 0) from.fail(what);
+      if (ti < 0) to.fail(what);
+      if (fi == ti) to.fail("a region other than \"from\" (a tie-line joins two regions)");
+      t.from_index = static_cast<std::size_t>(fi);
+      t.to_index = static_cast<std::size_t>(ti);
+      t.name = lv.has("name") ? read_name(lv, "name") : t.from + "-" + t.to;
+      if (!line_names.insert(t.name).second) {
+        (lv.has("name") ? *lv.find("name") : lv)
+            .fail_message("tie-line name \"" + t.name +
+                          "\" is used twice; expected unique names (give \"name\" to parallel "
+                          "lines)");
+      }
+      t.capacity_gw = lv.number("capacity_gw", Range::positive(), "GW");
+      if (auto sc = lv.find("synchronizing_coefficient_gw")) {
+        t.synchronizing_gw = sc->as_number(Range::positive(), "GW per rad");
+        t.synchronizing_derived = false;
+      } else {
+        constexpr double kPi = 3.14159265358979323846;
+        t.synchronizing_gw = t.capacity_gw * std::cos(g.synchronizing_angle_deg * kPi / 180.0);
+      }
+      t.limit_pu = lv.number_or("limit_pu", default_limit, Range::positive(),
+                                "pu of system_base_gw");
+      g.tie_lines.push_back(std::move(t));
+    }
+  }
+  check_connected(g, root);
+  return g;
+}
+
+Grid load_grid(const std::string& path) {
+  io::Json doc = io::parse_json_file(path);
+  Grid g = parse_grid(doc, path);
+  g.source_hash = io::file_hash(path);
+  return g;
+}
+
+}  // namespace ffr::model

@@ -1,0 +1,21 @@
+#pragma once
+/// @file model_io.hpp
+/// model.json (`ffr.model/1`, docs/artifacts.md) and the region summary table.
+#include <string>
+
+#include "io/json_reader.hpp"
+#include "model/model_builder.hpp"
+
+namespace ffr::model {
+
+inline constexpr const char* kModelSchema = "ffr.model/1";
+
+/// The artifact: schema, source grid (file, hash), A, B_disturbance, B_ibr, C (arrays of rows),
+/// state and output names with units, the regions and tie-lines summaries.
+io::Json model_to_json(const Model& model);
+
+/// The region summary (paper Table II's inertia row and what the model derived), as a
+/// fixed-width text table; a "paper" column appears when the grid gives reference values.
+std::string format_region_summary(const Model& model);
+
+}  // namespace ffr::model

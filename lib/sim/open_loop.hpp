@@ -1,0 +1,40 @@
+#pragma once
+/// @file open_loop.hpp
+/// Open-loop simulation (no IBR support, u = 0) of the full-order model under step events,
+/// integrated by CVODE and re-initialised at every event (paper Sec. III-C, Fig. 2).
+#include <Eigen/Dense>
+#include <functional>
+#include <vector>
+
+#include "model/model_builder.hpp"
+#include "sim/cvode_integrator.hpp"
+#include "sim/scenario.hpp"
+
+namespace ffr::sim {
+
+struct Timeseries {
+  std::vector<double> t_s;        ///< sample times: the output grid plus every event time
+  Eigen::MatrixXd outputs;        ///< num_samples x num_outputs: y = C x (pu)
+  Eigen::MatrixXd frequency_rate; ///< num_samples x num_regions: dΔf_i/dt = (A x + B_d ΔP)_i,
+                                  ///< exact (pu/s), just after any event at that time
+  Eigen::MatrixXd disturbance;    ///< num_samples x num_regions: ΔP in force (pu)
+};
+
+struct OpenLoopResult {
+  Timeseries series;
+  IntegratorStats stats;
+};
+
+/// Called with (t reached, t_end) as the run advances.
+using ProgressFn = std::function<void(double, double)>;
+
+/// Sample times: k·step for k = 0.. up to duration, the duration itself, and every event time
+/// (a grid point within 1e-9 step of an event is replaced by the event time).
+std::vector<double> sample_times(const Scenario& scenario);
+
+/// Runs the scenario on the model (the scenario's events must be resolved). Throws
+/// NumericalError if CVODE fails.
+OpenLoopResult simulate_open_loop(const model::Model& model, const Scenario& scenario,
+                                  const ProgressFn& progress = {});
+
+}  // namespace ffr::sim

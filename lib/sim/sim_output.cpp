@@ -1,0 +1,165 @@
+#include "sim/sim_output.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "ffr/version.hpp"
+#include "io/atomic_write.hpp"
+
+namespace ffr::sim {
+namespace {
+
+io::Json optional_number(const std::optional<double>& v) {
+  return v ? io::Json(*v) : io::Json(nullptr);
+}
+
+void append_number(std::string& out, double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.10g", v);
+  out += buf;
+}
+
+}  // namespace
+
+RunMetrics compute_run_metrics(const model::Model& model, const Scenario& scenario,
+                               const Timeseries& s) {
+  RunMetrics rm;
+  MetricsOptions opt;
+  opt.rocof_window_s = scenario.output.rocof_window_s;
+  opt.settling_band_fraction = scenario.output.settling_band_fraction;
+  opt.ufls_deviation_hz = model.ufls_deviation_hz;
+  const std::size_t ns = s.t_s.size();
+  for (int i = 0; i < model.num_regions(); ++i) {
+    std::vector<double> f(ns), r(ns);
+    for (std::size_t k = 0; k < ns; ++k) {
+      f[k] = model.f0_hz * s.outputs(static_cast<Eigen::Index>(k), i);
+      r[k] = model.f0_hz * s.frequency_rate(static_cast<Eigen::Index>(k), i);
+    }
+    rm.regions.push_back(
+        compute_region_metrics(model.regions[static_cast<std::size_t>(i)].name, s.t_s, f, r, opt));
+  }
+  for (int l = 0; l < model.num_tie_lines(); ++l) {
+    const auto col = s.outputs.col(model.num_regions() + l);
+    TieMetrics tm;
+    tm.name = model.tie_lines[static_cast<std::size_t>(l)].name;
+    tm.max_abs_flow_pu = col.cwiseAbs().maxCoeff();
+    tm.final_flow_pu = col(col.size() - 1);
+    tm.limit_pu = model.tie_lines[static_cast<std::size_t>(l)].limit_pu;
+    tm.limit_exceeded = tm.max_abs_flow_pu > tm.limit_pu;
+    rm.tie_lines.push_back(tm);
+  }
+  return rm;
+}
+
+std::string timeseries_csv(const model::Model& model, const Timeseries& s) {
+  std::string out = "t_s";
+  for (const auto& r : model.regions) out += ",df_" + r.name + "_hz";
+  for (const auto& r : model.regions) out += ",rocof_" + r.name + "_hz_per_s";
+  for (const auto& t : model.tie_lines) out += ",ptie_" + t.name + "_pu";
+  for (const auto& r : model.regions) out += ",dp_" + r.name + "_pu";
+  out += "\n";
+  const int nr = model.num_regions(), nl = model.num_tie_lines();
+  out.reserve(out.size() + s.t_s.size() * static_cast<std::size_t>(3 * nr + nl + 1) * 16);
+  for (std::size_t k = 0; k < s.t_s.size(); ++k) {
+    const Eigen::Index kk = static_cast<Eigen::Index>(k);
+    append_number(out, s.t_s[k]);
+    for (int i = 0; i < nr; ++i) {
+      out += ",";
+      append_number(out, model.f0_hz * s.outputs(kk, i));
+    }
+    for (int i = 0; i < nr; ++i) {
+      out += ",";
+      append_number(out, model.f0_hz * s.frequency_rate(kk, i));
+    }
+    for (int l = 0; l < nl; ++l) {
+      out += ",";
+      append_number(out, s.outputs(kk, nr + l));
+    }
+    for (int i = 0; i < nr; ++i) {
+      out += ",";
+      append_number(out, s.disturbance(kk, i));
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+io::Json metrics_to_json(const model::Model& model, const Scenario& scenario,
+                         const RunMetrics& rm, const IntegratorStats& stats) {
+  io::Json j;
+  j["schema"] = "ffr.metrics/1";
+  j["ffr_version"] = kVersion;
+  j["scenario"] = {{"name", scenario.name},
+                   {"file", scenario.source_file},
+                   {"hash_fnv1a64", scenario.source_hash}};
+  j["grid"] = {{"name", model.grid_name}, {"file", model.grid_file},
+               {"hash_fnv1a64", model.grid_hash}};
+  j["mode"] = "open_loop";
+  j["duration_s"] = scenario.duration_s;
+  j["ufls_deviation_hz"] = model.ufls_deviation_hz;
+  j["rocof_window_s"] = scenario.output.rocof_window_s;
+  j["settling_band_fraction"] = scenario.output.settling_band_fraction;
+  io::Json regions = io::Json::array();
+  for (const auto& m : rm.regions) {
+    regions.push_back({{"name", m.name},
+                       {"nadir_hz", m.nadir_hz},
+                       {"nadir_time_s", m.nadir_time_s},
+                       {"max_rocof_hz_per_s", m.max_rocof_hz_per_s},
+                       {"max_rocof_time_s", m.max_rocof_time_s},
+                       {"max_rocof_window_hz_per_s", m.max_rocof_window_hz_per_s},
+                       {"steady_state_deviation_hz", m.final_deviation_hz},
+                       {"settling_time_s", optional_number(m.settling_time_s)},
+                       {"ufls_crossed", m.ufls_crossed},
+                       {"ufls_time_s", optional_number(m.ufls_time_s)}});
+  }
+  j["regions"] = regions;
+  io::Json ties = io::Json::array();
+  for (const auto& t : rm.tie_lines) {
+    ties.push_back({{"name", t.name},
+                    {"max_abs_flow_pu", t.max_abs_flow_pu},
+                    {"final_flow_pu", t.final_flow_pu},
+                    {"limit_pu", t.limit_pu},
+                    {"limit_exceeded", t.limit_exceeded}});
+  }
+  j["tie_lines"] = ties;
+  j["integrator"] = {{"relative_tolerance", scenario.integrator.relative_tolerance},
+                     {"absolute_tolerance", scenario.integrator.absolute_tolerance},
+                     {"steps", stats.steps},
+                     {"rhs_evaluations", stats.rhs_evaluations},
+                     {"jacobian_evaluations", stats.jacobian_evaluations},
+                     {"error_test_failures", stats.error_test_failures},
+                     {"reinitialisations", stats.reinitialisations}};
+  return j;
+}
+
+std::string format_metrics_table(const model::Model& model, const RunMetrics& rm) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof(line), "%-12s %10s %8s %12s %12s %10s %10s %5s\n", "region",
+                "nadir[Hz]", "at[s]", "RoCoF[Hz/s]", "RoCoF500ms", "final[Hz]", "settle[s]",
+                "UFLS");
+  out += line;
+  for (const auto& m : rm.regions) {
+    char settle[32];
+    if (m.settling_time_s) std::snprintf(settle, sizeof(settle), "%.2f", *m.settling_time_s);
+    else std::snprintf(settle, sizeof(settle), "n/a");
+    std::snprintf(line, sizeof(line), "%-12s %10.4f %8.2f %12.4f %12.4f %10.4f %10s %5s\n",
+                  m.name.c_str(), m.nadir_hz, m.nadir_time_s, m.max_rocof_hz_per_s,
+                  m.max_rocof_window_hz_per_s, m.final_deviation_hz, settle,
+                  m.ufls_crossed ? "BELOW" : "ok");
+    out += line;
+  }
+  std::snprintf(line, sizeof(line), "UFLS limit %.4f Hz (%.2f Hz)\n", model.ufls_deviation_hz,
+                model.f0_hz + model.ufls_deviation_hz);
+  out += line;
+  return out;
+}
+
+void write_run_outputs(const std::string& out_dir, const std::string& csv,
+                       const io::Json& metrics) {
+  io::ensure_directory(out_dir);
+  io::write_file_atomic(out_dir + "/timeseries.csv", csv);
+  io::write_file_atomic(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+}
+
+}  // namespace ffr::sim

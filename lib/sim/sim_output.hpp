@@ -1,0 +1,45 @@
+#pragma once
+/// @file sim_output.hpp
+/// The output folder of `ffr simulate` (docs/outputs.md): timeseries.csv and metrics.json, each
+/// written atomically, and the metrics table printed to the terminal.
+#include <string>
+#include <vector>
+
+#include "io/json_reader.hpp"
+#include "model/model_builder.hpp"
+#include "sim/metrics.hpp"
+#include "sim/open_loop.hpp"
+
+namespace ffr::sim {
+
+struct TieMetrics {
+  std::string name;
+  double max_abs_flow_pu = 0.0;
+  double final_flow_pu = 0.0;
+  double limit_pu = 0.0;
+  bool limit_exceeded = false;
+};
+
+struct RunMetrics {
+  std::vector<RegionMetrics> regions;
+  std::vector<TieMetrics> tie_lines;
+};
+
+/// Metrics of every region (Hz, using f0 of the model) and tie-line of a run.
+RunMetrics compute_run_metrics(const model::Model& model, const Scenario& scenario,
+                               const Timeseries& series);
+
+/// The CSV text: header t_s, df_<region>_hz..., rocof_<region>_hz_per_s...,
+/// ptie_<line>_pu..., dp_<region>_pu...; one row per sample.
+std::string timeseries_csv(const model::Model& model, const Timeseries& series);
+
+io::Json metrics_to_json(const model::Model& model, const Scenario& scenario,
+                         const RunMetrics& metrics, const IntegratorStats& stats);
+
+/// Fixed-width table of the region metrics.
+std::string format_metrics_table(const model::Model& model, const RunMetrics& metrics);
+
+/// Writes timeseries.csv and metrics.json into `out_dir` (created if missing), atomically.
+void write_run_outputs(const std::string& out_dir, const std::string& csv, const io::Json& metrics);
+
+}  // namespace ffr::sim

@@ -1,0 +1,171 @@
+// Structure of the full-order model: KSA state order (paper Appendix A), the H_i values,
+// zero eigenvalues from loops in the tie-line graph, signs and scaling of the couplings.
+#include <catch2/catch.hpp>
+
+#include "model/model_builder.hpp"
+#include "test_support.hpp"
+
+using namespace ffr;
+using namespace ffr::model;
+
+namespace {
+
+int count_zero_eigenvalues(const Eigen::MatrixXd& A, double tol) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+  int zeros = 0;
+  for (Eigen::Index i = 0; i < A.rows(); ++i) zeros += std::abs(es.eigenvalues()(i)) < tol;
+  return zeros;
+}
+
+double max_nonzero_real_part(const Eigen::MatrixXd& A, double tol) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+  double worst = -1e300;
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    const auto l = es.eigenvalues()(i);
+    if (std::abs(l) >= tol) worst = std::max(worst, l.real());
+  }
+  return worst;
+}
+
+// A fully meshed four-region grid: 6 lines on 4 nodes = 3 independent loops.
+std::string mesh4() {
+  std::string regions, lines;
+  const char* names[] = {"A", "B", "C", "D"};
+  for (int i = 0; i < 4; ++i) {
+    regions += std::string(i ? "," : "") + R"({"name": ")" + names[i] +
+               R"(", "damping_pu": 1, "ibr_capacity_gw": 1, "units": [{"type": "gas",
+               "capacity_gw": )" + std::to_string(2 + i) + R"(, "inertia_h_s": 5}]})";
+    for (int j = i + 1; j < 4; ++j) {
+      lines += std::string(lines.empty() ? "" : ",") + R"({"from": ")" + names[i] +
+               R"(", "to": ")" + names[j] + R"(", "capacity_gw": 1.5})";
+    }
+  }
+  return R"({"schema": "ffr.grid/1", "name": "mesh4", "f0_hz": 60, "ufls_threshold_hz": 59.5,
+    "regions": [)" + regions + R"(], "tie_lines": [)" + lines + "]}";
+}
+
+}  // namespace
+
+TEST_CASE("KSA 2030: 42 states in the paper's Appendix A order", "[model][ksa]") {
+  const Model m = build_model(test::load_config("ksa-2030.json"));
+  REQUIRE(m.num_states() == 42);
+  REQUIRE(m.C.rows() == 8);
+  // Appendix A (1-based): Central 1-9 (df, gas 2-5, CCGT 6-9), Eastern 10-21 (df, steam 11-13,
+  // gas 14-17, CCGT 18-21), Southern 22-26 (df, gas), Western 27-38, tie-lines 39-42.
+  const std::vector<std::pair<int, std::string>> expected = {
+      {1, "Central.df"},          {2, "Central.gas.governor_command"},
+      {5, "Central.gas.compressor_discharge"}, {6, "Central.ccgt.governor_command"},
+      {10, "Eastern.df"},         {11, "Eastern.steam.valve"},
+      {13, "Eastern.steam.reheat"}, {14, "Eastern.gas.governor_command"},
+      {18, "Eastern.ccgt.governor_command"}, {22, "Southern.df"},
+      {23, "Southern.gas.governor_command"}, {27, "Western.df"},
+      {28, "Western.steam.valve"}, {38, "Western.ccgt.compressor_discharge"},
+      {39, "tie.Central-Eastern"}, {40, "tie.Central-Southern"},
+      {41, "tie.Central-Western"}, {42, "tie.Southern-Western"}};
+  for (const auto& [index, name] : expected) {
+    CAPTURE(index);
+    CHECK(m.state_names[static_cast<std::size_t>(index - 1)] == name);
+  }
+  CHECK(m.regions[0].num_states == 9);
+  CHECK(m.regions[1].num_states == 12);
+  CHECK(m.regions[2].num_states == 5);
+  CHECK(m.regions[3].num_states == 12);
+}
+
+TEST_CASE("KSA 2030 inertia, IBR shares and kappa from the case data", "[model][ksa]") {
+  const Model m = build_model(test::load_config("ksa-2030.json"));
+  // Oracle: eq. CoI H by hand from Table II, H = 5 s for every unit.
+  // Central 5*(3.8+1.3)/31.1, Eastern 5*(15.3+4.2+3.0)/30.5, Southern 5*2.7/10.7,
+  // Western 5*(9.9+2.8+2.0)/47.7; the paper prints 0.82, 3.69, 1.23 (sic), 1.54.
+  CHECK(m.regions[0].inertia_h_s == Approx(5.0 * 5.1 / 31.1).epsilon(1e-14));
+  CHECK(m.regions[1].inertia_h_s == Approx(5.0 * 22.5 / 30.5).epsilon(1e-14));
+  CHECK(m.regions[2].inertia_h_s == Approx(5.0 * 2.7 / 10.7).epsilon(1e-14));
+  CHECK(m.regions[3].inertia_h_s == Approx(5.0 * 14.7 / 47.7).epsilon(1e-14));
+  // Rounded to two decimals they are the case sheet's 0.82, 3.69, 1.26, 1.54.
+  CHECK(std::round(m.regions[0].inertia_h_s * 100) == 82);
+  CHECK(std::round(m.regions[1].inertia_h_s * 100) == 369);
+  CHECK(std::round(m.regions[2].inertia_h_s * 100) == 126);
+  CHECK(std::round(m.regions[3].inertia_h_s * 100) == 154);
+  CHECK(m.regions[0].ibr_share == Approx(26.0 / 31.1).epsilon(1e-14));
+  CHECK(m.regions[1].machines[0].type == "steam");
+  CHECK(m.regions[1].machines[0].kappa == Approx(15.3 / 30.5).epsilon(1e-14));
+  // IBR input enters Δf_i through λ_i / (2 H_i), the disturbance through 1 / (2 H_i).
+  const int f = m.regions[3].frequency_state;
+  CHECK(m.B_ibr(f, 3) == Approx(m.regions[3].ibr_share / (2 * m.regions[3].inertia_h_s)));
+  CHECK(m.B_disturbance(f, 3) == Approx(1.0 / (2 * m.regions[3].inertia_h_s)));
+  CHECK(m.B_disturbance.col(3).cwiseAbs().sum() == Approx(m.B_disturbance(f, 3)));
+}
+
+TEST_CASE("tie-line couplings: literal eq. TieLinePower, flows in pu of the system base",
+          "[model][tie]") {
+  const Model m = build_model(test::load_config("ksa-2030.json"));
+  const double two_pi = 2.0 * 3.14159265358979323846;
+  const TieSummary& ce = m.tie_lines[0];  // Central -> Eastern, 7.5 GW, T = 7.5 cos 30 deg
+  const double T = 7.5 * std::sqrt(3.0) / 2.0;
+  CHECK(ce.synchronizing_gw == Approx(T).epsilon(1e-14));
+  CHECK(m.A(ce.state, m.regions[0].frequency_state) == Approx(two_pi * T / 120.0).epsilon(1e-14));
+  CHECK(m.A(ce.state, m.regions[1].frequency_state) == Approx(-two_pi * T / 120.0).epsilon(1e-14));
+  // Out-flow from Central, in pu of S_T(Central), over 2 H_Central.
+  const double hc = m.regions[0].inertia_h_s, he = m.regions[1].inertia_h_s;
+  CHECK(m.A(m.regions[0].frequency_state, ce.state) == Approx(-120.0 / 31.1 / (2 * hc)).epsilon(1e-14));
+  CHECK(m.A(m.regions[1].frequency_state, ce.state) == Approx(120.0 / 30.5 / (2 * he)).epsilon(1e-14));
+  // The hz option multiplies the coefficient by f0.
+  io::Json doc = io::parse_json_file(test::source_path("configs/ksa-2030.json"));
+  doc["tie_line_model"]["frequency_unit"] = "hz";
+  const Model mh = build_model(parse_grid(doc, "ksa-hz"));
+  CHECK(mh.tie_lines[0].coefficient_per_s == Approx(60.0 * ce.coefficient_per_s).epsilon(1e-14));
+}
+
+TEST_CASE("one zero eigenvalue per independent loop of the tie-line graph", "[model][tie]") {
+  // Loops = L - N + 1 for a connected graph. Tolerance 1e-9 on |lambda|: the other eigenvalues
+  // are at least 1e-3 away from 0 (slowest: hydro transient droop, 1/38 s).
+  struct Case {
+    const char* what;
+    Model model;
+    int loops;
+  };
+  const std::vector<Case> cases = {
+      {"KSA 2030 (C-S-W loop)", build_model(test::load_config("ksa-2030.json")), 1},
+      {"KSA pre-RES", build_model(test::load_config("ksa-pre-res.json")), 1},
+      {"chain3 (a tree)", build_model(test::load_config("chain3-hydro.json")), 0},
+      {"mesh4 (6 lines, 4 regions)", build_model(test::grid_from_text(mesh4())), 3},
+  };
+  for (const auto& c : cases) {
+    CAPTURE(c.what);
+    CHECK(c.model.num_tie_lines() - c.model.num_regions() + 1 == c.loops);
+    CHECK(count_zero_eigenvalues(c.model.A, 1e-9) == c.loops);
+    CHECK(max_nonzero_real_part(c.model.A, 1e-9) < 0.0);  // everything else is stable
+  }
+}
+
+TEST_CASE("units of one type are aggregated by capacity (eq. ASM)", "[model]") {
+  const Model m = build_model(test::load_config("chain3-hydro.json"));
+  const RegionSummary& north = m.regions[0];
+  REQUIRE(north.machines.size() == 2);  // steam and hydro, in registry order
+  CHECK(north.machines[0].type == "steam");
+  CHECK(north.machines[1].type == "hydro");
+  // hydro-a 3 GW with T_W = 1 s, hydro-b 1 GW with T_W = 2 s: 1.25 s.
+  CHECK(north.machines[1].parameters.at("t_w_s") == Approx(1.25).epsilon(1e-15));
+  CHECK(north.machines[1].capacity_gw == Approx(4.0));
+  // A unit with "governor": false adds inertia but no machine.
+  const RegionSummary& middle = m.regions[1];
+  CHECK(middle.machines.size() == 2);
+  CHECK(middle.machines[0].type == "steam");
+  CHECK(middle.machines[0].capacity_gw == Approx(1.5));  // the 0.5 GW without governor left out
+  CHECK(middle.inertia_h_s == Approx((2.5 * 4 + 1.5 * 6 + 0.5 * 6) / 7.5).epsilon(1e-14));
+}
+
+TEST_CASE("isolated region model matches the region's block of the full model", "[model]") {
+  const Grid g = test::load_config("ksa-2030.json");
+  const Model full = build_model(g);
+  for (std::size_t i = 0; i < g.regions.size(); ++i) {
+    const Model r = build_isolated_region_model(g, i);
+    const RegionSummary& s = full.regions[i];
+    CAPTURE(i);
+    REQUIRE(r.num_states() == s.num_states);
+    CHECK((r.A - full.A.block(s.first_state, s.first_state, s.num_states, s.num_states))
+              .cwiseAbs()
+              .maxCoeff() == 0.0);
+    CHECK(r.C.rows() == 1);
+  }
+}

@@ -1,0 +1,46 @@
+// ffr build-model GRID [-o model.json]: the full-order SFR model of a grid description.
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "io/atomic_write.hpp"
+#include "model/grid.hpp"
+#include "model/model_builder.hpp"
+#include "model/model_io.hpp"
+
+namespace ffr::tools {
+namespace {
+
+struct BuildModelOptions {
+  std::string grid;
+  std::string output;
+  bool quiet = false;
+};
+
+void run(const BuildModelOptions& o) {
+  model::Grid grid = model::load_grid(o.grid);
+  model::Model m = model::build_model(grid);
+  if (!o.output.empty()) io::write_file_atomic(o.output, model::model_to_json(m).dump(1) + "\n");
+  if (!o.quiet) {
+    std::printf("Grid %s (%s): region summary, H_i = sum S_m H_m / S_T\n", grid.name.c_str(),
+                o.grid.c_str());
+    std::fputs(model::format_region_summary(m).c_str(), stdout);
+    if (!o.output.empty()) std::printf("wrote %s\n", o.output.c_str());
+  }
+}
+
+}  // namespace
+
+void register_build_model(CLI::App& app) {
+  auto opts = std::make_shared<BuildModelOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "build-model",
+      "Build the full-order SFR model (A, B_disturbance, B_ibr, C) of an ffr.grid/1 file and "
+      "print the region summary (inertia, damping, IBR share).");
+  sub->add_option("GRID", opts->grid, "grid description (ffr.grid/1 JSON)")->required();
+  sub->add_option("-o,--output", opts->output, "model artifact to write (ffr.model/1 JSON)");
+  sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
+  sub->callback([opts] { run(*opts); });
+}
+
+}  // namespace ffr::tools

@@ -1,0 +1,79 @@
+// ffr simulate SCENARIO -o OUTDIR: runs a scenario against the full-order plant (CVODE).
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "model/grid.hpp"
+#include "model/model_builder.hpp"
+#include "sim/open_loop.hpp"
+#include "sim/scenario.hpp"
+#include "sim/sim_output.hpp"
+
+namespace ffr::tools {
+namespace {
+
+struct SimulateOptions {
+  std::string scenario;
+  std::string output_dir;
+  bool quiet = false;
+};
+
+// Progress on stderr for runs that take a while: silent for the first second, then at most one
+// line per second.
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled), start_(Clock::now()), last_(start_) {}
+  void operator()(double t, double t_end) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    if (now - start_ < std::chrono::seconds(1) || now - last_ < std::chrono::seconds(1)) return;
+    last_ = now;
+    std::fprintf(stderr, "simulate: t = %.2f / %.2f s (%.0f %%)\n", t, t_end, 100.0 * t / t_end);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_;
+  Clock::time_point start_, last_;
+};
+
+void run(const SimulateOptions& o) {
+  sim::Scenario scenario = sim::load_scenario(o.scenario);
+  model::Grid grid = model::load_grid(scenario.grid_path);
+  std::vector<std::string> names;
+  for (const auto& r : grid.regions) names.push_back(r.name);
+  sim::resolve_events(scenario, names);
+  model::Model m = model::build_model(grid);
+  Progress progress(!o.quiet);
+  sim::OpenLoopResult result = sim::simulate_open_loop(
+      m, scenario, [&progress](double t, double t_end) { progress(t, t_end); });
+  sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
+  sim::write_run_outputs(o.output_dir, sim::timeseries_csv(m, result.series),
+                         sim::metrics_to_json(m, scenario, metrics, result.stats));
+  if (!o.quiet) {
+    std::printf("Scenario %s on grid %s, %.1f s open loop (no IBR support), %zu samples\n",
+                scenario.name.c_str(), grid.name.c_str(), scenario.duration_s,
+                result.series.t_s.size());
+    std::fputs(sim::format_metrics_table(m, metrics).c_str(), stdout);
+    std::printf("wrote %s/timeseries.csv, %s/metrics.json\n", o.output_dir.c_str(),
+                o.output_dir.c_str());
+  }
+}
+
+}  // namespace
+
+void register_simulate(CLI::App& app) {
+  auto opts = std::make_shared<SimulateOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "simulate",
+      "Run an ffr.scenario/1 file against the full-order plant (CVODE) and write "
+      "timeseries.csv and metrics.json into OUTDIR.");
+  sub->add_option("SCENARIO", opts->scenario, "scenario (ffr.scenario/1 JSON)")->required();
+  sub->add_option("-o,--output", opts->output_dir, "output folder (created if missing)")
+      ->required();
+  sub->add_flag("-q,--quiet", opts->quiet, "no progress and no table");
+  sub->callback([opts] { run(*opts); });
+}
+
+}  // namespace ffr::tools

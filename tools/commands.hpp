@@ -1,0 +1,11 @@
+#pragma once
+// Each subcommand lives in its own file and registers itself on the app. Subcommand callbacks
+// throw ffr::InputError (exit 2) or ffr::NumericalError (exit 1); ffr_main.cpp maps them.
+#include <CLI/CLI.hpp>
+
+namespace ffr::tools {
+
+void register_build_model(CLI::App& app);
+void register_simulate(CLI::App& app);
+
+}  // namespace ffr::tools

@@ -1,0 +1,42 @@
+// ffr: fast frequency regulation design toolchain. Argument parsing and I/O only; the logic is
+// in lib/. Exit codes: 0 ok, 1 numerical/runtime failure, 2 bad usage or bad input.
+#include <cstdio>
+#include <exception>
+
+#include "commands.hpp"
+#include "ffr/version.hpp"
+#include "io/errors.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "ffr: design, freeze and test two-layer fast frequency regulation (droop/VSM primary,\n"
+      "MPC secondary) for multi-area grids with inverter-based resources.\n"
+      "Pipeline: build-model | design-primary | reduce-model | design-controller | simulate",
+      "ffr"};
+  app.set_version_flag("--version", std::string("ffr ") + ffr::kVersion);
+  app.require_subcommand(1);
+  ffr::tools::register_build_model(app);
+  ffr::tools::register_simulate(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "error: %s\nRun with --help for usage.\n", e.what());
+    return 2;
+  } catch (const ffr::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const ffr::NumericalError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
