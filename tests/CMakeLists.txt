@@ -14,3 +14,47 @@ endfunction()
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
 ffr_test(io_test io/json_reader_test.cpp)
+
+# Malformed-input corpus: each file must be refused with exit code 2 and exactly the message in
+# its .expected file (first line of stderr), leaving no output behind.
+set(FFR_MALFORMED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data/malformed)
+set(FFR_MALFORMED_OUT ${CMAKE_BINARY_DIR}/malformed-out)
+file(MAKE_DIRECTORY ${FFR_MALFORMED_OUT})
+file(GLOB FFR_MALFORMED_GRIDS RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/grid/*.json)
+foreach(case ${FFR_MALFORMED_GRIDS})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.grid.${stem}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                   grid/${stem}.expected build-model ${case} -o ${FFR_MALFORMED_OUT}/${stem}.json
+           WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+endforeach()
+file(GLOB FFR_MALFORMED_SCENARIOS RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/scenario/*.json)
+foreach(case ${FFR_MALFORMED_SCENARIOS})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.scenario.${stem}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                   scenario/${stem}.expected simulate ${case} -o ${FFR_MALFORMED_OUT}/${stem}
+           WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+endforeach()
+
+# Every committed grid validates and builds; every committed scenario runs.
+file(GLOB FFR_CONFIG_GRIDS ${PROJECT_SOURCE_DIR}/configs/*.json)
+foreach(grid ${FFR_CONFIG_GRIDS})
+  get_filename_component(stem ${grid} NAME_WE)
+  add_test(NAME cli.build-model.${stem}
+           COMMAND $<TARGET_FILE:ffr> build-model ${grid} -o ${CMAKE_BINARY_DIR}/cli-${stem}.model.json)
+endforeach()
+file(GLOB FFR_CONFIG_SCENARIOS ${PROJECT_SOURCE_DIR}/configs/scenarios/*.json)
+foreach(scenario ${FFR_CONFIG_SCENARIOS})
+  get_filename_component(stem ${scenario} NAME_WE)
+  add_test(NAME cli.simulate.${stem}
+           COMMAND $<TARGET_FILE:ffr> simulate ${scenario} -q -o ${CMAKE_BINARY_DIR}/cli-${stem})
+endforeach()
+# Usage errors: exit code 2 and a one-line message.
+add_test(NAME cli.usage.missing-grid
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/cli/build-model-no-grid.expected build-model)
+add_test(NAME cli.usage.unknown-flag
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/cli/unknown-flag.expected build-model
+                 ${PROJECT_SOURCE_DIR}/configs/ksa-2030.json --frobnicate)

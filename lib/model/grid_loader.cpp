@@ -192,13 +192,14 @@ void check_connected(const Grid& g, const JsonView& root) {
 
 Grid parse_grid(const io::Json& document, const std::string& origin) {
   JsonView root(document, origin);
-  root.expect_object({"schema", "name", "description", "f0_hz", "system_base_gw",
-                      "ufls_threshold_hz", "tie_line_model", "turbine_parameter_sets", "regions",
-                      "tie_lines"});
+  // The schema first, so that a file of another kind is named as such.
   JsonView schema = root.at("schema", "\"" + std::string(kSchema) + "\"");
   if (schema.as_string("\"" + std::string(kSchema) + "\"") != kSchema) {
     schema.fail("\"" + std::string(kSchema) + "\"");
   }
+  root.expect_object({"schema", "name", "description", "f0_hz", "system_base_gw",
+                      "ufls_threshold_hz", "tie_line_model", "turbine_parameter_sets", "regions",
+                      "tie_lines"});
   Grid g;
   g.source_file = origin;
   g.name = read_name(root, "name");

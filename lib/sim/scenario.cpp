@@ -13,20 +13,25 @@ Scenario load_scenario(const std::string& path) {
   using io::Range;
   io::Json doc = io::parse_json_file(path);
   JsonView root(doc, path);
-  root.expect_object({"schema", "name", "description", "grid", "duration_s", "events",
-                      "integrator", "output"});
   const std::string schema = "\"ffr.scenario/1\"";
   if (root.string("schema", schema) != "ffr.scenario/1") root.at("schema", schema).fail(schema);
+  root.expect_object({"schema", "name", "description", "grid", "duration_s", "events",
+                      "integrator", "output"});
   Scenario s;
   s.source_file = path;
   s.source_hash = io::file_hash(path);
   s.name = root.string("name", "a string");
   root.string_or("description", "", "a string");
   {
-    std::string grid = root.string("grid", "the path of an ffr.grid/1 file, relative to this file");
-    std::filesystem::path p(grid);
+    const std::string what = "the path of an ffr.grid/1 file, relative to this file";
+    JsonView gv = root.at("grid", what);
+    std::filesystem::path p(gv.as_string(what));
     if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
     s.grid_path = p.lexically_normal().string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(s.grid_path, ec)) {
+      gv.fail("an existing grid file (resolved to " + s.grid_path + ", which does not exist)");
+    }
   }
   s.duration_s = root.number("duration_s", Range::open_closed(0.0, 1e6), "s");
   if (auto ev = root.find("events")) {

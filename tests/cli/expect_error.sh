@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# expect_error.sh FFR EXPECTED_FILE ARGS...: runs FFR ARGS..., requires exit code 2, the first
+# line of stderr equal to the first line of EXPECTED_FILE, nothing on stdout and no output
+# folder or file left behind (the -o target, when given, must not exist afterwards).
+set -u
+ffr=$1; expected_file=$2; shift 2
+out_target=""
+args=("$@")
+for ((i = 0; i < ${#args[@]}; i++)); do
+  if [ "${args[$i]}" = "-o" ]; then out_target=${args[$((i + 1))]}; fi
+done
+[ -n "$out_target" ] && rm -rf "$out_target"
+stdout=$("$ffr" "$@" 2>/tmp/ffr_expect_err.$$); rc=$?
+first=$(head -n 1 /tmp/ffr_expect_err.$$); rm -f /tmp/ffr_expect_err.$$
+want=$(head -n 1 "$expected_file")
+status=0
+if [ "$rc" -ne 2 ]; then echo "exit code $rc, expected 2"; status=1; fi
+if [ "$first" != "$want" ]; then printf 'stderr: %s\nwanted: %s\n' "$first" "$want"; status=1; fi
+if [ -n "$stdout" ]; then echo "unexpected stdout: $stdout"; status=1; fi
+if [ -n "$out_target" ] && [ -e "$out_target" ]; then echo "output $out_target was left behind"; status=1; fi
+exit $status
