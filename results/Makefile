@@ -1,0 +1,60 @@
+# Reproduces the paper's tables and figures for the KSA case from scratch:
+#   make -C results            everything (prints the headline tables)
+#   make -C results fig2       paper Fig. 2 only
+#   make -C results clean      removes the generated folder
+# Incremental: a stage re-runs only when its inputs (configs, the ffr binary) changed.
+# Safe with -j2. Stage artifacts are the pipeline's JSON files in $(OUT)/, inspectable.
+
+FFR     ?= ../build/ffr
+PYTHON  ?= /usr/bin/python3
+CONFIGS := ../configs
+OUT     ?= ksa
+
+GRID_2030 := $(CONFIGS)/ksa-2030.json
+GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
+
+.PHONY: all headline fig2 table2 clean
+.DELETE_ON_ERROR:
+
+all: headline
+
+headline: $(OUT)/table2.md $(OUT)/fig2.md
+	@echo
+	@echo "================ ffr: KSA headline results ================"
+	@cat $(OUT)/table2.md
+	@echo
+	@cat $(OUT)/fig2.md
+	@echo "Figures and CSV in results/$(OUT)/"
+
+table2: $(OUT)/table2.md
+fig2: $(OUT)/fig2.png
+
+$(FFR):
+	cmake -S .. -B ../build -DCMAKE_BUILD_TYPE=Release
+	cmake --build ../build -j2
+
+$(OUT):
+	mkdir -p $@
+
+# Stage 1: full-order models (paper Sec. III)
+$(OUT)/model-2030.json: $(GRID_2030) $(FFR) | $(OUT)
+	$(FFR) build-model $< -o $@
+$(OUT)/model-pre-res.json: $(GRID_PRE) $(FFR) | $(OUT)
+	$(FFR) build-model $< -o $@
+
+$(OUT)/table2.md: $(OUT)/model-2030.json $(OUT)/model-pre-res.json plot/inertia_table.py
+	$(PYTHON) plot/inertia_table.py $(OUT)/model-2030.json $(OUT)/model-pre-res.json --out $@ > /dev/null
+
+# Fig. 2: 0.02 pu load step in Central, no IBR support, 2030 vs pre-renewable.
+$(OUT)/fig2-2030/metrics.json: $(CONFIGS)/scenarios/fig2-ksa-2030.json $(GRID_2030) $(FFR) | $(OUT)
+	$(FFR) simulate $< -q -o $(@D)
+$(OUT)/fig2-pre-res/metrics.json: $(CONFIGS)/scenarios/fig2-ksa-pre-res.json $(GRID_PRE) $(FFR) | $(OUT)
+	$(FFR) simulate $< -q -o $(@D)
+
+$(OUT)/fig2.png $(OUT)/fig2.csv $(OUT)/fig2.md &: $(OUT)/fig2-2030/metrics.json $(OUT)/fig2-pre-res/metrics.json plot/frequency_comparison.py
+	$(PYTHON) plot/frequency_comparison.py --run 2030=$(OUT)/fig2-2030 \
+	  --run pre-RES=$(OUT)/fig2-pre-res --out $(OUT)/fig2 \
+	  --title "Fig. 2: 0.02 pu load step in Central, no IBR support" > /dev/null
+
+clean:
+	rm -rf $(OUT)

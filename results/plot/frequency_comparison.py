@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""Regional frequency deviations of several ffr runs on one figure, with the UFLS line.
+
+Usage: frequency_comparison.py --run LABEL=OUTDIR [--run ...] --out PREFIX [--title T]
+
+Reads OUTDIR/timeseries.csv and OUTDIR/metrics.json of each run (the output folder of
+`ffr simulate`). Writes PREFIX.png (the first run solid, the others dashed, one colour per
+region), PREFIX.csv (t_s and every run's df columns; runs must share their sample times) and
+PREFIX.md (nadir, its time, RoCoF and the UFLS verdict per run and region); prints PREFIX.md.
+"""
+import argparse
+import csv
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read_run(folder):
+    with open(os.path.join(folder, "timeseries.csv"), newline="") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], [[float(x) for x in r] for r in rows[1:]]
+    columns = {name: [r[i] for r in data] for i, name in enumerate(header)}
+    with open(os.path.join(folder, "metrics.json")) as f:
+        metrics = json.load(f)
+    return columns, metrics
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--run", action="append", required=True, help="LABEL=OUTDIR")
+    ap.add_argument("--out", required=True, help="output prefix")
+    ap.add_argument("--title", default="")
+    args = ap.parse_args()
+    runs = []
+    for spec in args.run:
+        if "=" not in spec:
+            sys.exit(f"error: --run {spec!r}: expected LABEL=OUTDIR")
+        label, folder = spec.split("=", 1)
+        runs.append((label, *read_run(folder)))
+
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=120)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    regions = [r["name"] for r in runs[0][2]["regions"]]
+    for k, (label, cols, metrics) in enumerate(runs):
+        style = "-" if k == 0 else "--"
+        for i, name in enumerate(regions):
+            ax.plot(cols["t_s"], cols[f"df_{name}_hz"], style, color=colours[i % len(colours)],
+                    lw=1.4, label=f"{name} ({label})")
+    ufls = runs[0][2]["ufls_deviation_hz"]
+    ax.axhline(ufls, color="k", lw=1.0, ls=":", label=f"UFLS ({ufls:+.2f} Hz)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("frequency deviation Δf [Hz]")
+    ax.set_title(args.title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    fig.savefig(args.out + ".png.tmp", format="png")
+    os.replace(args.out + ".png.tmp", args.out + ".png")
+
+    t = runs[0][1]["t_s"]
+    for label, cols, _ in runs[1:]:
+        if cols["t_s"] != t:
+            sys.exit(f"error: run {label!r} has other sample times than {runs[0][0]!r}")
+    header = ["t_s"] + [f"df_{n}_hz[{label}]" for label, _, _ in runs for n in regions]
+    with open(args.out + ".csv.tmp", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for j in range(len(t)):
+            w.writerow([f"{t[j]:.6g}"] + [f"{cols[f'df_{n}_hz'][j]:.10g}"
+                                           for _, cols, _ in runs for n in regions])
+    os.replace(args.out + ".csv.tmp", args.out + ".csv")
+
+    lines = [f"### {args.title}" if args.title else "", "",
+             f"UFLS limit {ufls:+.3f} Hz. RoCoF: instantaneous max |dΔf/dt| and the "
+             f"{runs[0][2]['rocof_window_s']*1000:.0f} ms window average.", "",
+             "| run | region | nadir [Hz] | at [s] | RoCoF [Hz/s] | RoCoF window [Hz/s] | UFLS |",
+             "|---|---|---|---|---|---|---|"]
+    for label, _, metrics in runs:
+        for r in metrics["regions"]:
+            verdict = "**below**" if r["ufls_crossed"] else "above"
+            lines.append(f"| {label} | {r['name']} | {r['nadir_hz']:.4f} | {r['nadir_time_s']:.2f} "
+                         f"| {r['max_rocof_hz_per_s']:.4f} | {r['max_rocof_window_hz_per_s']:.4f} "
+                         f"| {verdict} |")
+    text = "\n".join(lines).lstrip("\n") + "\n"
+    with open(args.out + ".md.tmp", "w") as f:
+        f.write(text)
+    os.replace(args.out + ".md.tmp", args.out + ".md")
+    sys.stdout.write(text)
+
+
+if __name__ == "__main__":
+    main()
