@@ -28,6 +28,7 @@ configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp 
 
 add_subdirectory(lib)
 add_subdirectory(tools)
+add_subdirectory(bench)
 
 if(FFR_BUILD_TESTS)
   enable_testing()
