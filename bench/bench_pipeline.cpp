@@ -52,8 +52,10 @@ int main(int argc, char** argv) {
   int repeat = 20;
   std::string report;
   for (int i = 3; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--report") && i + 1 < argc) report = argv[++i];
+    if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+      repeat = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--report") && i + 1 < argc)
+      report = argv[++i];
     else {
       std::fprintf(stderr, "error: unknown argument %s\n", argv[i]);
       return 2;
@@ -61,35 +63,35 @@ int main(int argc, char** argv) {
   }
   try {
     ffr::model::Model model;
-    const Summary build = time_it(repeat, [&] {
-      model = ffr::model::build_model(ffr::model::load_grid(grid_path));
-    });
+    const Summary build =
+        time_it(repeat, [&] { model = ffr::model::build_model(ffr::model::load_grid(grid_path)); });
     ffr::sim::Scenario scenario = ffr::sim::load_scenario(scenario_path);
     std::vector<std::string> names;
     for (const auto& r : model.regions) names.push_back(r.name);
     ffr::sim::resolve_events(scenario, names);
     ffr::sim::OpenLoopResult result;
-    const Summary run = time_it(repeat, [&] { result = ffr::sim::simulate_open_loop(model, scenario); });
+    const Summary run =
+        time_it(repeat, [&] { result = ffr::sim::simulate_open_loop(model, scenario); });
     std::string csv;
     const Summary out = time_it(repeat, [&] {
       auto metrics = ffr::sim::compute_run_metrics(model, scenario, result.series);
       csv = ffr::sim::timeseries_csv(model, result.series);
     });
     char buf[2048];
-    std::snprintf(
-        buf, sizeof(buf),
-        "## ffr_bench: %s, %s (%d repetitions, in process)\n\n"
-        "| stage | min [ms] | median [ms] | max [ms] |\n|---|---|---|---|\n"
-        "| load grid + build model (%d states) | %.3f | %.3f | %.3f |\n"
-        "| open-loop run, %.0f s, %zu samples | %.3f | %.3f | %.3f |\n"
-        "| metrics + CSV text | %.3f | %.3f | %.3f |\n\n"
-        "CVODE: %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, %ld error-test "
-        "failures, %ld re-initialisations per run.\n",
-        grid_path.c_str(), scenario_path.c_str(), repeat, model.num_states(), build.min_ms,
-        build.median_ms, build.max_ms, scenario.duration_s, result.series.t_s.size(), run.min_ms,
-        run.median_ms, run.max_ms, out.min_ms, out.median_ms, out.max_ms, result.stats.steps,
-        result.stats.rhs_evaluations, result.stats.jacobian_evaluations,
-        result.stats.error_test_failures, result.stats.reinitialisations);
+    std::snprintf(buf, sizeof(buf),
+                  "## ffr_bench: %s, %s (%d repetitions, in process)\n\n"
+                  "| stage | min [ms] | median [ms] | max [ms] |\n|---|---|---|---|\n"
+                  "| load grid + build model (%d states) | %.3f | %.3f | %.3f |\n"
+                  "| open-loop run, %.0f s, %zu samples | %.3f | %.3f | %.3f |\n"
+                  "| metrics + CSV text | %.3f | %.3f | %.3f |\n\n"
+                  "CVODE: %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, %ld error-test "
+                  "failures, %ld re-initialisations per run.\n",
+                  grid_path.c_str(), scenario_path.c_str(), repeat, model.num_states(),
+                  build.min_ms, build.median_ms, build.max_ms, scenario.duration_s,
+                  result.series.t_s.size(), run.min_ms, run.median_ms, run.max_ms, out.min_ms,
+                  out.median_ms, out.max_ms, result.stats.steps, result.stats.rhs_evaluations,
+                  result.stats.jacobian_evaluations, result.stats.error_test_failures,
+                  result.stats.reinitialisations);
     std::fputs(buf, stdout);
     if (!report.empty()) ffr::io::write_file_atomic(report, buf);
   } catch (const ffr::InputError& e) {

@@ -44,8 +44,7 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   if (std::rename(tmpl.c_str(), path.c_str()) != 0) {
     int err = errno;
     ::unlink(tmpl.c_str());
-    throw InputError(path + ": cannot rename the temporary file into place: " +
-                     std::strerror(err));
+    throw InputError(path + ": cannot rename the temporary file into place: " + std::strerror(err));
   }
 }
 

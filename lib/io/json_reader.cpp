@@ -36,9 +36,12 @@ std::string strip_exception_prefix(const std::string& what) {
 std::string pointer_escape(const std::string& key) {
   std::string out;
   for (char c : key) {
-    if (c == '~') out += "~0";
-    else if (c == '/') out += "~1";
-    else out += c;
+    if (c == '~')
+      out += "~0";
+    else if (c == '/')
+      out += "~1";
+    else
+      out += c;
   }
   return out;
 }
@@ -58,8 +61,12 @@ Json parse_json_text(const std::string& text, const std::string& origin) {
       if (!frames.empty() && !frames.back().is_object) ++frames.back().index;
     };
     switch (event) {
-      case E::object_start: frames.push_back({true, {}, {}, 0}); break;
-      case E::array_start: frames.push_back({false, {}, {}, 0}); break;
+      case E::object_start:
+        frames.push_back({true, {}, {}, 0});
+        break;
+      case E::array_start:
+        frames.push_back({false, {}, {}, 0});
+        break;
       case E::object_end:
       case E::array_end:
         frames.pop_back();
@@ -114,8 +121,8 @@ std::string Range::describe() const {
   if (!has_lo && !has_hi) return "finite";
   if (has_lo && !has_hi) return std::string(lo_open ? "> " : ">= ") + format_number(lo);
   if (!has_lo && has_hi) return std::string(hi_open ? "< " : "<= ") + format_number(hi);
-  return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " +
-         format_number(hi) + (hi_open ? ")" : "]");
+  return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) +
+         (hi_open ? ")" : "]");
 }
 
 JsonView::JsonView(const Json& value, std::string file, std::string pointer)
@@ -239,8 +246,7 @@ long long JsonView::integer_or(const std::string& key, long long fallback, long 
                                long long hi) const {
   auto v = find(key);
   if (!v) return fallback;
-  std::string expected =
-      "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  std::string expected = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
   if (!v->json().is_number_integer()) v->fail(expected);
   long long x = v->json().get<long long>();
   if (x < lo || x > hi) v->fail(expected);

@@ -37,7 +37,9 @@ struct Range {
 
   static Range any() { return {}; }
   static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
-  static Range nonnegative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
+  static Range nonnegative() {
+    return {0.0, std::numeric_limits<double>::infinity(), false, false};
+  }
   static Range closed(double a, double b) { return {a, b, false, false}; }
   static Range open_closed(double a, double b) { return {a, b, true, false}; }
   static Range open(double a, double b) { return {a, b, true, true}; }

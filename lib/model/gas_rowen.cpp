@@ -63,8 +63,8 @@ std::complex<double> GasRowen::transfer_function(const ParameterValues& p,
   const double w = p.at("w"), x = p.at("x_s"), y = p.at("y_s"), z = p.at("z"), k3 = p.at("k3"),
                a = p.at("a"), b = p.at("b_s"), c = p.at("c"), tf = p.at("t_f_s"),
                tcd = p.at("t_cd_s"), kt = p.at("torque_gain");
-  return w * (x * s + 1.0) / (y * s + z) * k3 * a / (b * s + c) / (tf * s + 1.0) /
-         (tcd * s + 1.0) * kt;
+  return w * (x * s + 1.0) / (y * s + z) * k3 * a / (b * s + c) / (tf * s + 1.0) / (tcd * s + 1.0) *
+         kt;
 }
 
 }  // namespace ffr::model

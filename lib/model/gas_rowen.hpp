@@ -7,7 +7,8 @@
 /// (K_F = 0). Four states (paper Appendix A): governor command, fuel valve, fuel (gas volume),
 /// compressor discharge.
 ///
-///   ΔP_m(s) = W (X s + 1)/(Y s + Z) · K3 · a/(b s + c) · 1/(T_F s + 1) · 1/(T_CD s + 1) · k_T · e(s)
+///   ΔP_m(s) = W (X s + 1)/(Y s + Z) · K3 · a/(b s + c) · 1/(T_F s + 1) · 1/(T_CD s + 1) · k_T ·
+///   e(s)
 ///
 /// with e = -Δf and k_T the torque gain (1.3 in f2 = 1.3 (W_f2 - 0.23) + ...).
 /// Static gain W K3 a k_T / (Z c) (25 · 0.77 · 1.3 ≈ 25 with the defaults: 4 % droop).

@@ -12,19 +12,19 @@
 namespace ffr::model {
 
 struct Unit {
-  std::string name;          ///< optional label; "" if none
-  std::string type;          ///< a unit type of unit_types()
-  std::string model;         ///< the turbine model that type uses
-  double capacity_gw = 0.0;  ///< rated capacity (proxy for apparent power, paper Sec. III-D)
-  double inertia_h_s = 0.0;  ///< H on the unit's own rating
-  bool governor = true;      ///< false: inertia only (governor blocked or unit at its limit)
-  std::string parameter_set; ///< name of the set used ("" = the model's defaults)
+  std::string name;            ///< optional label; "" if none
+  std::string type;            ///< a unit type of unit_types()
+  std::string model;           ///< the turbine model that type uses
+  double capacity_gw = 0.0;    ///< rated capacity (proxy for apparent power, paper Sec. III-D)
+  double inertia_h_s = 0.0;    ///< H on the unit's own rating
+  bool governor = true;        ///< false: inertia only (governor blocked or unit at its limit)
+  std::string parameter_set;   ///< name of the set used ("" = the model's defaults)
   ParameterValues parameters;  ///< complete, after the unit's overrides
 };
 
 struct Region {
   std::string name;
-  double damping_pu = 1.0;     ///< D_i on the region base
+  double damping_pu = 1.0;  ///< D_i on the region base
   double ibr_capacity_gw = 0.0;
   std::vector<Unit> units;
   std::optional<double> reference_inertia_h_s;  ///< a published H_i to compare with, if any
@@ -45,7 +45,7 @@ struct TieLine {
   double capacity_gw = 0.0;
   double synchronizing_gw = 0.0;  ///< T_l, GW per rad (explicit or derived by the rule)
   bool synchronizing_derived = true;
-  double limit_pu = 0.2;          ///< |ΔP_l| limit, pu of the system base
+  double limit_pu = 0.2;  ///< |ΔP_l| limit, pu of the system base
 };
 
 struct Grid {

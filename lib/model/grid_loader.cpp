@@ -217,8 +217,8 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
   }
   const double default_limit =
       root.find("tie_line_model")
-          ? root.find("tie_line_model")->number_or("default_limit_pu", 0.2, Range::positive(),
-                                                   "pu of system_base_gw")
+          ? root.find("tie_line_model")
+                ->number_or("default_limit_pu", 0.2, Range::positive(), "pu of system_base_gw")
           : 0.2;
 
   const auto sets = read_parameter_sets(root);
@@ -275,8 +275,8 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
         constexpr double kPi = 3.14159265358979323846;
         t.synchronizing_gw = t.capacity_gw * std::cos(g.synchronizing_angle_deg * kPi / 180.0);
       }
-      t.limit_pu = lv.number_or("limit_pu", default_limit, Range::positive(),
-                                "pu of system_base_gw");
+      t.limit_pu =
+          lv.number_or("limit_pu", default_limit, Range::positive(), "pu of system_base_gw");
       g.tie_lines.push_back(std::move(t));
     }
   }

@@ -51,8 +51,8 @@ std::complex<double> Hydro::transfer_function(const ParameterValues& p,
                                               std::complex<double> s) const {
   const double rp = p.at("r_p_pu"), rt = p.at("r_t_pu"), tr = p.at("t_r_s"), tg = p.at("t_g_s"),
                tw = p.at("t_w_s");
-  return (1.0 / rp) * (1.0 + tr * s) / (1.0 + tr * rt / rp * s) / (1.0 + tg * s) *
-         (1.0 - tw * s) / (1.0 + 0.5 * tw * s);
+  return (1.0 / rp) * (1.0 + tr * s) / (1.0 + tr * rt / rp * s) / (1.0 + tg * s) * (1.0 - tw * s) /
+         (1.0 + 0.5 * tw * s);
 }
 
 }  // namespace ffr::model

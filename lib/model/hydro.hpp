@@ -3,7 +3,8 @@
 /// Hydro unit: governor with transient droop compensation, gate servo, and the linearised
 /// non-elastic water column (Kundur, Power System Stability and Control, 1994, Secs. 9.1-9.2):
 ///
-///   ΔP_m(s) = (1/R_p) · (1 + T_R s)/(1 + (R_t/R_p) T_R s) · 1/(1 + T_G s) · (1 - T_W s)/(1 + T_W s/2) · e(s)
+///   ΔP_m(s) = (1/R_p) · (1 + T_R s)/(1 + (R_t/R_p) T_R s) · 1/(1 + T_G s) · (1 - T_W s)/(1 + T_W
+///   s/2) · e(s)
 ///
 /// with e = -Δf. Static gain 1/R_p; a non-minimum-phase zero at 1/T_W, so a step in e first
 /// moves ΔP_m the wrong way: initial slope lim s→∞ s G(s) = -2 / (R_t T_G) < 0.

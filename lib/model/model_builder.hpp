@@ -31,10 +31,10 @@ struct MachineSummary {
   std::string type;
   std::string model;
   double capacity_gw;
-  double kappa;        ///< S / S_T(i)
-  double static_gain;  ///< G_m(0), pu/pu
+  double kappa;                ///< S / S_T(i)
+  double static_gain;          ///< G_m(0), pu/pu
   ParameterValues parameters;  ///< aggregated
-  int first_state;     ///< index in x
+  int first_state;             ///< index in x
   int num_states;
 };
 
@@ -43,8 +43,8 @@ struct RegionSummary {
   double base_gw;
   double inertia_h_s;
   double damping_pu;
-  double ibr_share;  ///< λ_i
-  double beta_pu;    ///< D_i + Σ κ_m G_m(0): the region's frequency response characteristic
+  double ibr_share;     ///< λ_i
+  double beta_pu;       ///< D_i + Σ κ_m G_m(0): the region's frequency response characteristic
   int frequency_state;  ///< index of Δf_i in x
   int first_state;
   int num_states;

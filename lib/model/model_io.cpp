@@ -12,8 +12,8 @@ io::Json model_to_json(const Model& m) {
   io::Json j;
   j["schema"] = kModelSchema;
   j["ffr_version"] = kVersion;
-  j["source"] = {{"grid_file", m.grid_file}, {"grid_hash_fnv1a64", m.grid_hash},
-                 {"grid_name", m.grid_name}};
+  j["source"] = {
+      {"grid_file", m.grid_file}, {"grid_hash_fnv1a64", m.grid_hash}, {"grid_name", m.grid_name}};
   j["f0_hz"] = m.f0_hz;
   j["system_base_gw"] = m.system_base_gw;
   j["ufls_deviation_hz"] = m.ufls_deviation_hz;
@@ -46,7 +46,8 @@ io::Json model_to_json(const Model& m) {
                    {"inertia_h_s", r.inertia_h_s},
                    {"damping_pu", r.damping_pu},
                    {"ibr_share", r.ibr_share},
-                   {"kappa", [&] {
+                   {"kappa",
+                    [&] {
                       io::Json k = io::Json::object();
                       for (const auto& mach : r.machines) k[mach.type] = mach.kappa;
                       return k;
@@ -79,8 +80,8 @@ std::string format_region_summary(const Model& m) {
   for (const auto& r : m.regions) any_reference = any_reference || r.reference_inertia_h_s;
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof(line), "%-12s %8s %7s %7s %7s %7s %6s", "region", "S_T[GW]",
-                "H_i[s]", "D_i[pu]", "lambda", "beta", "states");
+  std::snprintf(line, sizeof(line), "%-12s %8s %7s %7s %7s %7s %6s", "region", "S_T[GW]", "H_i[s]",
+                "D_i[pu]", "lambda", "beta", "states");
   out += line;
   if (any_reference) out += "  paper H_i  diff";
   out += "\n";
@@ -97,8 +98,8 @@ std::string format_region_summary(const Model& m) {
     out += "\n";
   }
   std::snprintf(line, sizeof(line), "states %d (%d regions, %d tie-lines), outputs %d, f0 %g Hz\n",
-                m.num_states(), m.num_regions(), m.num_tie_lines(),
-                static_cast<int>(m.C.rows()), m.f0_hz);
+                m.num_states(), m.num_regions(), m.num_tie_lines(), static_cast<int>(m.C.rows()),
+                m.f0_hz);
   out += line;
   return out;
 }

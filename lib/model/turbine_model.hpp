@@ -29,9 +29,9 @@ struct ParameterSpec {
 
 /// State-space realisation of a block: x' = A x + B e, ΔP_m = C x.
 struct TurbineBlock {
-  Eigen::MatrixXd A;  ///< num_states x num_states
-  Eigen::VectorXd B;  ///< num_states
-  Eigen::RowVectorXd C;  ///< num_states
+  Eigen::MatrixXd A;                     ///< num_states x num_states
+  Eigen::VectorXd B;                     ///< num_states
+  Eigen::RowVectorXd C;                  ///< num_states
   std::vector<std::string> state_names;  ///< short names, e.g. "valve"
 };
 

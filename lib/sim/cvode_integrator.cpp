@@ -82,8 +82,8 @@ struct LinearCvode::Impl {
   }
   void check(int flag, const char* function) const {
     if (flag < 0) {
-      throw NumericalError(std::string("CVODE ") + function + " failed: " +
-                           CVodeGetReturnFlagName(flag) +
+      throw NumericalError(std::string("CVODE ") + function +
+                           " failed: " + CVodeGetReturnFlagName(flag) +
                            (last_message.empty() ? "" : " (" + last_message + ")"));
     }
   }
@@ -123,7 +123,8 @@ LinearCvode::LinearCvode(const Eigen::MatrixXd& A, const IntegratorOptions& opti
   s.check(CVodeSetLinearSolver(s.mem, s.ls, s.J), "CVodeSetLinearSolver");
   s.check(CVodeSetJacFn(s.mem, &Impl::jac), "CVodeSetJacFn");
   s.check(CVodeSetMaxNumSteps(s.mem, options.max_num_steps), "CVodeSetMaxNumSteps");
-  if (options.max_step_s > 0.0) s.check(CVodeSetMaxStep(s.mem, options.max_step_s), "CVodeSetMaxStep");
+  if (options.max_step_s > 0.0)
+    s.check(CVodeSetMaxStep(s.mem, options.max_step_s), "CVodeSetMaxStep");
 }
 
 LinearCvode::~LinearCvode() = default;

@@ -16,8 +16,7 @@ double interpolate(const std::vector<double>& t, const std::vector<double>& y, d
 }
 
 RegionMetrics compute_region_metrics(const std::string& name, const std::vector<double>& t,
-                                     const std::vector<double>& f,
-                                     const std::vector<double>& rocof,
+                                     const std::vector<double>& f, const std::vector<double>& rocof,
                                      const MetricsOptions& o) {
   RegionMetrics m;
   m.name = name;

@@ -9,19 +9,19 @@ namespace ffr::sim {
 
 struct RegionMetrics {
   std::string name;
-  double nadir_hz = 0.0;        ///< the sample of largest |Δf| (signed; negative for a net
-                                ///< load increase), Hz
+  double nadir_hz = 0.0;  ///< the sample of largest |Δf| (signed; negative for a net
+                          ///< load increase), Hz
   double nadir_time_s = 0.0;
   double max_rocof_hz_per_s = 0.0;  ///< max |dΔf/dt|, instantaneous (exact model derivative)
   double max_rocof_time_s = 0.0;
   double max_rocof_window_hz_per_s = 0.0;  ///< max |Δf(t) - Δf(t - w)| / w over full windows
   double rocof_window_s = 0.5;
-  double final_deviation_hz = 0.0;   ///< Δf at the end of the run
+  double final_deviation_hz = 0.0;        ///< Δf at the end of the run
   std::optional<double> settling_time_s;  ///< from t = 0 until Δf enters and stays within
                                           ///< band·|nadir| of its final value; empty if it
                                           ///< was still outside in the last 5 % of the run
-  bool ufls_crossed = false;         ///< Δf went below the UFLS deviation
-  std::optional<double> ufls_time_s; ///< first sample below it
+  bool ufls_crossed = false;              ///< Δf went below the UFLS deviation
+  std::optional<double> ufls_time_s;      ///< first sample below it
 };
 
 struct MetricsOptions {

@@ -13,11 +13,11 @@
 namespace ffr::sim {
 
 struct Timeseries {
-  std::vector<double> t_s;        ///< sample times: the output grid plus every event time
-  Eigen::MatrixXd outputs;        ///< num_samples x num_outputs: y = C x (pu)
-  Eigen::MatrixXd frequency_rate; ///< num_samples x num_regions: dΔf_i/dt = (A x + B_d ΔP)_i,
-                                  ///< exact (pu/s), just after any event at that time
-  Eigen::MatrixXd disturbance;    ///< num_samples x num_regions: ΔP in force (pu)
+  std::vector<double> t_s;         ///< sample times: the output grid plus every event time
+  Eigen::MatrixXd outputs;         ///< num_samples x num_outputs: y = C x (pu)
+  Eigen::MatrixXd frequency_rate;  ///< num_samples x num_regions: dΔf_i/dt = (A x + B_d ΔP)_i,
+                                   ///< exact (pu/s), just after any event at that time
+  Eigen::MatrixXd disturbance;     ///< num_samples x num_regions: ΔP in force (pu)
 };
 
 struct OpenLoopResult {

@@ -15,8 +15,8 @@ Scenario load_scenario(const std::string& path) {
   JsonView root(doc, path);
   const std::string schema = "\"ffr.scenario/1\"";
   if (root.string("schema", schema) != "ffr.scenario/1") root.at("schema", schema).fail(schema);
-  root.expect_object({"schema", "name", "description", "grid", "duration_s", "events",
-                      "integrator", "output"});
+  root.expect_object(
+      {"schema", "name", "description", "grid", "duration_s", "events", "integrator", "output"});
   Scenario s;
   s.source_file = path;
   s.source_hash = io::file_hash(path);
@@ -73,8 +73,10 @@ Scenario load_scenario(const std::string& path) {
   }
   const double samples = s.duration_s / s.output.step_s;
   if (samples > 1e7) {
-    root.at("output", "").at("step_s", "").fail(
-        "a step giving at most 1e7 samples over duration_s (got " + format_number(samples) + ")");
+    root.at("output", "")
+        .at("step_s", "")
+        .fail("a step giving at most 1e7 samples over duration_s (got " + format_number(samples) +
+              ")");
   }
   return s;
 }

@@ -20,8 +20,8 @@ struct StepEvent {
 };
 
 struct OutputOptions {
-  double step_s = 0.01;              ///< sample period of timeseries.csv
-  double rocof_window_s = 0.5;       ///< averaging window of the grid-code RoCoF
+  double step_s = 0.01;                  ///< sample period of timeseries.csv
+  double rocof_window_s = 0.5;           ///< averaging window of the grid-code RoCoF
   double settling_band_fraction = 0.02;  ///< settling band, fraction of |nadir|
 };
 

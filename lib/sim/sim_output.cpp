@@ -84,16 +84,16 @@ std::string timeseries_csv(const model::Model& model, const Timeseries& s) {
   return out;
 }
 
-io::Json metrics_to_json(const model::Model& model, const Scenario& scenario,
-                         const RunMetrics& rm, const IntegratorStats& stats) {
+io::Json metrics_to_json(const model::Model& model, const Scenario& scenario, const RunMetrics& rm,
+                         const IntegratorStats& stats) {
   io::Json j;
   j["schema"] = "ffr.metrics/1";
   j["ffr_version"] = kVersion;
   j["scenario"] = {{"name", scenario.name},
                    {"file", scenario.source_file},
                    {"hash_fnv1a64", scenario.source_hash}};
-  j["grid"] = {{"name", model.grid_name}, {"file", model.grid_file},
-               {"hash_fnv1a64", model.grid_hash}};
+  j["grid"] = {
+      {"name", model.grid_name}, {"file", model.grid_file}, {"hash_fnv1a64", model.grid_hash}};
   j["mode"] = "open_loop";
   j["duration_s"] = scenario.duration_s;
   j["ufls_deviation_hz"] = model.ufls_deviation_hz;
@@ -141,8 +141,10 @@ std::string format_metrics_table(const model::Model& model, const RunMetrics& rm
   out += line;
   for (const auto& m : rm.regions) {
     char settle[32];
-    if (m.settling_time_s) std::snprintf(settle, sizeof(settle), "%.2f", *m.settling_time_s);
-    else std::snprintf(settle, sizeof(settle), "n/a");
+    if (m.settling_time_s)
+      std::snprintf(settle, sizeof(settle), "%.2f", *m.settling_time_s);
+    else
+      std::snprintf(settle, sizeof(settle), "n/a");
     std::snprintf(line, sizeof(line), "%-12s %10.4f %8.2f %12.4f %12.4f %10.4f %10s %5s\n",
                   m.name.c_str(), m.nadir_hz, m.nadir_time_s, m.max_rocof_hz_per_s,
                   m.max_rocof_window_hz_per_s, m.final_deviation_hz, settle,

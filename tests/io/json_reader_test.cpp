@@ -1,7 +1,7 @@
 // The JSON mapping: duplicate keys, syntax errors, unknown keys, ranges; each message exact.
-#include <catch2/catch.hpp>
-
 #include "io/json_reader.hpp"
+
+#include <catch2/catch.hpp>
 
 using namespace ffr;
 using namespace ffr::io;

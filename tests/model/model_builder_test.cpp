@@ -1,8 +1,9 @@
 // Structure of the full-order model: KSA state order (paper Appendix A), the H_i values,
 // zero eigenvalues from loops in the tie-line graph, signs and scaling of the couplings.
+#include "model/model_builder.hpp"
+
 #include <catch2/catch.hpp>
 
-#include "model/model_builder.hpp"
 #include "test_support.hpp"
 
 using namespace ffr;
@@ -34,14 +35,16 @@ std::string mesh4() {
   for (int i = 0; i < 4; ++i) {
     regions += std::string(i ? "," : "") + R"({"name": ")" + names[i] +
                R"(", "damping_pu": 1, "ibr_capacity_gw": 1, "units": [{"type": "gas",
-               "capacity_gw": )" + std::to_string(2 + i) + R"(, "inertia_h_s": 5}]})";
+               "capacity_gw": )" +
+               std::to_string(2 + i) + R"(, "inertia_h_s": 5}]})";
     for (int j = i + 1; j < 4; ++j) {
       lines += std::string(lines.empty() ? "" : ",") + R"({"from": ")" + names[i] +
                R"(", "to": ")" + names[j] + R"(", "capacity_gw": 1.5})";
     }
   }
   return R"({"schema": "ffr.grid/1", "name": "mesh4", "f0_hz": 60, "ufls_threshold_hz": 59.5,
-    "regions": [)" + regions + R"(], "tie_lines": [)" + lines + "]}";
+    "regions": [)" +
+         regions + R"(], "tie_lines": [)" + lines + "]}";
 }
 
 }  // namespace
@@ -53,15 +56,24 @@ TEST_CASE("KSA 2030: 42 states in the paper's Appendix A order", "[model][ksa]")
   // Appendix A (1-based): Central 1-9 (df, gas 2-5, CCGT 6-9), Eastern 10-21 (df, steam 11-13,
   // gas 14-17, CCGT 18-21), Southern 22-26 (df, gas), Western 27-38, tie-lines 39-42.
   const std::vector<std::pair<int, std::string>> expected = {
-      {1, "Central.df"},          {2, "Central.gas.governor_command"},
-      {5, "Central.gas.compressor_discharge"}, {6, "Central.ccgt.governor_command"},
-      {10, "Eastern.df"},         {11, "Eastern.steam.valve"},
-      {13, "Eastern.steam.reheat"}, {14, "Eastern.gas.governor_command"},
-      {18, "Eastern.ccgt.governor_command"}, {22, "Southern.df"},
-      {23, "Southern.gas.governor_command"}, {27, "Western.df"},
-      {28, "Western.steam.valve"}, {38, "Western.ccgt.compressor_discharge"},
-      {39, "tie.Central-Eastern"}, {40, "tie.Central-Southern"},
-      {41, "tie.Central-Western"}, {42, "tie.Southern-Western"}};
+      {1, "Central.df"},
+      {2, "Central.gas.governor_command"},
+      {5, "Central.gas.compressor_discharge"},
+      {6, "Central.ccgt.governor_command"},
+      {10, "Eastern.df"},
+      {11, "Eastern.steam.valve"},
+      {13, "Eastern.steam.reheat"},
+      {14, "Eastern.gas.governor_command"},
+      {18, "Eastern.ccgt.governor_command"},
+      {22, "Southern.df"},
+      {23, "Southern.gas.governor_command"},
+      {27, "Western.df"},
+      {28, "Western.steam.valve"},
+      {38, "Western.ccgt.compressor_discharge"},
+      {39, "tie.Central-Eastern"},
+      {40, "tie.Central-Southern"},
+      {41, "tie.Central-Western"},
+      {42, "tie.Southern-Western"}};
   for (const auto& [index, name] : expected) {
     CAPTURE(index);
     CHECK(m.state_names[static_cast<std::size_t>(index - 1)] == name);
@@ -107,8 +119,10 @@ TEST_CASE("tie-line couplings: literal eq. TieLinePower, flows in pu of the syst
   CHECK(m.A(ce.state, m.regions[1].frequency_state) == Approx(-two_pi * T / 120.0).epsilon(1e-14));
   // Out-flow from Central, in pu of S_T(Central), over 2 H_Central.
   const double hc = m.regions[0].inertia_h_s, he = m.regions[1].inertia_h_s;
-  CHECK(m.A(m.regions[0].frequency_state, ce.state) == Approx(-120.0 / 31.1 / (2 * hc)).epsilon(1e-14));
-  CHECK(m.A(m.regions[1].frequency_state, ce.state) == Approx(120.0 / 30.5 / (2 * he)).epsilon(1e-14));
+  CHECK(m.A(m.regions[0].frequency_state, ce.state) ==
+        Approx(-120.0 / 31.1 / (2 * hc)).epsilon(1e-14));
+  CHECK(m.A(m.regions[1].frequency_state, ce.state) ==
+        Approx(120.0 / 30.5 / (2 * he)).epsilon(1e-14));
   // The hz option multiplies the coefficient by f0.
   io::Json doc = io::parse_json_file(test::source_path("configs/ksa-2030.json"));
   doc["tie_line_model"]["frequency_unit"] = "hz";

@@ -1,11 +1,12 @@
 // Each turbine-governor block against its closed-form transfer function, its static gain, and
 // (hydro) the non-minimum-phase initial response; and each block inside a region.
+#include "model/turbine_model.hpp"
+
 #include <catch2/catch.hpp>
 #include <complex>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "model/model_builder.hpp"
-#include "model/turbine_model.hpp"
 #include "test_support.hpp"
 
 using namespace ffr;
@@ -62,7 +63,8 @@ TEST_CASE("static gains are the documented ones", "[model][turbine]") {
   CHECK(find_turbine_model("steam_reheat")->static_gain(steam) == Approx(20.0).epsilon(1e-15));
   const auto gas = default_parameters(*find_turbine_model("gas_rowen"));
   // W K3 k_T = 25 * 0.77 * 1.3 (case sheet: "static gain 25 * 0.77 * 1.3 ~ 25, 4 % droop").
-  CHECK(find_turbine_model("gas_rowen")->static_gain(gas) == Approx(25.0 * 0.77 * 1.3).epsilon(1e-15));
+  CHECK(find_turbine_model("gas_rowen")->static_gain(gas) ==
+        Approx(25.0 * 0.77 * 1.3).epsilon(1e-15));
   const auto hydro = default_parameters(*find_turbine_model("hydro"));
   CHECK(find_turbine_model("hydro")->static_gain(hydro) == Approx(20.0).epsilon(1e-15));
 }
@@ -95,7 +97,8 @@ TEST_CASE("each unit type inside a single region reaches D + kappa G(0)", "[mode
   CAPTURE(type);
   const std::string text = R"({"schema": "ffr.grid/1", "name": "one", "f0_hz": 50,
     "ufls_threshold_hz": 49, "regions": [{"name": "R", "damping_pu": 0.7, "ibr_capacity_gw": 2,
-    "units": [{"type": ")" + type + R"(", "capacity_gw": 3, "inertia_h_s": 4}]}]})";
+    "units": [{"type": ")" +
+                           type + R"(", "capacity_gw": 3, "inertia_h_s": 4}]}]})";
   const Grid g = test::grid_from_text(text);
   const Model m = build_model(g);
   const UnitType& ut = *find_unit_type(type);

@@ -1,8 +1,8 @@
 // Metrics on signals whose values are known in closed form.
+#include "sim/metrics.hpp"
+
 #include <catch2/catch.hpp>
 #include <cmath>
-
-#include "sim/metrics.hpp"
 
 using namespace ffr::sim;
 

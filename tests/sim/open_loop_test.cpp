@@ -2,11 +2,12 @@
 // model and event sequence, the analytic first-order region, and the analytic steady state of
 // the interconnected grid (common Δf, tie flows by a DC power flow on the synchronising
 // coefficients).
+#include "sim/open_loop.hpp"
+
 #include <catch2/catch.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "model/model_builder.hpp"
-#include "sim/open_loop.hpp"
 #include "test_support.hpp"
 
 using namespace ffr;
@@ -83,8 +84,8 @@ TEST_CASE("CVODE matches the matrix exponential on KSA 2030 with an event sequen
   CHECK(y_exact.cwiseAbs().maxCoeff() > 1e-3);  // the comparison is not of zeros
   // The recorded RoCoF is the exact derivative of the exact solution at the samples.
   const Eigen::Index last = static_cast<Eigen::Index>(r.series.t_s.size()) - 1;
-  const Eigen::VectorXd xdot = m.A * x.row(last).transpose() +
-                               m.B_disturbance * r.series.disturbance.row(last).transpose();
+  const Eigen::VectorXd xdot =
+      m.A * x.row(last).transpose() + m.B_disturbance * r.series.disturbance.row(last).transpose();
   CHECK(r.series.frequency_rate(last, 0) == Approx(xdot(0)).margin(1e-9));
 }
 
@@ -116,10 +117,10 @@ TEST_CASE("steady state of the interconnected grid is the analytic one", "[sim][
   std::vector<double> dp(static_cast<std::size_t>(nr), 0.0);
   dp[0] = -0.02;
   dp[static_cast<std::size_t>(nr - 1)] = 0.005;
-  const sim::Scenario s = make_scenario(
-      m, 3000.0, 50.0,
-      {step(m.regions[0].name, 0.0, dp[0]),
-       step(m.regions[static_cast<std::size_t>(nr - 1)].name, 0.0, dp.back())});
+  const sim::Scenario s =
+      make_scenario(m, 3000.0, 50.0,
+                    {step(m.regions[0].name, 0.0, dp[0]),
+                     step(m.regions[static_cast<std::size_t>(nr - 1)].name, 0.0, dp.back())});
   const sim::OpenLoopResult r = sim::simulate_open_loop(m, s);
   const Eigen::Index last = static_cast<Eigen::Index>(r.series.t_s.size()) - 1;
 
@@ -154,7 +155,8 @@ TEST_CASE("steady state of the interconnected grid is the analytic one", "[sim][
   // the split depend on T_l; the loop invariant starts and stays at zero).
   Eigen::MatrixXd L = Eigen::MatrixXd::Zero(nr, nr);
   for (const auto& t : g.tie_lines) {
-    const auto a = static_cast<Eigen::Index>(t.from_index), b = static_cast<Eigen::Index>(t.to_index);
+    const auto a = static_cast<Eigen::Index>(t.from_index),
+               b = static_cast<Eigen::Index>(t.to_index);
     L(a, a) += t.synchronizing_gw;
     L(b, b) += t.synchronizing_gw;
     L(a, b) -= t.synchronizing_gw;
@@ -163,7 +165,8 @@ TEST_CASE("steady state of the interconnected grid is the analytic one", "[sim][
   Eigen::VectorXd export_gw(nr);
   for (int i = 0; i < nr; ++i) {
     const auto& region = g.regions[static_cast<std::size_t>(i)];
-    export_gw(i) = region.base_gw() * (dp[static_cast<std::size_t>(i)] - beta[static_cast<std::size_t>(i)] * df);
+    export_gw(i) = region.base_gw() *
+                   (dp[static_cast<std::size_t>(i)] - beta[static_cast<std::size_t>(i)] * df);
   }
   CHECK(std::abs(export_gw.sum()) <= 1e-12);
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(nr);
