@@ -64,8 +64,11 @@ std::map<std::string, ParameterSet> read_parameter_sets(const JsonView& root) {
   if (!v) return sets;
   if (!v->json().is_object()) v->fail("an object of named turbine parameter sets");
   for (auto it = v->json().begin(); it != v->json().end(); ++it) {
-    if (it.key() == "note") continue;
     JsonView set = *v->find(it.key());
+    if (it.key() == "note") {
+      set.as_string("a string (a free-text note)");
+      continue;
+    }
     if (!valid_name(it.key())) {
       set.fail_message("parameter set name \"" + it.key() +
                        "\" is not a name of 1-64 letters, digits, '_', '-' or '.'");
@@ -135,8 +138,13 @@ Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>
   r.ibr_capacity_gw = rv.number_or("ibr_capacity_gw", 0.0, Range::nonnegative(), "GW");
   JsonView units = rv.at("units", "an array of synchronous units");
   units.expect_array(1, "a non-empty array of synchronous units");
+  std::set<std::string> unit_names;
   for (std::size_t k = 0; k < units.size(); ++k) {
     r.units.push_back(read_unit(units.element(k), sets));
+    const std::string& unit_name = r.units.back().name;
+    if (!unit_name.empty() && !unit_names.insert(unit_name).second) {
+      units.element(k).find("name")->fail("a unit name not used before in this region (duplicate)");
+    }
   }
   double sh = 0.0;
   for (const auto& u : r.units) sh += u.capacity_gw * u.inertia_h_s;

@@ -140,6 +140,7 @@ Model assemble(const Grid& grid, const std::vector<std::size_t>& region_ids, boo
     ts.to_region = b;
     ts.state = x;
     ts.synchronizing_gw = t.synchronizing_gw;
+    ts.synchronizing_derived = t.synchronizing_derived;
     ts.coefficient_per_s = kTwoPi * kf * t.synchronizing_gw / grid.system_base_gw;
     ts.limit_pu = t.limit_pu;
     m.A(x, ra.frequency_state) += ts.coefficient_per_s;

@@ -57,7 +57,8 @@ struct TieSummary {
   int from_region, to_region;
   int state;
   double synchronizing_gw;
-  double coefficient_per_s;  ///< 2π k_f T_l / S_base: d(ΔP_l [pu])/dt per pu of Δf difference
+  bool synchronizing_derived;  ///< true: capacity cos(angle); false: given in the grid
+  double coefficient_per_s;    ///< 2π k_f T_l / S_base: d(ΔP_l [pu])/dt per pu of Δf difference
   double limit_pu;
 };
 

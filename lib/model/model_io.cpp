@@ -63,13 +63,15 @@ io::Json model_to_json(const Model& m) {
   j["regions"] = regions;
   io::Json ties = io::Json::array();
   for (const auto& t : m.tie_lines) {
-    ties.push_back({{"name", t.name},
-                    {"from", t.from},
-                    {"to", t.to},
-                    {"state", t.state},
-                    {"synchronizing_gw", t.synchronizing_gw},
-                    {"coefficient_per_s", t.coefficient_per_s},
-                    {"limit_pu", t.limit_pu}});
+    ties.push_back(
+        {{"name", t.name},
+         {"from", t.from},
+         {"to", t.to},
+         {"state", t.state},
+         {"synchronizing_gw", t.synchronizing_gw},
+         {"synchronizing_rule", t.synchronizing_derived ? "capacity_cos_angle" : "given"},
+         {"coefficient_per_s", t.coefficient_per_s},
+         {"limit_pu", t.limit_pu}});
   }
   j["tie_lines"] = ties;
   return j;

@@ -1,6 +1,6 @@
 #pragma once
 /// @file model_io.hpp
-/// model.json (`ffr.model/1`, docs/artifacts.md) and the region summary table.
+/// model.json (`ffr.model/1`, docs/outputs.md) and the region summary table.
 #include <string>
 
 #include "io/json_reader.hpp"

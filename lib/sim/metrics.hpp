@@ -1,6 +1,6 @@
 #pragma once
 /// @file metrics.hpp
-/// Frequency-response metrics of one region's trajectory (docs/metrics.md defines each one).
+/// Frequency-response metrics of one region's trajectory (docs/outputs.md defines each one).
 #include <optional>
 #include <string>
 #include <vector>

@@ -73,10 +73,11 @@ Scenario load_scenario(const std::string& path) {
   }
   const double samples = s.duration_s / s.output.step_s;
   if (samples > 1e7) {
-    root.at("output", "")
-        .at("step_s", "")
-        .fail("a step giving at most 1e7 samples over duration_s (got " + format_number(samples) +
-              ")");
+    const std::string expected =
+        "at most 1e7 output samples (duration_s / output.step_s = " + format_number(samples) + ")";
+    auto out = root.find("output");
+    if (out && out->has("step_s")) out->find("step_s")->fail(expected);
+    root.find("duration_s")->fail(expected + "; give a larger output.step_s");
   }
   return s;
 }

@@ -124,6 +124,8 @@ io::Json metrics_to_json(const model::Model& model, const Scenario& scenario, co
   j["tie_lines"] = ties;
   j["integrator"] = {{"relative_tolerance", scenario.integrator.relative_tolerance},
                      {"absolute_tolerance", scenario.integrator.absolute_tolerance},
+                     {"max_num_steps", scenario.integrator.max_num_steps},
+                     {"max_step_s", scenario.integrator.max_step_s},
                      {"steps", stats.steps},
                      {"rhs_evaluations", stats.rhs_evaluations},
                      {"jacobian_evaluations", stats.jacobian_evaluations},
@@ -160,6 +162,7 @@ std::string format_metrics_table(const model::Model& model, const RunMetrics& rm
 void write_run_outputs(const std::string& out_dir, const std::string& csv,
                        const io::Json& metrics) {
   io::ensure_directory(out_dir);
+  // metrics.json last: a folder with metrics.json holds a complete run.
   io::write_file_atomic(out_dir + "/timeseries.csv", csv);
   io::write_file_atomic(out_dir + "/metrics.json", metrics.dump(2) + "\n");
 }
