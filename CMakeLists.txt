@@ -17,6 +17,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SUNDIALS 6.0 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+find_package(SLICOT REQUIRED)
 
 add_library(ffr_warnings INTERFACE)
 target_compile_options(ffr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)

@@ -16,5 +16,9 @@ ffr_library(ffr_sim SOURCES sim/cvode_integrator.cpp sim/scenario.cpp sim/open_l
   DEPS ffr_model SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
        SUNDIALS::sunlinsoldense_shared)
 
+# Design-time areas (link SLICOT): LTI numerics and model reduction.
+ffr_library(ffr_lti SOURCES lti/state_space.cpp lti/slicot.cpp DEPS ffr_io Eigen3::Eigen SLICOT::SLICOT)
+ffr_library(ffr_reduce SOURCES reduce/reduction.cpp reduce/reduction_io.cpp DEPS ffr_lti ffr_model)
+
 add_library(ffr_lib INTERFACE)
-target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim)
+target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim ffr_lti ffr_reduce)

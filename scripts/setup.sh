@@ -8,6 +8,7 @@ packages=(
   libsundials-dev      # CVODE: plant integration
   nlohmann-json3-dev   # JSON artifacts and configs
   libcli11-dev         # command line
+  libslicot-dev libslicot0 liblapack-dev libblas-dev  # SLICOT: minimal realisation, balanced truncation, H-inf norm
   catch2               # unit tests (Catch2 2.x)
   python3-matplotlib python3-numpy  # figures in results/
 )
