@@ -58,3 +58,5 @@ add_test(NAME cli.usage.unknown-flag
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/cli/unknown-flag.expected build-model
                  ${PROJECT_SOURCE_DIR}/configs/ksa-2030.json --frobnicate)
+ffr_test(lti_test lti/lti_test.cpp)
+ffr_test(reduce_test reduce/reduction_test.cpp)

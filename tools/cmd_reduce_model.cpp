@@ -65,8 +65,9 @@ void register_reduce_model(CLI::App& app) {
   sub->add_option("-o,--output", opts->output, "reduced model to write (ffr.reduced/1 JSON)")
       ->required();
   sub->add_option("--settings", opts->settings, "reduction settings (ffr.reduction/1 JSON)");
-  auto* order = sub->add_option("--order", opts->order, "fixed order r_i in every region (default 3)")
-                    ->check(CLI::PositiveNumber);
+  auto* order =
+      sub->add_option("--order", opts->order, "fixed order r_i in every region (default 3)")
+          ->check(CLI::PositiveNumber);
   auto* energy =
       sub->add_option("--energy", opts->energy, "smallest r_i with rho(r) >= E, E in (0, 1]")
           ->check(CLI::Range(1e-12, 1.0));

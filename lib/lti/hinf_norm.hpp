@@ -7,7 +7,7 @@
 namespace ffr::lti {
 
 struct HinfNorm {
-  double norm = 0.0;               ///< the true norm lies in [norm, (1 + tolerance) norm]
+  double norm = 0.0;  ///< the true norm lies in [norm, (1 + tolerance) norm]
   double peak_frequency_rad_s = 0.0;
 };
 

@@ -29,12 +29,12 @@ void check_info(const char* routine, int info, const std::string& meaning) {
   if (info == 0) return;
   if (info < 0) {
     throw NumericalError(std::string("SLICOT ") + routine + ": internal error, " +
-                         (g_xerbla_message.empty() ? "argument " + std::to_string(-info) +
-                                                         " has an illegal value"
-                                                   : g_xerbla_message));
+                         (g_xerbla_message.empty()
+                              ? "argument " + std::to_string(-info) + " has an illegal value"
+                              : g_xerbla_message));
   }
-  throw NumericalError(std::string("SLICOT ") + routine + " failed (INFO = " +
-                       std::to_string(info) + "): " + meaning);
+  throw NumericalError(std::string("SLICOT ") + routine +
+                       " failed (INFO = " + std::to_string(info) + "): " + meaning);
 }
 
 }  // namespace internal
@@ -156,8 +156,7 @@ BalancedTruncation balanced_truncation(const StateSpace& sys, int order) {
   if (n == 0) return out;
   Eigen::MatrixXd a = sys.A, b = sys.B, c = sys.C;
   const int lda = std::max(1, n), ldc = std::max(1, p);
-  const int ldwork =
-      std::max(1, n * (2 * n + std::max({n, m, p}) + 5) + n * (n + 1) / 2);
+  const int ldwork = std::max(1, n * (2 * n + std::max({n, m, p}) + 5) + n * (n + 1) / 2);
   std::vector<double> hsv(n, 0.0), dwork(ldwork);
   std::vector<int> iwork(std::max(1, n));
   int nr = order, iwarn = 0, info = 0;
@@ -190,8 +189,8 @@ HinfNorm hinf_norm(const StateSpace& sys, double relative_tolerance) {
   if (n == 0 || m == 0 || p == 0) return out;
   const int lda = std::max(1, n), ldc = std::max(1, p), one = 1;
   const int mn = std::min(p, m), mx = std::max(p, m);
-  const int ldwork = std::max(1, 15 * n * n + p * p + m * m + (6 * n + 3) * (p + m) + 4 * p * m +
-                                     n * m + 22 * n + 7 * mn);
+  const int ldwork = std::max(
+      1, 15 * n * n + p * p + m * m + (6 * n + 3) * (p + m) + 4 * p * m + n * m + 22 * n + 7 * mn);
   const int lcwork = std::max(1, (n + m) * (n + p) + 2 * mn + mx);
   std::vector<double> dwork(ldwork);
   std::vector<std::complex<double>> cwork(lcwork);
@@ -200,8 +199,8 @@ HinfNorm hinf_norm(const StateSpace& sys, double relative_tolerance) {
   int info = 0;
   internal::ab13dd_("C", "I", "N", "Z", &n, &m, &p, fpeak, sys.A.data(), &lda, &dummy, &one,
                     sys.B.data(), &lda, sys.C.data(), &ldc, &dummy, &one, gpeak,
-                    &relative_tolerance, iwork.data(), dwork.data(), &ldwork, cwork.data(),
-                    &lcwork, &info, 1, 1, 1, 1);
+                    &relative_tolerance, iwork.data(), dwork.data(), &ldwork, cwork.data(), &lcwork,
+                    &info, 1, 1, 1, 1);
   check_info("AB13DD", info,
              info == 4 ? "the tolerance is too small for the algorithm to converge"
                        : "an eigenvalue or singular value computation did not converge");

@@ -14,21 +14,20 @@ namespace ffr::lti::internal {
 using flen = std::size_t;
 
 extern "C" {
-void tb01pd_(const char* job, const char* equil, const int* n, const int* m, const int* p, double* a,
-             const int* lda, double* b, const int* ldb, double* c, const int* ldc, int* nr,
-             const double* tol, int* iwork, double* dwork, const int* ldwork, int* info, flen,
-             flen);
+void tb01pd_(const char* job, const char* equil, const int* n, const int* m, const int* p,
+             double* a, const int* lda, double* b, const int* ldb, double* c, const int* ldc,
+             int* nr, const double* tol, int* iwork, double* dwork, const int* ldwork, int* info,
+             flen, flen);
 
-void ab09ad_(const char* dico, const char* job, const char* equil, const char* ordsel,
-             const int* n, const int* m, const int* p, int* nr, double* a, const int* lda,
-             double* b, const int* ldb, double* c, const int* ldc, double* hsv, const double* tol,
-             int* iwork, double* dwork, const int* ldwork, int* iwarn, int* info, flen, flen, flen,
-             flen);
+void ab09ad_(const char* dico, const char* job, const char* equil, const char* ordsel, const int* n,
+             const int* m, const int* p, int* nr, double* a, const int* lda, double* b,
+             const int* ldb, double* c, const int* ldc, double* hsv, const double* tol, int* iwork,
+             double* dwork, const int* ldwork, int* iwarn, int* info, flen, flen, flen, flen);
 
 double ab13ad_(const char* dico, const char* equil, const int* n, const int* m, const int* p,
-               const double* alpha, double* a, const int* lda, double* b, const int* ldb,
-               double* c, const int* ldc, int* ns, double* hsv, double* dwork, const int* ldwork,
-               int* info, flen, flen);
+               const double* alpha, double* a, const int* lda, double* b, const int* ldb, double* c,
+               const int* ldc, int* ns, double* hsv, double* dwork, const int* ldwork, int* info,
+               flen, flen);
 
 void ab13dd_(const char* dico, const char* jobe, const char* equil, const char* jobd, const int* n,
              const int* m, const int* p, double* fpeak, const double* a, const int* lda,

@@ -11,9 +11,11 @@
 namespace ffr::reduce {
 
 void ReductionOptions::Validate() const {
-  if (order < 1) throw InputError("reduction: order = " + std::to_string(order) + "; expected >= 1");
+  if (order < 1)
+    throw InputError("reduction: order = " + std::to_string(order) + "; expected >= 1");
   if (!(energy > 0.0 && energy <= 1.0)) {
-    throw InputError("reduction: energy = " + format_number(energy) + "; expected a number in (0, 1]");
+    throw InputError("reduction: energy = " + format_number(energy) +
+                     "; expected a number in (0, 1]");
   }
   if (!(hinf_bound > 0.0)) {
     throw InputError("reduction: hinf_bound = " + format_number(hinf_bound) + "; expected > 0");
@@ -88,9 +90,7 @@ int choose_order(const RegionReduction& r, const ReductionOptions& o) {
   return n;
 }
 
-double dc_gain(const lti::StateSpace& g) {
-  return -(g.C * g.A.partialPivLu().solve(g.B))(0, 0);
-}
+double dc_gain(const lti::StateSpace& g) { return -(g.C * g.A.partialPivLu().solve(g.B))(0, 0); }
 
 RegionReduction reduce_region(const model::Model& region_model, const ReductionOptions& o,
                               double f0_hz) {
@@ -119,8 +119,8 @@ RegionReduction reduce_region(const model::Model& region_model, const ReductionO
     const lti::BalancedTruncation bt = lti::balanced_truncation(r.minimal, k);
     truncations.push_back(bt.reduced);
     r.step_rmse_by_order_hz.push_back(rmse(
-        y_full, step_response_hz(bt.reduced, o.step_magnitude_pu, f0_hz, o.step_horizon_s,
-                                 o.step_dt_s)));
+        y_full,
+        step_response_hz(bt.reduced, o.step_magnitude_pu, f0_hz, o.step_horizon_s, o.step_dt_s)));
   }
   r.order_reduced = choose_order(r, o);
   const auto k = static_cast<std::size_t>(r.order_reduced - 1);
@@ -129,10 +129,14 @@ RegionReduction reduce_region(const model::Model& region_model, const ReductionO
   r.rho_squared = r.rho_squared_by_order[k];
   r.error_bound = r.error_bound_by_order[k];
   r.step_rmse_hz = r.step_rmse_by_order_hz[k];
-  const lti::HinfNorm e = lti::hinf_norm(lti::difference(r.full, r.reduced), o.hinf_relative_tolerance);
+  const lti::HinfNorm e =
+      lti::hinf_norm(lti::difference(r.full, r.reduced), o.hinf_relative_tolerance);
   r.error_hinf = e.norm;
   r.error_peak_rad_s = e.peak_frequency_rad_s;
-  if (r.error_hinf > r.error_bound * (1.0 + 1e-6) + 1e-14) {
+  // The bound is attained with one neglected HSV (Glover 1984); the HSVs themselves are accurate
+  // to about 1e-9 sigma_1 each, which is the slack of this check.
+  const double slack = 2.0 * (n - r.order_reduced) * 1e-9 * r.hsv(0) + 1e-14;
+  if (r.error_hinf > r.error_bound + slack) {
     throw NumericalError("reduce-model: region \"" + r.name + "\": the H-infinity error " +
                          format_number(r.error_hinf) + " exceeds the balanced-truncation bound " +
                          format_number(r.error_bound) +
@@ -184,7 +188,8 @@ ReducedModel reduce_model(const model::Grid& grid, const ReductionOptions& o) {
     const int o0 = rm.region_first_state[static_cast<std::size_t>(i)], ri = r.order_reduced;
     rm.A.block(o0, o0, ri, ri) = r.reduced.A;
     rm.B_disturbance.block(o0, i, ri, 1) = r.reduced.B;
-    rm.B_ibr.block(o0, i, ri, 1) = full.regions[static_cast<std::size_t>(i)].ibr_share * r.reduced.B;
+    rm.B_ibr.block(o0, i, ri, 1) =
+        full.regions[static_cast<std::size_t>(i)].ibr_share * r.reduced.B;
     rm.C.block(i, o0, 1, ri) = r.reduced.C;
     for (int k = 0; k < ri; ++k) rm.state_names.push_back(r.name + ".xr" + std::to_string(k + 1));
     rm.output_names.push_back(full.output_names[static_cast<std::size_t>(i)]);
@@ -192,13 +197,16 @@ ReducedModel reduce_model(const model::Grid& grid, const ReductionOptions& o) {
   for (int l = 0; l < nl; ++l) {
     const model::TieSummary& t = full.tie_lines[static_cast<std::size_t>(l)];
     const int x = first_tie + l;
-    const auto a = static_cast<std::size_t>(t.from_region), b = static_cast<std::size_t>(t.to_region);
+    const auto a = static_cast<std::size_t>(t.from_region),
+               b = static_cast<std::size_t>(t.to_region);
     const int oa = rm.region_first_state[a], ob = rm.region_first_state[b];
     const int ra = rm.regions[a].order_reduced, rb = rm.regions[b].order_reduced;
     rm.A.block(x, oa, 1, ra) += t.coefficient_per_s * rm.regions[a].reduced.C;
     rm.A.block(x, ob, 1, rb) -= t.coefficient_per_s * rm.regions[b].reduced.C;
-    rm.A.block(oa, x, ra, 1) -= grid.system_base_gw / full.regions[a].base_gw * rm.regions[a].reduced.B;
-    rm.A.block(ob, x, rb, 1) += grid.system_base_gw / full.regions[b].base_gw * rm.regions[b].reduced.B;
+    rm.A.block(oa, x, ra, 1) -=
+        grid.system_base_gw / full.regions[a].base_gw * rm.regions[a].reduced.B;
+    rm.A.block(ob, x, rb, 1) +=
+        grid.system_base_gw / full.regions[b].base_gw * rm.regions[b].reduced.B;
     rm.C(nr + l, x) = 1.0;
     rm.state_names.push_back(full.state_names[static_cast<std::size_t>(t.state)]);
     rm.output_names.push_back(full.output_names[static_cast<std::size_t>(nr + l)]);

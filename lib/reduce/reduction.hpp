@@ -29,9 +29,9 @@ enum class OrderRule {
 
 struct ReductionOptions {
   OrderRule rule = OrderRule::kFixed;
-  int order = 3;             ///< case sheet: r_i = 3 -> 16 states for KSA
+  int order = 3;  ///< case sheet: r_i = 3 -> 16 states for KSA
   double energy = 0.99;
-  double hinf_bound = 1e-3;  ///< pu of Δf per pu of input
+  double hinf_bound = 1e-3;                  ///< pu of Δf per pu of input
   std::map<std::string, int> region_orders;  ///< fixed r_i per region, overriding the rule
   lti::MinimalRealizationOptions minimal;
   double step_magnitude_pu = -0.02;  ///< the step of the RMSE comparison (a 0.02 pu load step)
@@ -46,18 +46,18 @@ struct ReductionOptions {
 struct RegionReduction {
   std::string name;
   int order_full = 0, order_minimal = 0, order_reduced = 0;
-  Eigen::VectorXd hsv;  ///< of the minimal realisation, decreasing (n_min values)
-  std::vector<double> rho_by_order;          ///< ρ(r), r = 1..n_min
-  std::vector<double> rho_squared_by_order;  ///< Σ_1^r σ² / Σ σ² (the paper's "99.99 %")
-  std::vector<double> error_bound_by_order;  ///< 2 Σ_{k>r} σ_k, r = 1..n_min
-  std::vector<double> step_rmse_by_order_hz; ///< RMSE of the step response, r = 1..n_min
-  double rho = 0.0, rho_squared = 0.0;       ///< at r_i
-  double error_bound = 0.0;                  ///< 2 Σ_{k>r_i} σ_k
-  double error_hinf = 0.0;                   ///< ||G_i - Ĝ_i||_∞ (AB13DD)
+  Eigen::VectorXd hsv;               ///< of the minimal realisation, decreasing (n_min values)
+  std::vector<double> rho_by_order;  ///< ρ(r), r = 1..n_min
+  std::vector<double> rho_squared_by_order;   ///< Σ_1^r σ² / Σ σ² (the paper's "99.99 %")
+  std::vector<double> error_bound_by_order;   ///< 2 Σ_{k>r} σ_k, r = 1..n_min
+  std::vector<double> step_rmse_by_order_hz;  ///< RMSE of the step response, r = 1..n_min
+  double rho = 0.0, rho_squared = 0.0;        ///< at r_i
+  double error_bound = 0.0;                   ///< 2 Σ_{k>r_i} σ_k
+  double error_hinf = 0.0;                    ///< ||G_i - Ĝ_i||_∞ (AB13DD)
   double error_peak_rad_s = 0.0;
-  double step_rmse_hz = 0.0;                 ///< at r_i
+  double step_rmse_hz = 0.0;                         ///< at r_i
   double dc_gain_full = 0.0, dc_gain_reduced = 0.0;  ///< G_i(0), Ĝ_i(0): pu/pu
-  lti::StateSpace full, minimal, reduced;    ///< SISO: B and C are one column / row
+  lti::StateSpace full, minimal, reduced;            ///< SISO: B and C are one column / row
 };
 
 struct ReducedModel {
@@ -72,8 +72,8 @@ struct ReducedModel {
   Eigen::MatrixXd B_ibr;          ///< r x N
   Eigen::MatrixXd C;              ///< (N + L) x r
   std::vector<std::string> state_names, output_names;
-  int num_full_states = 0;        ///< of the full-order model (for the totals)
-  int num_minimal_states = 0;     ///< Σ n_min,i + L
+  int num_full_states = 0;     ///< of the full-order model (for the totals)
+  int num_minimal_states = 0;  ///< Σ n_min,i + L
 };
 
 /// The step response Δf(t) (Hz) of a SISO region to a step `magnitude_pu` at t = 0, sampled

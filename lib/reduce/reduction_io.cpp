@@ -28,8 +28,7 @@ void load_reduction_settings(const std::string& path, ReductionOptions& o) {
     if (!ro->json().is_object()) ro->fail("an object: region name -> order");
     for (auto it = ro->json().begin(); it != ro->json().end(); ++it) {
       if (it.key() == "note") continue;
-      o.region_orders[it.key()] =
-          static_cast<int>(ro->integer_or(it.key(), 1, 1, 10000));
+      o.region_orders[it.key()] = static_cast<int>(ro->integer_or(it.key(), 1, 1, 10000));
     }
   }
   o.minimal.tolerance = root.number_or("minimal_realization_tolerance", o.minimal.tolerance,
@@ -46,9 +45,12 @@ namespace {
 
 const char* rule_name(OrderRule r) {
   switch (r) {
-    case OrderRule::kFixed: return "order";
-    case OrderRule::kEnergy: return "energy";
-    case OrderRule::kHinfBound: return "hinf_bound";
+    case OrderRule::kFixed:
+      return "order";
+    case OrderRule::kEnergy:
+      return "energy";
+    case OrderRule::kHinfBound:
+      return "hinf_bound";
   }
   return "order";
 }
@@ -65,8 +67,8 @@ io::Json reduced_to_json(const ReducedModel& m) {
   io::Json j;
   j["schema"] = kReducedSchema;
   j["ffr_version"] = kVersion;
-  j["source"] = {{"grid_file", m.grid_file}, {"grid_hash_fnv1a64", m.grid_hash},
-                 {"grid_name", m.grid_name}};
+  j["source"] = {
+      {"grid_file", m.grid_file}, {"grid_hash_fnv1a64", m.grid_hash}, {"grid_name", m.grid_name}};
   const ReductionOptions& o = m.options;
   io::Json region_orders = io::Json::object();
   for (const auto& [k, v] : o.region_orders) region_orders[k] = v;
@@ -147,17 +149,19 @@ std::string format_reduction_table(const ReducedModel& m) {
                 "totals with %d tie-line states: %d -> %d -> %d (full -> minimal -> reduced)\n",
                 ties, full + ties, minimal + ties, reduced + ties);
   out += line;
-  std::snprintf(line, sizeof(line),
-                "bound = 2 sum of neglected HSVs >= Hinf err = ||G_i - G_i,r||_inf (pu/pu), checked; "
-                "RMSE of the %g pu step over %g s\n",
-                m.options.step_magnitude_pu, m.options.step_horizon_s);
+  std::snprintf(
+      line, sizeof(line),
+      "bound = 2 sum of neglected HSVs >= Hinf err = ||G_i - G_i,r||_inf (pu/pu), checked; "
+      "RMSE of the %g pu step over %g s\n",
+      m.options.step_magnitude_pu, m.options.step_horizon_s);
   out += line;
   return out;
 }
 
 std::string step_responses_csv(const RegionReduction& r, const ReductionOptions& o, double f0_hz) {
   std::vector<std::vector<double>> cols;
-  cols.push_back(step_response_hz(r.full, o.step_magnitude_pu, f0_hz, o.step_horizon_s, o.step_dt_s));
+  cols.push_back(
+      step_response_hz(r.full, o.step_magnitude_pu, f0_hz, o.step_horizon_s, o.step_dt_s));
   for (int k = 1; k <= r.order_minimal; ++k) {
     cols.push_back(step_response_hz(lti::balanced_truncation(r.minimal, k).reduced,
                                     o.step_magnitude_pu, f0_hz, o.step_horizon_s, o.step_dt_s));
