@@ -13,21 +13,24 @@ OUT     ?= ksa
 GRID_2030 := $(CONFIGS)/ksa-2030.json
 GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
 
-.PHONY: all headline fig2 table2 clean
+.PHONY: all headline fig2 fig6 table2 clean
 .DELETE_ON_ERROR:
 
 all: headline
 
-headline: $(OUT)/table2.md $(OUT)/fig2.md
+headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/fig6.md
 	@echo
 	@echo "================ ffr: KSA headline results ================"
 	@cat $(OUT)/table2.md
 	@echo
 	@cat $(OUT)/fig2.md
+	@echo
+	@cat $(OUT)/fig6.md
 	@echo "Figures and CSV in results/$(OUT)/"
 
 table2: $(OUT)/table2.md
 fig2: $(OUT)/fig2.png
+fig6: $(OUT)/fig6.png
 
 $(FFR):
 	cmake -S .. -B ../build -DCMAKE_BUILD_TYPE=Release
@@ -55,6 +58,14 @@ $(OUT)/fig2.png $(OUT)/fig2.csv $(OUT)/fig2.md &: $(OUT)/fig2-2030/metrics.json 
 	$(PYTHON) plot/frequency_comparison.py --run 2030=$(OUT)/fig2-2030 \
 	  --run pre-RES=$(OUT)/fig2-pre-res --out $(OUT)/fig2 \
 	  --title "Fig. 2: 0.02 pu load step in Central, no IBR support" > /dev/null
+
+# Stage: reduced model (paper Sec. IV-C), and Fig. 6 for the Western region.
+$(OUT)/reduced.json $(OUT)/responses/step_Western.csv &: $(GRID_2030) $(FFR) | $(OUT)
+	$(FFR) reduce-model $< -q -o $(OUT)/reduced.json --responses $(OUT)/responses
+
+$(OUT)/fig6.png $(OUT)/fig6.md &: $(OUT)/reduced.json $(OUT)/responses/step_Western.csv plot/reduction_fig6.py
+	$(PYTHON) plot/reduction_fig6.py $(OUT)/reduced.json $(OUT)/responses --region Western \
+	  --out $(OUT)/fig6 > /dev/null
 
 clean:
 	rm -rf $(OUT)

@@ -37,12 +37,26 @@ foreach(case ${FFR_MALFORMED_SCENARIOS})
            WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 endforeach()
 
+file(GLOB FFR_MALFORMED_REDUCTIONS RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/reduction/*.json)
+foreach(case ${FFR_MALFORMED_REDUCTIONS})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.reduction.${stem}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                   reduction/${stem}.expected reduce-model grid-ok.json --settings ${case}
+                   -o ${FFR_MALFORMED_OUT}/${stem}.reduced.json
+           WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+endforeach()
+
 # Every committed grid validates and builds; every committed scenario runs.
 file(GLOB FFR_CONFIG_GRIDS ${PROJECT_SOURCE_DIR}/configs/*.json)
 foreach(grid ${FFR_CONFIG_GRIDS})
   get_filename_component(stem ${grid} NAME_WE)
   add_test(NAME cli.build-model.${stem}
            COMMAND $<TARGET_FILE:ffr> build-model ${grid} -o ${CMAKE_BINARY_DIR}/cli-${stem}.model.json)
+  add_test(NAME cli.reduce-model.${stem}
+           COMMAND $<TARGET_FILE:ffr> reduce-model ${grid} -q
+                   --settings ${PROJECT_SOURCE_DIR}/configs/reduction/ksa-default.json
+                   -o ${CMAKE_BINARY_DIR}/cli-${stem}.reduced.json)
 endforeach()
 file(GLOB FFR_CONFIG_SCENARIOS ${PROJECT_SOURCE_DIR}/configs/scenarios/*.json)
 foreach(scenario ${FFR_CONFIG_SCENARIOS})
@@ -54,6 +68,10 @@ endforeach()
 add_test(NAME cli.usage.missing-grid
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/cli/build-model-no-grid.expected build-model)
+add_test(NAME cli.usage.reduce-order-and-energy
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/cli/reduce-order-and-energy.expected reduce-model
+                 ${PROJECT_SOURCE_DIR}/configs/ksa-2030.json --order 2 --energy 0.9 -o ${FFR_MALFORMED_OUT}/x.json)
 add_test(NAME cli.usage.unknown-flag
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/cli/unknown-flag.expected build-model

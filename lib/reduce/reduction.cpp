@@ -154,8 +154,12 @@ ReducedModel reduce_model(const model::Grid& grid, const ReductionOptions& o) {
   o.Validate();
   for (const auto& [name, order] : o.region_orders) {
     if (grid.region_index(name) < 0) {
-      throw InputError("reduction: order given for region \"" + name +
-                       "\", which the grid does not have");
+      std::string names;
+      for (const auto& r : grid.regions) names += (names.empty() ? "\"" : ", \"") + r.name + "\"";
+      const std::string where =
+          o.settings_file.empty() ? "reduction" : o.settings_file + ": /region_orders/" + name;
+      throw InputError(where + ": region \"" + name + "\" is not in grid \"" + grid.name +
+                       "\"; expected one of " + names);
     }
   }
   const model::Model full = model::build_model(grid);

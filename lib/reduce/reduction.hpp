@@ -38,6 +38,7 @@ struct ReductionOptions {
   double step_horizon_s = 30.0;
   double step_dt_s = 0.01;
   double hinf_relative_tolerance = 1e-10;
+  std::string settings_file;  ///< where the options came from ("" = defaults and flags)
 
   /// Throws InputError naming the option if a value is out of range.
   void Validate() const;

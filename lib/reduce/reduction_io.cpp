@@ -34,6 +34,7 @@ void load_reduction_settings(const std::string& path, ReductionOptions& o) {
   o.minimal.tolerance = root.number_or("minimal_realization_tolerance", o.minimal.tolerance,
                                        Range::open(0.0, 1.0), "");
   o.minimal.equilibrate = root.boolean_or("equilibrate", o.minimal.equilibrate);
+  o.settings_file = path;
   o.step_magnitude_pu =
       root.number_or("step_magnitude_pu", o.step_magnitude_pu, Range::closed(-1.0, 1.0), "pu");
   o.step_horizon_s = root.number_or("step_horizon_s", o.step_horizon_s, Range::positive(), "s");

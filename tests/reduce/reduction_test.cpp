@@ -114,7 +114,8 @@ TEST_CASE("order rules: fixed, energy, H-inf bound, per region", "[reduce]") {
   o.region_orders = {{"Northern", 2}};
   REQUIRE_THROWS_WITH(
       reduce::reduce_model(g, o),
-      "reduction: order given for region \"Northern\", which the grid does not have");
+      "reduction: region \"Northern\" is not in grid \"ksa-2030\"; expected one of "
+      "\"Central\", \"Eastern\", \"Southern\", \"Western\"");
 }
 
 TEST_CASE("a tolerance that removes everything is refused", "[reduce][errors]") {
