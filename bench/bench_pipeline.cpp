@@ -13,6 +13,7 @@
 #include "io/errors.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
+#include "reduce/reduction.hpp"
 #include "sim/open_loop.hpp"
 #include "sim/scenario.hpp"
 #include "sim/sim_output.hpp"
@@ -72,6 +73,11 @@ int main(int argc, char** argv) {
     ffr::sim::OpenLoopResult result;
     const Summary run =
         time_it(repeat, [&] { result = ffr::sim::simulate_open_loop(model, scenario); });
+    const ffr::model::Grid grid = ffr::model::load_grid(grid_path);
+    int reduced_states = 0;
+    const Summary reduce = time_it(repeat, [&] {
+      reduced_states = static_cast<int>(ffr::reduce::reduce_model(grid, {}).A.rows());
+    });
     std::string csv;
     const Summary out = time_it(repeat, [&] {
       auto metrics = ffr::sim::compute_run_metrics(model, scenario, result.series);
@@ -83,13 +89,16 @@ int main(int argc, char** argv) {
                   "| stage | min [ms] | median [ms] | max [ms] |\n|---|---|---|---|\n"
                   "| load grid + build model (%d states) | %.3f | %.3f | %.3f |\n"
                   "| open-loop run, %.0f s, %zu samples | %.3f | %.3f | %.3f |\n"
-                  "| metrics + CSV text | %.3f | %.3f | %.3f |\n\n"
+                  "| metrics + CSV text | %.3f | %.3f | %.3f |\n"
+        "| reduce model (minimal realisation, balanced truncation, H-inf errors, RMSE) -> %d "
+        "states | %.3f | %.3f | %.3f |\n\n"
                   "CVODE: %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, %ld error-test "
                   "failures, %ld re-initialisations per run.\n",
                   grid_path.c_str(), scenario_path.c_str(), repeat, model.num_states(),
                   build.min_ms, build.median_ms, build.max_ms, scenario.duration_s,
                   result.series.t_s.size(), run.min_ms, run.median_ms, run.max_ms, out.min_ms,
-                  out.median_ms, out.max_ms, result.stats.steps, result.stats.rhs_evaluations,
+                  out.median_ms, out.max_ms, reduced_states, reduce.min_ms, reduce.median_ms,
+                  reduce.max_ms, result.stats.steps, result.stats.rhs_evaluations,
                   result.stats.jacobian_evaluations, result.stats.error_test_failures,
                   result.stats.reinitialisations);
     std::fputs(buf, stdout);
