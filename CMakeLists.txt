@@ -19,6 +19,7 @@ find_package(SUNDIALS 6.0 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 find_package(SLICOT REQUIRED)
+find_package(Threads REQUIRED)
 
 add_library(ffr_warnings INTERFACE)
 target_compile_options(ffr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)

@@ -9,6 +9,7 @@ packages=(
   nlohmann-json3-dev   # JSON artifacts and configs
   libcli11-dev         # command line
   libslicot-dev libslicot0 liblapack-dev libblas-dev  # SLICOT: minimal realisation, balanced truncation, H-inf norm
+  libnlopt-dev coinor-libipopt-dev  # primary design: NLopt (SLSQP) and Ipopt
   catch2               # unit tests (Catch2 2.x)
   python3-matplotlib python3-numpy  # figures in results/
 )

@@ -1,0 +1,100 @@
+#pragma once
+/// @file primary_design.hpp
+/// The per-region primary design of paper Sec. IV-A, eqs. (cost function primary)-(Primary
+/// gamma): minimise J(θ) over θ = (H_c, D_c, K̄_d, γ) within bounds, each region isolated, by
+/// N seeded random starts (uniform in the bounds) of a local gradient solver (NLopt SLSQP or
+/// Ipopt), keeping the best feasible end point. Optionally (beyond the paper) subject to the
+/// isolated design-event nadir staying above the UFLS limit plus a margin.
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/grid.hpp"
+#include "primary/local_solver.hpp"
+#include "primary/primary_cost.hpp"
+
+namespace ffr::primary {
+
+struct Bounds {
+  std::array<double, 4> lower{0.0, 0.0, 0.0, 0.0};     ///< h_c, d_c, kbar_d, gamma
+  std::array<double, 4> upper{2.5, 1.0, 30.0, 1.0};    ///< case sheet (paper Sec. VI)
+};
+
+struct DesignSettings {
+  ConverterSettings converter;
+  CostSettings cost;
+  Bounds bounds;
+  int starts = 20;
+  std::uint64_t seed = 1;
+  Backend backend = Backend::kNlopt;
+  LocalOptions local;
+  bool nadir_constraint = false;
+  double nadir_margin_hz = 0.01;  ///< the isolated nadir must stay >= UFLS + margin
+  int threads = 2;
+  std::map<std::string, PrimaryParameters> reference;  ///< e.g. the paper's Table III
+  std::string reference_source;
+  std::string settings_file;
+
+  /// Throws InputError naming the setting for bounds with min > max, negative ranges, etc.
+  void Validate() const;
+};
+
+struct StartRecord {
+  int index = 0;
+  PrimaryParameters start, end;
+  double cost = 0.0;
+  double nadir_hz = 0.0;
+  int evaluations = 0;
+  std::string status;
+  bool converged = false;
+  bool feasible = true;
+  double time_s = 0.0;
+};
+
+struct RegionDesign {
+  std::string name;
+  PrimaryParameters theta;         ///< the reported optimum (the representative, see below)
+  PrimaryParameters solver_point;  ///< the best start's end point as the solver left it
+  double cost = 0.0;
+  double k_eff = 0.0, m_eff = 0.0;  ///< (1-γ)K̄_d + γ D_c and 2 γ H_c
+  bool identifiable = true;          ///< false when T_d = T_c: only (k_eff, m_eff) matter
+  std::string representative_rule;
+  double nadir_with_ibr_hz = 0.0, nadir_without_ibr_hz = 0.0;
+  std::vector<StartRecord> starts;
+  int best_start = 0;
+  int starts_at_best = 0;  ///< converged starts whose cost is within 1e-6 (relative) of the best
+  std::optional<PrimaryParameters> reference;
+  double reference_cost = 0.0, reference_nadir_hz = 0.0;
+};
+
+struct PrimaryDesign {
+  std::string grid_name, grid_file, grid_hash;
+  double f0_hz = 60.0, ufls_deviation_hz = -0.15;
+  DesignSettings settings;
+  std::vector<RegionDesign> regions;
+};
+
+/// Called after every finished start: (region name, start index, number of starts, record).
+using StartProgress = std::function<void(const std::string&, int, int, const StartRecord&)>;
+
+/// The multistart design of every region. Results do not depend on the number of threads: each
+/// start's point is drawn from its own generator, seeded by (seed, region index, start index).
+/// Throws NumericalError if no start of a region is feasible.
+PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& settings,
+                             const StartProgress& progress = {});
+
+/// The random start `index` of region `region_index` (uniform in the bounds).
+std::array<double, 4> random_start(std::uint64_t seed, int region_index, int index,
+                                   const Bounds& bounds);
+
+/// With T_d = T_c, the representative of the optimal set {θ in bounds : k_eff(θ) = k,
+/// m_eff(θ) = m}: its point nearest to the centre of the bounds, distance measured in
+/// bound-normalised coordinates (each parameter divided by its range). A neutral, deterministic
+/// choice that keeps every parameter as far from its limits as the set allows. nullopt if the
+/// set has no point in the bounds.
+std::optional<PrimaryParameters> representative(double k_eff, double m_eff, const Bounds& bounds);
+
+}  // namespace ffr::primary
