@@ -8,6 +8,7 @@
 #include "model/grid.hpp"
 #include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
+#include "validators.hpp"
 
 namespace ffr::tools {
 namespace {
@@ -26,7 +27,8 @@ void run(const DesignPrimaryOptions& o) {
   if (o.starts > 0) s.starts = o.starts;
   if (o.seed >= 0) s.seed = static_cast<std::uint64_t>(o.seed);
   if (o.threads > 0) s.threads = o.threads;
-  if (!o.solver.empty()) s.backend = o.solver == "ipopt" ? primary::Backend::kIpopt : primary::Backend::kNlopt;
+  if (!o.solver.empty())
+    s.backend = o.solver == "ipopt" ? primary::Backend::kIpopt : primary::Backend::kNlopt;
   if (o.ufls_margin >= 0.0) {
     s.nadir_constraint = true;
     s.nadir_margin_hz = o.ufls_margin;
@@ -36,14 +38,17 @@ void run(const DesignPrimaryOptions& o) {
   primary::StartProgress progress;
   if (!o.quiet) {
     progress = [](const std::string& region, int index, int n, const primary::StartRecord& r) {
-      std::fprintf(stderr, "design-primary: %-10s start %2d/%d  cost %.6e  nadir %+.4f Hz  %s, %d evals, %.0f ms\n",
-                   region.c_str(), index + 1, n, r.cost, r.nadir_hz, r.status.c_str(), r.evaluations,
-                   1e3 * r.time_s);
+      std::fprintf(
+          stderr,
+          "design-primary: %-10s start %2d/%d  cost %.6e  nadir %+.4f Hz  %s, %d evals, %.0f ms\n",
+          region.c_str(), index + 1, n, r.cost, r.nadir_hz, r.status.c_str(), r.evaluations,
+          1e3 * r.time_s);
     };
   }
   const primary::PrimaryDesign d = primary::design_primary(grid, s, progress);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!o.responses.empty()) io::write_file_atomic(o.responses, primary::isolated_responses_csv(grid, d));
+  if (!o.responses.empty())
+    io::write_file_atomic(o.responses, primary::isolated_responses_csv(grid, d));
   io::write_file_atomic(o.output, primary::primary_to_json(d).dump(1) + "\n");
   if (!o.quiet) {
     std::printf("Grid %s: primary design, %d starts per region, %s%s, %.2f s\n", grid.name.c_str(),
@@ -63,17 +68,20 @@ void register_design_primary(CLI::App& app) {
       "Optimise the droop/VSM primary controller of every region (region isolated, multistart "
       "NLopt or Ipopt) and print the optimum beside the reference (paper Table III).");
   sub->add_option("GRID", opts->grid, "grid description (ffr.grid/1 JSON)")->required();
-  sub->add_option("-o,--output", opts->output, "primary design to write (ffr.primary/1 JSON)")->required();
+  sub->add_option("-o,--output", opts->output, "primary design to write (ffr.primary/1 JSON)")
+      ->required();
   sub->add_option("--settings", opts->settings, "design settings (ffr.primary-design/1 JSON)");
-  sub->add_option("--starts", opts->starts, "random starts per region (default 20)")->check(CLI::PositiveNumber);
-  sub->add_option("--seed", opts->seed, "seed of the random starts (default 1)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--starts", opts->starts, "random starts per region (default 20)")
+      ->check(CLI::Range(1, 100000));
+  sub->add_option("--seed", opts->seed, "seed of the random starts (default 1)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--solver", opts->solver, "local solver: nlopt (SLSQP, default) or ipopt")
       ->check(CLI::IsMember({"nlopt", "ipopt"}));
   sub->add_option("--threads", opts->threads, "worker threads (default 2; ipopt runs on one)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 256));
   sub->add_option("--ufls-margin", opts->ufls_margin,
                   "constrain the isolated design-event nadir to >= UFLS + this margin (Hz)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(nonnegative_finite());
   sub->add_option("--responses", opts->responses,
                   "also write the isolated responses with and without IBR support (CSV, Fig. 5)");
   sub->add_flag("-q,--quiet", opts->quiet, "no progress and no table");

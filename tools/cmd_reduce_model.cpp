@@ -8,6 +8,7 @@
 #include "model/grid.hpp"
 #include "reduce/reduction.hpp"
 #include "reduce/reduction_io.hpp"
+#include "validators.hpp"
 
 namespace ffr::tools {
 namespace {
@@ -67,18 +68,18 @@ void register_reduce_model(CLI::App& app) {
   sub->add_option("--settings", opts->settings, "reduction settings (ffr.reduction/1 JSON)");
   auto* order =
       sub->add_option("--order", opts->order, "fixed order r_i in every region (default 3)")
-          ->check(CLI::PositiveNumber);
+          ->check(CLI::Range(1, 100000));
   auto* energy =
       sub->add_option("--energy", opts->energy, "smallest r_i with rho(r) >= E, E in (0, 1]")
-          ->check(CLI::Range(1e-12, 1.0));
+          ->check(positive_finite() & CLI::Range(1e-12, 1.0));
   auto* bound = sub->add_option("--hinf-bound", opts->hinf_bound,
                                 "smallest r_i with 2 sum of neglected HSVs <= X (pu/pu)")
-                    ->check(CLI::PositiveNumber);
+                    ->check(positive_finite());
   order->excludes(energy)->excludes(bound);
   energy->excludes(bound);
   sub->add_option("--minreal-tol", opts->minreal_tolerance,
                   "minimal-realisation rank tolerance (default 1e-8)")
-      ->check(CLI::Range(1e-300, 0.999));
+      ->check(positive_finite() & CLI::Range(1e-300, 0.999));
   sub->add_option("--responses", opts->responses_dir,
                   "also write each region's step responses (full and r = 1..n_min) as CSV here");
   sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");

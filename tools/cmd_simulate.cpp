@@ -52,9 +52,13 @@ void run(const SimulateOptions& o) {
   sim::write_run_outputs(o.output_dir, sim::timeseries_csv(m, result.series),
                          sim::metrics_to_json(m, scenario, metrics, result.stats));
   if (!o.quiet) {
-    std::printf("Scenario %s on grid %s, %.1f s open loop (no IBR support), %zu samples\n",
-                scenario.name.c_str(), grid.name.c_str(), scenario.duration_s,
-                result.series.t_s.size());
+    std::size_t rows = 0;
+    for (bool b : result.series.in_output) rows += b;
+    std::printf(
+        "Scenario %s on grid %s, %.1f s open loop (no IBR support), %zu output rows, "
+        "metrics on %zu samples\n",
+        scenario.name.c_str(), grid.name.c_str(), scenario.duration_s, rows,
+        result.series.t_s.size());
     std::fputs(sim::format_metrics_table(m, metrics).c_str(), stdout);
     std::printf("wrote %s/timeseries.csv, %s/metrics.json\n", o.output_dir.c_str(),
                 o.output_dir.c_str());

@@ -11,7 +11,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "ffr: design, freeze and test two-layer fast frequency regulation (droop/VSM primary,\n"
       "MPC secondary) for multi-area grids with inverter-based resources.\n"
-      "Pipeline: build-model | design-primary | reduce-model | design-controller | simulate",
+      "Pipeline: build-model | design-primary | reduce-model | simulate (open loop); the\n"
+      "observer/MPC design and the closed loop are not implemented yet.",
       "ffr"};
   app.set_version_flag("--version", std::string("ffr ") + ffr::kVersion);
   app.require_subcommand(1);
@@ -33,6 +34,9 @@ int main(int argc, char** argv) {
   } catch (const ffr::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
+  } catch (const ffr::RuntimeError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
   } catch (const ffr::NumericalError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

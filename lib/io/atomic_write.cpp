@@ -31,20 +31,21 @@ void write_file_atomic(const std::string& path, const std::string& content) {
       int err = errno;
       ::close(fd);
       ::unlink(tmpl.c_str());
-      throw InputError(path + ": write failed: " + std::strerror(err));
+      throw RuntimeError(path + ": write failed: " + std::strerror(err));
     }
     written += static_cast<std::size_t>(n);
   }
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     int err = errno;
     ::unlink(tmpl.c_str());
-    throw InputError(path + ": write failed: " + std::strerror(err));
+    throw RuntimeError(path + ": write failed: " + std::strerror(err));
   }
   ::chmod(tmpl.c_str(), 0644);
   if (std::rename(tmpl.c_str(), path.c_str()) != 0) {
     int err = errno;
     ::unlink(tmpl.c_str());
-    throw InputError(path + ": cannot rename the temporary file into place: " + std::strerror(err));
+    throw RuntimeError(path +
+                       ": cannot rename the temporary file into place: " + std::strerror(err));
   }
 }
 

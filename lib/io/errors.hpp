@@ -21,6 +21,12 @@ class NumericalError : public std::runtime_error {
   explicit NumericalError(const std::string& message) : std::runtime_error(message) {}
 };
 
+/// A failure of the environment (a file that cannot be written or renamed). Exit code 1.
+class RuntimeError : public std::runtime_error {
+ public:
+  explicit RuntimeError(const std::string& message) : std::runtime_error(message) {}
+};
+
 /// Formats a number the way error messages and tables show it: shortest round-trip form.
 std::string format_number(double value);
 

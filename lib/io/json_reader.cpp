@@ -1,6 +1,7 @@
 #include "io/json_reader.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -55,8 +56,15 @@ std::string show_value(const Json& value) {
 
 Json parse_json_text(const std::string& text, const std::string& origin) {
   std::vector<Frame> frames;
-  auto callback = [&](int /*depth*/, Json::parse_event_t event, Json& parsed) -> bool {
+  auto callback = [&](int depth, Json::parse_event_t event, Json& parsed) -> bool {
     using E = Json::parse_event_t;
+    constexpr int kMaxDepth = 64;  // no ffr file nests deeper than 5; messages recurse on values
+    if (depth > kMaxDepth) {
+      throw InputError(origin + ": " +
+                       frames_pointer(frames, std::min<std::size_t>(frames.size(), 8)) +
+                       "...: nesting deeper than " + std::to_string(kMaxDepth) +
+                       " levels; expected an ffr document");
+    }
     auto element_done = [&] {
       if (!frames.empty() && !frames.back().is_object) ++frames.back().index;
     };
@@ -101,6 +109,10 @@ Json parse_json_text(const std::string& text, const std::string& origin) {
 }
 
 Json parse_json_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(path + ": is a folder; expected a JSON file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open file for reading");
   std::ostringstream ss;

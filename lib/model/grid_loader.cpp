@@ -105,8 +105,8 @@ Unit read_unit(const JsonView& uv, const std::map<std::string, ParameterSet>& se
   if (!type) type_view.fail(what);
   u.model = type->model;
   const TurbineModel& model = *find_turbine_model(type->model);
-  u.capacity_gw = uv.number("capacity_gw", Range::nonnegative(), "GW");
-  u.inertia_h_s = uv.number("inertia_h_s", Range::positive(), "s");
+  u.capacity_gw = uv.number("capacity_gw", Range::closed(0.0, 1e4), "GW");
+  u.inertia_h_s = uv.number("inertia_h_s", Range::open_closed(0.0, 100.0), "s");
   u.governor = uv.boolean_or("governor", true);
   u.parameters = default_parameters(model);
   if (auto ps = uv.find("parameter_set")) {
@@ -134,8 +134,8 @@ Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>
   rv.expect_object({"name", "damping_pu", "ibr_capacity_gw", "units", "reference"});
   Region r;
   r.name = read_name(rv, "name");
-  r.damping_pu = rv.number("damping_pu", Range::nonnegative(), "pu on the region base");
-  r.ibr_capacity_gw = rv.number_or("ibr_capacity_gw", 0.0, Range::nonnegative(), "GW");
+  r.damping_pu = rv.number("damping_pu", Range::closed(0.0, 1e3), "pu on the region base");
+  r.ibr_capacity_gw = rv.number_or("ibr_capacity_gw", 0.0, Range::closed(0.0, 1e4), "GW");
   JsonView units = rv.at("units", "an array of synchronous units");
   units.expect_array(1, "a non-empty array of synchronous units");
   std::set<std::string> unit_names;
@@ -152,6 +152,14 @@ Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>
     units.fail_message("region \"" + r.name +
                        "\" has no synchronous unit with capacity_gw > 0; expected at least one "
                        "(the swing equation needs inertia H_i > 0)");
+  }
+  bool any_governor = false;
+  for (const auto& u : r.units) any_governor = any_governor || (u.governor && u.capacity_gw > 0.0);
+  if (r.damping_pu == 0.0 && !any_governor) {
+    rv.fail_message("region \"" + r.name +
+                    "\" has no frequency response (damping_pu = 0 and no "
+                    "unit with a governor and capacity_gw > 0); expected damping_pu > 0 or a "
+                    "governor (without either its frequency drifts without bound)");
   }
   if (auto ref = rv.find("reference")) {
     ref->expect_object({"inertia_h_s", "source"});
@@ -212,7 +220,7 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
   g.source_file = origin;
   g.name = read_name(root, "name");
   g.description = root.string_or("description", "", "a string");
-  g.f0_hz = root.number("f0_hz", Range::positive(), "Hz");
+  g.f0_hz = root.number("f0_hz", Range::open_closed(0.0, 1000.0), "Hz");
   {
     JsonView u = root.at("ufls_threshold_hz", "a number in (0, f0_hz), Hz");
     g.ufls_threshold_hz = u.as_number(Range::open(0.0, g.f0_hz), "Hz, below f0_hz");
@@ -245,7 +253,7 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
 
   double total = 0.0;
   for (const auto& r : g.regions) total += r.base_gw();
-  g.system_base_gw = root.number_or("system_base_gw", total, Range::positive(), "GW");
+  g.system_base_gw = root.number_or("system_base_gw", total, Range::open_closed(0.0, 1e6), "GW");
 
   if (auto tl = root.find("tie_lines")) {
     tl->expect_array(0, "an array of tie-lines");
@@ -275,9 +283,9 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
                           "\" is used twice; expected unique names (give \"name\" to parallel "
                           "lines)");
       }
-      t.capacity_gw = lv.number("capacity_gw", Range::positive(), "GW");
+      t.capacity_gw = lv.number("capacity_gw", Range::open_closed(0.0, 1e4), "GW");
       if (auto sc = lv.find("synchronizing_coefficient_gw")) {
-        t.synchronizing_gw = sc->as_number(Range::positive(), "GW per rad");
+        t.synchronizing_gw = sc->as_number(Range::open_closed(0.0, 1e5), "GW per rad");
         t.synchronizing_derived = false;
       } else {
         constexpr double kPi = 3.14159265358979323846;

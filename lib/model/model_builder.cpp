@@ -16,14 +16,21 @@ std::vector<MachineSummary> aggregate_machines(const Region& region) {
   for (const auto& type : unit_types()) {
     double capacity = 0.0;
     ParameterValues weighted;
+    const TurbineModel& m = *find_turbine_model(type.model);
+    auto inverse = [&m](const std::string& key) {
+      for (const auto& spec : m.parameters()) {
+        if (spec.key == key) return spec.average_inverse;
+      }
+      return false;
+    };
     for (const auto& u : region.units) {
       if (u.type != type.name || !u.governor || u.capacity_gw <= 0.0) continue;
       capacity += u.capacity_gw;
-      for (const auto& [k, v] : u.parameters) weighted[k] += u.capacity_gw * v;
+      for (const auto& [k, v] : u.parameters)
+        weighted[k] += u.capacity_gw * (inverse(k) ? 1.0 / v : v);
     }
     if (capacity <= 0.0) continue;
-    for (auto& [k, v] : weighted) v /= capacity;
-    const TurbineModel& m = *find_turbine_model(type.model);
+    for (auto& [k, v] : weighted) v = inverse(k) ? capacity / v : v / capacity;
     MachineSummary s;
     s.type = type.name;
     s.model = type.model;

@@ -18,7 +18,10 @@
 /// grid's order. Outputs: the N frequencies, then the L tie flows.
 ///
 /// Aggregation (paper eq. ASM): the units of one type in a region (with governor) form one
-/// machine of capacity Σ S_m and parameters Σ S_m χ_m / Σ S_m; κ = Σ S_m / S_T.
+/// machine of capacity Σ S_m and parameters Σ S_m χ_m / Σ S_m; κ = Σ S_m / S_T. Droops (R of
+/// steam, R_p and R_t of hydro) are averaged as gains, 1/R = Σ S_m (1/R_m) / Σ S_m, so that the
+/// machine keeps the units' total static gain (the physically right reading of eq. ASM for a
+/// parameter that enters as its inverse; the gas model's W is already a gain).
 #include <Eigen/Dense>
 #include <string>
 #include <vector>

@@ -25,6 +25,9 @@ struct ParameterSpec {
   double default_value;  ///< typical literature value (see each model's source)
   io::Range range;       ///< admissible values
   std::string meaning;
+  /// Aggregation (eq. ASM) averages this parameter's inverse: true for droops, so that the
+  /// aggregated machine keeps the units' total static gain Σ κ_m / R_m.
+  bool average_inverse = false;
 };
 
 /// State-space realisation of a block: x' = A x + B e, ΔP_m = C x.

@@ -3,7 +3,6 @@
 // solves one at a time.
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
-
 #include <cmath>
 #include <mutex>
 
@@ -61,7 +60,8 @@ class Tnlp : public Ipopt::TNLP {
     for (int i = 0; i < 4; ++i) g[i] = g_[i] * span_[i];
     return true;
   }
-  bool eval_g(Ipopt::Index, const Ipopt::Number* y, bool, Ipopt::Index m, Ipopt::Number* c) override {
+  bool eval_g(Ipopt::Index, const Ipopt::Number* y, bool, Ipopt::Index m,
+              Ipopt::Number* c) override {
     if (m == 1) {
       std::array<double, 4> g{};
       c[0] = p_.constraint(unscale(y), g);
@@ -116,15 +116,24 @@ class Tnlp : public Ipopt::TNLP {
 
 const char* status_name(Ipopt::ApplicationReturnStatus s) {
   switch (s) {
-    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed: return "Restoration_Failed";
-    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    default: return "Ipopt_Error";
+    case Ipopt::Solve_Succeeded:
+      return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed:
+      return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation:
+      return "Error_In_Step_Computation";
+    case Ipopt::Invalid_Number_Detected:
+      return "Invalid_Number_Detected";
+    default:
+      return "Ipopt_Error";
   }
 }
 
@@ -150,7 +159,8 @@ LocalResult solve_ipopt(const LocalProblem& p, const std::array<double, 4>& star
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   // The cost is ~1e-4: let Ipopt scale it by its gradient.
   app->Options()->SetStringValue("nlp_scaling_method", "gradient-based");
-  if (app->Initialize() != Ipopt::Solve_Succeeded) throw NumericalError("Ipopt: initialisation failed");
+  if (app->Initialize() != Ipopt::Solve_Succeeded)
+    throw NumericalError("Ipopt: initialisation failed");
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::GetRawPtr(nlp));
   LocalResult r;
   r.x = nlp->x_final_;

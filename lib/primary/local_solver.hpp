@@ -10,7 +10,8 @@
 namespace ffr::primary {
 
 /// f(x, grad): value and gradient at x (size 4).
-using ValueAndGradient = std::function<double(const std::array<double, 4>&, std::array<double, 4>&)>;
+using ValueAndGradient =
+    std::function<double(const std::array<double, 4>&, std::array<double, 4>&)>;
 
 struct LocalProblem {
   ValueAndGradient objective;

@@ -44,18 +44,30 @@ double constraint(unsigned, const double* y, double* grad, void* data) {
 
 const char* result_name(nlopt_result r) {
   switch (r) {
-    case NLOPT_SUCCESS: return "SUCCESS";
-    case NLOPT_STOPVAL_REACHED: return "STOPVAL_REACHED";
-    case NLOPT_FTOL_REACHED: return "FTOL_REACHED";
-    case NLOPT_XTOL_REACHED: return "XTOL_REACHED";
-    case NLOPT_MAXEVAL_REACHED: return "MAXEVAL_REACHED";
-    case NLOPT_MAXTIME_REACHED: return "MAXTIME_REACHED";
-    case NLOPT_FAILURE: return "FAILURE";
-    case NLOPT_INVALID_ARGS: return "INVALID_ARGS";
-    case NLOPT_OUT_OF_MEMORY: return "OUT_OF_MEMORY";
-    case NLOPT_ROUNDOFF_LIMITED: return "ROUNDOFF_LIMITED";
-    case NLOPT_FORCED_STOP: return "FORCED_STOP";
-    default: return "UNKNOWN";
+    case NLOPT_SUCCESS:
+      return "SUCCESS";
+    case NLOPT_STOPVAL_REACHED:
+      return "STOPVAL_REACHED";
+    case NLOPT_FTOL_REACHED:
+      return "FTOL_REACHED";
+    case NLOPT_XTOL_REACHED:
+      return "XTOL_REACHED";
+    case NLOPT_MAXEVAL_REACHED:
+      return "MAXEVAL_REACHED";
+    case NLOPT_MAXTIME_REACHED:
+      return "MAXTIME_REACHED";
+    case NLOPT_FAILURE:
+      return "FAILURE";
+    case NLOPT_INVALID_ARGS:
+      return "INVALID_ARGS";
+    case NLOPT_OUT_OF_MEMORY:
+      return "OUT_OF_MEMORY";
+    case NLOPT_ROUNDOFF_LIMITED:
+      return "ROUNDOFF_LIMITED";
+    case NLOPT_FORCED_STOP:
+      return "FORCED_STOP";
+    default:
+      return "UNKNOWN";
   }
 }
 

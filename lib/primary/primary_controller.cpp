@@ -5,8 +5,7 @@
 namespace ffr::primary {
 
 std::complex<double> primary_transfer_function(const PrimaryParameters& p,
-                                               const ConverterSettings& c,
-                                               std::complex<double> s) {
+                                               const ConverterSettings& c, std::complex<double> s) {
   return (1.0 - p.gamma) * p.kbar_d / (1.0 + c.t_d_s * s) +
          p.gamma * (2.0 * p.h_c * s + p.d_c) / (1.0 + c.t_c_s * s);
 }

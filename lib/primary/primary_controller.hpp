@@ -31,9 +31,9 @@ struct PrimaryParameters {
 };
 
 struct ConverterSettings {
-  double t_d_s = 0.1;   ///< droop converter time constant (case sheet assumption)
-  double t_c_s = 0.1;   ///< VSM converter time constant
-  double r_d_pu = 0.04; ///< droop coefficient R_d (K_d = K̄_d R_d)
+  double t_d_s = 0.1;    ///< droop converter time constant (case sheet assumption)
+  double t_c_s = 0.1;    ///< VSM converter time constant
+  double r_d_pu = 0.04;  ///< droop coefficient R_d (K_d = K̄_d R_d)
 };
 
 /// State-space form of F_i: z' = A z + B e, u = C z + D e (Scalar: double, or complex for

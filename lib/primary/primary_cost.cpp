@@ -103,13 +103,16 @@ S nadir(const RegionProblem& p, const std::array<S, 4>& th) {
   return y[best];
 }
 
-std::array<double, 4> as_array(const PrimaryParameters& t) { return {t.h_c, t.d_c, t.kbar_d, t.gamma}; }
+std::array<double, 4> as_array(const PrimaryParameters& t) {
+  return {t.h_c, t.d_c, t.kbar_d, t.gamma};
+}
 
 template <class Fn>
 double with_complex_step(const PrimaryParameters& theta, std::array<double, 4>& gradient, Fn&& fn) {
   const std::array<double, 4> x = as_array(theta);
   std::array<Complex, 4> xc;
-  for (int i = 0; i < 4; ++i) xc[static_cast<std::size_t>(i)] = Complex(x[static_cast<std::size_t>(i)], 0.0);
+  for (int i = 0; i < 4; ++i)
+    xc[static_cast<std::size_t>(i)] = Complex(x[static_cast<std::size_t>(i)], 0.0);
   double value = 0.0;
   for (std::size_t k = 0; k < 4; ++k) {
     std::array<Complex, 4> xk = xc;
@@ -155,7 +158,8 @@ double design_cost(const RegionProblem& p, const PrimaryParameters& t) {
 
 double design_cost_gradient(const RegionProblem& p, const PrimaryParameters& t,
                             std::array<double, 4>& g) {
-  const double v = with_complex_step(t, g, [&](const std::array<Complex, 4>& x) { return cost<Complex>(p, x); });
+  const double v =
+      with_complex_step(t, g, [&](const std::array<Complex, 4>& x) { return cost<Complex>(p, x); });
   check_finite(v, p, "cost");
   for (double gi : g) check_finite(gi, p, "cost gradient");
   return v;
@@ -169,7 +173,8 @@ double isolated_nadir_hz(const RegionProblem& p, const PrimaryParameters& t) {
 
 double isolated_nadir_gradient(const RegionProblem& p, const PrimaryParameters& t,
                                std::array<double, 4>& g) {
-  const double v = with_complex_step(t, g, [&](const std::array<Complex, 4>& x) { return nadir<Complex>(p, x); });
+  const double v = with_complex_step(
+      t, g, [&](const std::array<Complex, 4>& x) { return nadir<Complex>(p, x); });
   check_finite(v, p, "isolated nadir");
   return v;
 }

@@ -26,19 +26,19 @@
 namespace ffr::primary {
 
 struct CostSettings {
-  double horizon_s = 20.0;         ///< T
-  double disturbance_pu = -0.02;   ///< design step: a 0.02 pu load increase
-  double mu_frequency = 21.0;      ///< μ1
-  double mu_rocof = 1.0;           ///< μ2
-  double mu_effort = 1.0;          ///< μ3
-  bool frequency_in_hz = false;    ///< Δf and dΔf/dt in Hz in J (they move the optimum)
-  double nadir_dt_s = 0.01;        ///< sample period of the isolated nadir
+  double horizon_s = 20.0;        ///< T
+  double disturbance_pu = -0.02;  ///< design step: a 0.02 pu load increase
+  double mu_frequency = 21.0;     ///< μ1
+  double mu_rocof = 1.0;          ///< μ2
+  double mu_effort = 1.0;         ///< μ3
+  bool frequency_in_hz = false;   ///< Δf and dΔf/dt in Hz in J (they move the optimum)
+  double nadir_dt_s = 0.01;       ///< sample period of the isolated nadir
 };
 
 /// The isolated region with what the cost needs.
 struct RegionProblem {
   std::string name;
-  Eigen::MatrixXd A;   ///< region alone (no tie-lines)
+  Eigen::MatrixXd A;  ///< region alone (no tie-lines)
   Eigen::VectorXd b_disturbance, b_ibr;
   int frequency_state = 0;
   double f0_hz = 60.0;
@@ -69,7 +69,7 @@ std::vector<double> isolated_response_hz(const RegionProblem& problem,
 
 /// The closed-loop matrix F of ξ = [x; z; 1] (size n + 3) and the cost output matrix H (3 x
 /// n + 3), for tests.
-void cost_matrices(const RegionProblem& problem, const PrimaryParameters& theta,
-                   Eigen::MatrixXd& F, Eigen::MatrixXd& H);
+void cost_matrices(const RegionProblem& problem, const PrimaryParameters& theta, Eigen::MatrixXd& F,
+                   Eigen::MatrixXd& H);
 
 }  // namespace ffr::primary

@@ -22,7 +22,9 @@ std::uint64_t splitmix64(std::uint64_t& state) {
 }
 
 PrimaryParameters from_array(const std::array<double, 4>& x) { return {x[0], x[1], x[2], x[3]}; }
-std::array<double, 4> to_array(const PrimaryParameters& p) { return {p.h_c, p.d_c, p.kbar_d, p.gamma}; }
+std::array<double, 4> to_array(const PrimaryParameters& p) {
+  return {p.h_c, p.d_c, p.kbar_d, p.gamma};
+}
 
 double k_eff(const PrimaryParameters& p) { return (1.0 - p.gamma) * p.kbar_d + p.gamma * p.d_c; }
 double m_eff(const PrimaryParameters& p) { return 2.0 * p.gamma * p.h_c; }
@@ -32,14 +34,16 @@ double m_eff(const PrimaryParameters& p) { return 2.0 * p.gamma * p.h_c; }
 void DesignSettings::Validate() const {
   const std::string where = settings_file.empty() ? "design-primary" : settings_file;
   for (int i = 0; i < 4; ++i) {
-    const double lo = bounds.lower[static_cast<std::size_t>(i)], hi = bounds.upper[static_cast<std::size_t>(i)];
+    const double lo = bounds.lower[static_cast<std::size_t>(i)],
+                 hi = bounds.upper[static_cast<std::size_t>(i)];
     if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
       throw InputError(where + ": /bounds/" + kNames[i] + ": got [" + format_number(lo) + ", " +
                        format_number(hi) + "]; expected [min, max] with min <= max");
     }
     if (lo < 0.0) {
       throw InputError(where + ": /bounds/" + kNames[i] + ": got [" + format_number(lo) + ", " +
-                       format_number(hi) + "]; expected a range within [0, inf) (gains, inertia "
+                       format_number(hi) +
+                       "]; expected a range within [0, inf) (gains, inertia "
                        "and shares are non-negative)");
     }
   }
@@ -47,13 +51,16 @@ void DesignSettings::Validate() const {
     throw InputError(where + ": /bounds/gamma: got [" + format_number(bounds.lower[3]) + ", " +
                      format_number(bounds.upper[3]) + "]; expected a range within [0, 1]");
   }
-  if (starts < 1) throw InputError(where + ": starts = " + std::to_string(starts) + "; expected >= 1");
-  if (threads < 1) throw InputError(where + ": threads = " + std::to_string(threads) + "; expected >= 1");
+  if (starts < 1)
+    throw InputError(where + ": starts = " + std::to_string(starts) + "; expected >= 1");
+  if (threads < 1)
+    throw InputError(where + ": threads = " + std::to_string(threads) + "; expected >= 1");
 }
 
 std::array<double, 4> random_start(std::uint64_t seed, int region_index, int index,
                                    const Bounds& b) {
-  std::uint64_t state = seed ^ (0x51ED270B7A3C94D1ULL * static_cast<std::uint64_t>(region_index + 1)) ^
+  std::uint64_t state = seed ^
+                        (0x51ED270B7A3C94D1ULL * static_cast<std::uint64_t>(region_index + 1)) ^
                         (0x2545F4914F6CDD1DULL * static_cast<std::uint64_t>(index + 1));
   std::array<double, 4> x;
   for (std::size_t i = 0; i < 4; ++i) {
@@ -190,14 +197,15 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
   const int nr = static_cast<int>(grid.regions.size());
   std::vector<RegionProblem> problems;
   for (int i = 0; i < nr; ++i) {
-    problems.push_back(make_region_problem(
-        model::build_isolated_region_model(grid, static_cast<std::size_t>(i)), s.converter, s.cost));
+    problems.push_back(
+        make_region_problem(model::build_isolated_region_model(grid, static_cast<std::size_t>(i)),
+                            s.converter, s.cost));
   }
   const double nadir_floor = grid.ufls_deviation_hz() + s.nadir_margin_hz;
 
   // Every (region, start) is an independent task.
-  std::vector<std::vector<StartRecord>> records(static_cast<std::size_t>(nr),
-                                                std::vector<StartRecord>(static_cast<std::size_t>(s.starts)));
+  std::vector<std::vector<StartRecord>> records(
+      static_cast<std::size_t>(nr), std::vector<StartRecord>(static_cast<std::size_t>(s.starts)));
   std::atomic<int> next{0};
   std::mutex progress_mutex;
   std::exception_ptr failure;
@@ -299,7 +307,8 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
       if (auto rep = representative(d.k_eff, d.m_eff, s.bounds)) {
         d.theta = *rep;
         d.representative_rule =
-            "T_d = T_c: only k_eff and m_eff matter; reported: the point of the optimal set nearest "
+            "T_d = T_c: only k_eff and m_eff matter; reported: the point of the optimal set "
+            "nearest "
             "to the centre of the bounds (distance in bound-normalised coordinates)";
       } else {
         d.representative_rule =

@@ -19,8 +19,8 @@
 namespace ffr::primary {
 
 struct Bounds {
-  std::array<double, 4> lower{0.0, 0.0, 0.0, 0.0};     ///< h_c, d_c, kbar_d, gamma
-  std::array<double, 4> upper{2.5, 1.0, 30.0, 1.0};    ///< case sheet (paper Sec. VI)
+  std::array<double, 4> lower{0.0, 0.0, 0.0, 0.0};   ///< h_c, d_c, kbar_d, gamma
+  std::array<double, 4> upper{2.5, 1.0, 30.0, 1.0};  ///< case sheet (paper Sec. VI)
 };
 
 struct DesignSettings {
@@ -60,7 +60,7 @@ struct RegionDesign {
   PrimaryParameters solver_point;  ///< the best start's end point as the solver left it
   double cost = 0.0;
   double k_eff = 0.0, m_eff = 0.0;  ///< (1-γ)K̄_d + γ D_c and 2 γ H_c
-  bool identifiable = true;          ///< false when T_d = T_c: only (k_eff, m_eff) matter
+  bool identifiable = true;         ///< false when T_d = T_c: only (k_eff, m_eff) matter
   std::string representative_rule;
   double nadir_with_ibr_hz = 0.0, nadir_without_ibr_hz = 0.0;
   std::vector<StartRecord> starts;

@@ -12,7 +12,10 @@ using io::JsonView;
 using io::Range;
 
 io::Json theta_json(const PrimaryParameters& p, double r_d) {
-  return {{"h_c", p.h_c}, {"d_c", p.d_c}, {"kbar_d", p.kbar_d}, {"k_d", p.kbar_d * r_d},
+  return {{"h_c", p.h_c},
+          {"d_c", p.d_c},
+          {"kbar_d", p.kbar_d},
+          {"k_d", p.kbar_d * r_d},
           {"gamma", p.gamma}};
 }
 
@@ -35,7 +38,8 @@ void load_design_settings(const std::string& path, DesignSettings& s) {
   const io::Json doc = io::parse_json_file(path);
   JsonView root(doc, path);
   const std::string schema = "\"ffr.primary-design/1\"";
-  if (root.string("schema", schema) != "ffr.primary-design/1") root.at("schema", schema).fail(schema);
+  if (root.string("schema", schema) != "ffr.primary-design/1")
+    root.at("schema", schema).fail(schema);
   root.expect_object({"schema", "converter", "bounds", "cost", "multistart", "solver",
                       "nadir_constraint", "reference"});
   s.settings_file = path;
@@ -54,7 +58,8 @@ void load_design_settings(const std::string& path, DesignSettings& s) {
   }
   if (auto c = root.find("cost")) {
     c->expect_object({"horizon_s", "disturbance_pu", "mu", "frequency_unit", "nadir_dt_s"});
-    s.cost.horizon_s = c->number_or("horizon_s", s.cost.horizon_s, Range::open_closed(0.0, 1e4), "s");
+    s.cost.horizon_s =
+        c->number_or("horizon_s", s.cost.horizon_s, Range::open_closed(0.0, 1e4), "s");
     s.cost.disturbance_pu =
         c->number_or("disturbance_pu", s.cost.disturbance_pu, Range::closed(-1.0, 1.0), "pu");
     if (s.cost.disturbance_pu == 0.0) c->find("disturbance_pu")->fail("a non-zero step");
@@ -64,9 +69,10 @@ void load_design_settings(const std::string& path, DesignSettings& s) {
       s.cost.mu_rocof = mu->element(1).as_number(Range::nonnegative(), "");
       s.cost.mu_effort = mu->element(2).as_number(Range::nonnegative(), "");
     }
-    s.cost.frequency_in_hz = c->choice_or("frequency_unit", s.cost.frequency_in_hz ? "hz" : "pu",
-                                          {"pu", "hz"}) == "hz";
-    s.cost.nadir_dt_s = c->number_or("nadir_dt_s", s.cost.nadir_dt_s, Range::open_closed(0.0, 1.0), "s");
+    s.cost.frequency_in_hz =
+        c->choice_or("frequency_unit", s.cost.frequency_in_hz ? "hz" : "pu", {"pu", "hz"}) == "hz";
+    s.cost.nadir_dt_s =
+        c->number_or("nadir_dt_s", s.cost.nadir_dt_s, Range::open_closed(0.0, 1.0), "s");
     if (s.cost.horizon_s / s.cost.nadir_dt_s > 1e6) {
       c->fail("horizon_s / nadir_dt_s <= 1e6 samples");
     }
@@ -74,8 +80,8 @@ void load_design_settings(const std::string& path, DesignSettings& s) {
   if (auto m = root.find("multistart")) {
     m->expect_object({"starts", "seed", "threads"});
     s.starts = static_cast<int>(m->integer_or("starts", s.starts, 1, 100000));
-    s.seed = static_cast<std::uint64_t>(m->integer_or("seed", static_cast<long long>(s.seed), 0,
-                                                      (1LL << 62)));
+    s.seed = static_cast<std::uint64_t>(
+        m->integer_or("seed", static_cast<long long>(s.seed), 0, (1LL << 62)));
     s.threads = static_cast<int>(m->integer_or("threads", s.threads, 1, 256));
   }
   if (auto v = root.find("solver")) {
@@ -86,8 +92,8 @@ void load_design_settings(const std::string& path, DesignSettings& s) {
                     : Backend::kIpopt;
     s.local.max_evaluations =
         static_cast<int>(v->integer_or("max_evaluations", s.local.max_evaluations, 1, 1000000));
-    s.local.relative_tolerance = v->number_or("relative_tolerance", s.local.relative_tolerance,
-                                              Range::open(0.0, 1.0), "");
+    s.local.relative_tolerance =
+        v->number_or("relative_tolerance", s.local.relative_tolerance, Range::open(0.0, 1.0), "");
   }
   if (auto n = root.find("nadir_constraint")) {
     n->expect_object({"enabled", "margin_hz"});
@@ -119,26 +125,31 @@ io::Json primary_to_json(const PrimaryDesign& d) {
   io::Json j;
   j["schema"] = kPrimarySchema;
   j["ffr_version"] = kVersion;
-  j["source"] = {{"grid_file", d.grid_file}, {"grid_hash_fnv1a64", d.grid_hash},
-                 {"grid_name", d.grid_name}, {"settings_file", s.settings_file}};
-  j["converter"] = {{"t_d_s", s.converter.t_d_s}, {"t_c_s", s.converter.t_c_s},
-                    {"r_d_pu", s.converter.r_d_pu}};
+  j["source"] = {{"grid_file", d.grid_file},
+                 {"grid_hash_fnv1a64", d.grid_hash},
+                 {"grid_name", d.grid_name},
+                 {"settings_file", s.settings_file}};
+  j["converter"] = {
+      {"t_d_s", s.converter.t_d_s}, {"t_c_s", s.converter.t_c_s}, {"r_d_pu", s.converter.r_d_pu}};
   j["bounds"] = {{"h_c_s", {s.bounds.lower[0], s.bounds.upper[0]}},
                  {"d_c_pu", {s.bounds.lower[1], s.bounds.upper[1]}},
                  {"kbar_d_pu", {s.bounds.lower[2], s.bounds.upper[2]}},
                  {"gamma", {s.bounds.lower[3], s.bounds.upper[3]}}};
-  j["cost"] = {{"horizon_s", s.cost.horizon_s},
-               {"disturbance_pu", s.cost.disturbance_pu},
-               {"mu", {s.cost.mu_frequency, s.cost.mu_rocof, s.cost.mu_effort}},
-               {"frequency_unit", s.cost.frequency_in_hz ? "hz" : "pu"},
-               {"nadir_dt_s", s.cost.nadir_dt_s},
-               {"formula", "(1/T) int_0^T mu1 df^2 + mu2 (d df/dt)^2 + mu3 u_prim^2 dt, region isolated"}};
+  j["cost"] = {
+      {"horizon_s", s.cost.horizon_s},
+      {"disturbance_pu", s.cost.disturbance_pu},
+      {"mu", {s.cost.mu_frequency, s.cost.mu_rocof, s.cost.mu_effort}},
+      {"frequency_unit", s.cost.frequency_in_hz ? "hz" : "pu"},
+      {"nadir_dt_s", s.cost.nadir_dt_s},
+      {"formula", "(1/T) int_0^T mu1 df^2 + mu2 (d df/dt)^2 + mu3 u_prim^2 dt, region isolated"}};
   j["multistart"] = {{"starts", s.starts}, {"seed", s.seed}};
-  j["solver"] = {{"backend", s.backend == Backend::kNlopt ? "nlopt" : "ipopt"},
-                 {"algorithm", s.backend == Backend::kNlopt ? "SLSQP" : "interior point, L-BFGS Hessian"},
-                 {"max_evaluations", s.local.max_evaluations},
-                 {"relative_tolerance", s.local.relative_tolerance}};
-  j["nadir_constraint"] = {{"enabled", s.nadir_constraint}, {"margin_hz", s.nadir_margin_hz},
+  j["solver"] = {
+      {"backend", s.backend == Backend::kNlopt ? "nlopt" : "ipopt"},
+      {"algorithm", s.backend == Backend::kNlopt ? "SLSQP" : "interior point, L-BFGS Hessian"},
+      {"max_evaluations", s.local.max_evaluations},
+      {"relative_tolerance", s.local.relative_tolerance}};
+  j["nadir_constraint"] = {{"enabled", s.nadir_constraint},
+                           {"margin_hz", s.nadir_margin_hz},
                            {"ufls_deviation_hz", d.ufls_deviation_hz}};
   io::Json regions = io::Json::array();
   for (const auto& r : d.regions) {
@@ -192,7 +203,8 @@ std::string format_primary_table(const PrimaryDesign& d) {
                 "reference H_c D_c Kbar gam", "ref cost", "ratio");
   out += line;
   for (const auto& r : d.regions) {
-    std::snprintf(line, sizeof(line), "%-10s %6.3f %6.3f %7.3f %5.3f %6.3f %7.3f %7.3f %11.5e %2d/%-2d |",
+    std::snprintf(line, sizeof(line),
+                  "%-10s %6.3f %6.3f %7.3f %5.3f %6.3f %7.3f %7.3f %11.5e %2d/%-2d |",
                   r.name.c_str(), r.theta.h_c, r.theta.d_c, r.theta.kbar_d,
                   r.theta.kbar_d * d.settings.converter.r_d_pu, r.theta.gamma, r.k_eff, r.m_eff,
                   r.cost, r.starts_at_best, static_cast<int>(r.starts.size()));
@@ -206,7 +218,8 @@ std::string format_primary_table(const PrimaryDesign& d) {
     }
     out += line;
   }
-  out += "\nIsolated nadirs for the design step (Hz; UFLS " + format_number(d.ufls_deviation_hz) + " Hz):\n";
+  out += "\nIsolated nadirs for the design step (Hz; UFLS " + format_number(d.ufls_deviation_hz) +
+         " Hz):\n";
   std::snprintf(line, sizeof(line), "%-10s %12s %12s %14s\n", "region", "without IBR", "with IBR",
                 "with reference");
   out += line;
@@ -219,9 +232,10 @@ std::string format_primary_table(const PrimaryDesign& d) {
     out += line;
   }
   if (!d.regions.empty() && !d.regions[0].identifiable) {
-    out += "\nT_d = T_c: the controller depends only on K_eff = (1-gamma) Kbar_d + gamma D_c and "
-           "M_eff = 2 gamma H_c;\nthe optimum is a set. " +
-           d.regions[0].representative_rule + ".\n";
+    out +=
+        "\nT_d = T_c: the controller depends only on K_eff = (1-gamma) Kbar_d + gamma D_c and "
+        "M_eff = 2 gamma H_c;\nthe optimum is a set. " +
+        d.regions[0].representative_rule + ".\n";
   }
   return out;
 }
@@ -234,7 +248,8 @@ std::string isolated_responses_csv(const model::Grid& grid, const PrimaryDesign&
                                                 d.settings.converter, d.settings.cost);
     cols.push_back(isolated_response_hz(p, PrimaryParameters{}));
     cols.push_back(isolated_response_hz(p, d.regions[i].theta));
-    header += ",df_" + d.regions[i].name + "_without_ibr_hz,df_" + d.regions[i].name + "_with_ibr_hz";
+    header +=
+        ",df_" + d.regions[i].name + "_without_ibr_hz,df_" + d.regions[i].name + "_with_ibr_hz";
   }
   std::string out = header + "\n";
   char b[32];

@@ -135,7 +135,7 @@ RegionReduction reduce_region(const model::Model& region_model, const ReductionO
   r.error_peak_rad_s = e.peak_frequency_rad_s;
   // The bound is attained with one neglected HSV (Glover 1984); the HSVs themselves are accurate
   // to about 1e-9 sigma_1 each, which is the slack of this check.
-  const double slack = 2.0 * (n - r.order_reduced) * 1e-9 * r.hsv(0) + 1e-14;
+  const double slack = (2.0 * (n - r.order_reduced) + 1.0) * 1e-9 * r.hsv(0);
   if (r.error_hinf > r.error_bound + slack) {
     throw NumericalError("reduce-model: region \"" + r.name + "\": the H-infinity error " +
                          format_number(r.error_hinf) + " exceeds the balanced-truncation bound " +

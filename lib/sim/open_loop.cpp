@@ -7,8 +7,13 @@
 
 namespace ffr::sim {
 
+double metrics_step_s(const Scenario& scenario) {
+  const double out = scenario.output.step_s;
+  return out / std::ceil(out / kMaxMetricsStepS - 1e-9);
+}
+
 std::vector<double> sample_times(const Scenario& scenario) {
-  const double step = scenario.output.step_s, end = scenario.duration_s;
+  const double step = metrics_step_s(scenario), end = scenario.duration_s;
   const double tol = 1e-9 * step;
   std::vector<double> events;
   for (const auto& e : scenario.events) events.push_back(e.time_s);
@@ -35,6 +40,13 @@ OpenLoopResult simulate_open_loop(const model::Model& model, const Scenario& sce
   OpenLoopResult result;
   Timeseries& ts = result.series;
   ts.t_s = t;
+  ts.in_output.resize(t.size());
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const double q = t[k] / scenario.output.step_s;
+    bool on = std::abs(q - std::round(q)) <= 1e-9 * std::max(1.0, q) || k + 1 == t.size();
+    for (const auto& e : scenario.events) on = on || e.time_s == t[k];
+    ts.in_output[k] = on;
+  }
   const Eigen::Index ns = static_cast<Eigen::Index>(t.size());
   ts.outputs.resize(ns, model.C.rows());
   ts.frequency_rate.resize(ns, nr);

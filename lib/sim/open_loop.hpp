@@ -12,8 +12,13 @@
 
 namespace ffr::sim {
 
+/// Metrics are computed on samples at most this far apart, whatever the output step.
+inline constexpr double kMaxMetricsStepS = 0.01;
+
 struct Timeseries {
-  std::vector<double> t_s;         ///< sample times: the output grid plus every event time
+  std::vector<double> t_s;         ///< sample times: a grid of at most kMaxMetricsStepS containing
+                                   ///< the output grid, plus every event time and the end
+  std::vector<bool> in_output;     ///< samples written to timeseries.csv (output grid, events, end)
   Eigen::MatrixXd outputs;         ///< num_samples x num_outputs: y = C x (pu)
   Eigen::MatrixXd frequency_rate;  ///< num_samples x num_regions: dΔf_i/dt = (A x + B_d ΔP)_i,
                                    ///< exact (pu/s), just after any event at that time
@@ -28,8 +33,12 @@ struct OpenLoopResult {
 /// Called with (t reached, t_end) as the run advances.
 using ProgressFn = std::function<void(double, double)>;
 
-/// Sample times: k·step for k = 0.. up to duration, the duration itself, and every event time
-/// (a grid point within 1e-9 step of an event is replaced by the event time).
+/// The metrics grid step: output.step_s divided into the fewest equal parts no longer than
+/// kMaxMetricsStepS, so that the output grid is part of it.
+double metrics_step_s(const Scenario& scenario);
+
+/// Sample times: k·metrics_step_s for k = 0.. up to duration, the duration itself, and every
+/// event time (a grid point within 1e-9 step of an event is replaced by the event time).
 std::vector<double> sample_times(const Scenario& scenario);
 
 /// Runs the scenario on the model (the scenario's events must be resolved). Throws

@@ -30,7 +30,9 @@ Scenario load_scenario(const std::string& path) {
     s.grid_path = p.lexically_normal().string();
     std::error_code ec;
     if (!std::filesystem::is_regular_file(s.grid_path, ec)) {
-      gv.fail("an existing grid file (resolved to " + s.grid_path + ", which does not exist)");
+      gv.fail("an existing grid file (resolved to " + s.grid_path +
+              (std::filesystem::exists(s.grid_path, ec) ? ", which is not a regular file)"
+                                                        : ", which does not exist)"));
     }
   }
   s.duration_s = root.number("duration_s", Range::open_closed(0.0, 1e6), "s");

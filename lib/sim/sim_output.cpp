@@ -61,6 +61,7 @@ std::string timeseries_csv(const model::Model& model, const Timeseries& s) {
   const int nr = model.num_regions(), nl = model.num_tie_lines();
   out.reserve(out.size() + s.t_s.size() * static_cast<std::size_t>(3 * nr + nl + 1) * 16);
   for (std::size_t k = 0; k < s.t_s.size(); ++k) {
+    if (!s.in_output.empty() && !s.in_output[k]) continue;
     const Eigen::Index kk = static_cast<Eigen::Index>(k);
     append_number(out, s.t_s[k]);
     for (int i = 0; i < nr; ++i) {

@@ -169,6 +169,19 @@ TEST_CASE("units of one type are aggregated by capacity (eq. ASM)", "[model]") {
   CHECK(middle.inertia_h_s == Approx((2.5 * 4 + 1.5 * 6 + 0.5 * 6) / 7.5).epsilon(1e-14));
 }
 
+TEST_CASE("unequal droops aggregate to the units' total static gain", "[model]") {
+  // Two 5 GW steam units with R = 0.04 and 0.06 in a 10 GW region: β = D + Σ κ_m / R_m
+  // = 1 + 0.5/0.04 + 0.5/0.06 = 21.8333.
+  const Grid g = test::grid_from_text(R"({"schema": "ffr.grid/1", "name": "droops", "f0_hz": 50,
+    "ufls_threshold_hz": 49, "regions": [{"name": "R", "damping_pu": 1, "units": [
+    {"type": "steam", "capacity_gw": 5, "inertia_h_s": 5, "parameters": {"r_pu": 0.04}},
+    {"type": "steam", "capacity_gw": 5, "inertia_h_s": 5, "parameters": {"r_pu": 0.06}}]}]})");
+  const Model m = build_model(g);
+  CHECK(m.regions[0].beta_pu == Approx(1.0 + 0.5 / 0.04 + 0.5 / 0.06).epsilon(1e-14));
+  const Eigen::VectorXd x = -m.A.partialPivLu().solve(m.B_disturbance.col(0) * -0.01);
+  CHECK(x(0) == Approx(-0.01 / (1.0 + 0.5 / 0.04 + 0.5 / 0.06)).epsilon(1e-12));
+}
+
 TEST_CASE("isolated region model matches the region's block of the full model", "[model]") {
   const Grid g = test::load_config("ksa-2030.json");
   const Model full = build_model(g);

@@ -112,10 +112,9 @@ TEST_CASE("order rules: fixed, energy, H-inf bound, per region", "[reduce]") {
   CHECK(f.regions[3].order_reduced == 2);
   CHECK(f.A.rows() == 5 + 7 + 5 + 2 + 4);
   o.region_orders = {{"Northern", 2}};
-  REQUIRE_THROWS_WITH(
-      reduce::reduce_model(g, o),
-      "reduction: region \"Northern\" is not in grid \"ksa-2030\"; expected one of "
-      "\"Central\", \"Eastern\", \"Southern\", \"Western\"");
+  REQUIRE_THROWS_WITH(reduce::reduce_model(g, o),
+                      "reduction: region \"Northern\" is not in grid \"ksa-2030\"; expected one of "
+                      "\"Central\", \"Eastern\", \"Southern\", \"Western\"");
 }
 
 TEST_CASE("a tolerance that removes everything is refused", "[reduce][errors]") {

@@ -190,5 +190,36 @@ TEST_CASE("sample times include every event time and the end", "[sim]") {
   CHECK(t.front() == 0.0);
   CHECK(t.back() == 1.05);
   CHECK(std::count(t.begin(), t.end(), 0.333) == 1);
-  CHECK(t.size() == 11 + 1 + 1);  // 0, 0.1, ..., 1.0, 0.333 and 1.05
+  // Metrics grid: 0.1 s output step split into 10 ms parts: 0, 0.01, ..., 1.05, plus 0.333.
+  CHECK(sim::metrics_step_s(s) == Approx(0.01).epsilon(1e-12));
+  CHECK(t.size() == 106 + 1);
+  // The CSV rows: 0, 0.1, ..., 1.0, the event at 0.333 and the end 1.05.
+  const sim::OpenLoopResult r = sim::simulate_open_loop(m, s);
+  CHECK(std::count(r.series.in_output.begin(), r.series.in_output.end(), true) == 11 + 1 + 1);
+}
+
+TEST_CASE("Fig. 2: the 2030 grid falls below UFLS for the Central event, pre-RES does not",
+          "[sim][ksa]") {
+  // The physical claim of paper Sec. III-C (case sheet: "with this coupling the pre-RES grid
+  // stays above the UFLS limit and the 2030 grid falls below it for the Central event").
+  // Oracle for the 2030 RoCoF at t = 0+: ΔP / (2 H_C) f0 = 0.02 / (2 * 0.8199) * 60 Hz/s.
+  for (const char* name : {"fig2-ksa-2030.json", "fig2-ksa-pre-res.json"}) {
+    sim::Scenario s =
+        sim::load_scenario(test::source_path(std::string("configs/scenarios/") + name));
+    const model::Grid g = model::load_grid(s.grid_path);
+    const model::Model m = model::build_model(g);
+    std::vector<std::string> names;
+    for (const auto& r : m.regions) names.push_back(r.name);
+    sim::resolve_events(s, names);
+    const sim::OpenLoopResult r = sim::simulate_open_loop(m, s);
+    const double nadir_hz = 60.0 * r.series.outputs.col(0).minCoeff();
+    CAPTURE(name, nadir_hz);
+    if (std::string(name) == "fig2-ksa-2030.json") {
+      CHECK(nadir_hz < g.ufls_deviation_hz());
+      CHECK(-60.0 * r.series.frequency_rate(0, 0) ==
+            Approx(0.02 / (2.0 * 5.0 * 5.1 / 31.1) * 60.0).epsilon(1e-12));
+    } else {
+      CHECK(nadir_hz > g.ufls_deviation_hz());
+    }
+  }
 }
