@@ -13,17 +13,19 @@ OUT     ?= ksa
 GRID_2030 := $(CONFIGS)/ksa-2030.json
 GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
 
-.PHONY: all headline fig2 fig6 table2 clean
+.PHONY: all headline fig2 fig5 fig6 table2 table3 clean
 .DELETE_ON_ERROR:
 
 all: headline
 
-headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/fig6.md
+headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md
 	@echo
 	@echo "================ ffr: KSA headline results ================"
 	@cat $(OUT)/table2.md
 	@echo
 	@cat $(OUT)/fig2.md
+	@echo
+	@cat $(OUT)/table3.md
 	@echo
 	@cat $(OUT)/fig6.md
 	@echo "Figures and CSV in results/$(OUT)/"
@@ -31,6 +33,8 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/fig6.md
 table2: $(OUT)/table2.md
 fig2: $(OUT)/fig2.png
 fig6: $(OUT)/fig6.png
+fig5: $(OUT)/fig5.png
+table3: $(OUT)/table3.md
 
 $(FFR):
 	cmake -S .. -B ../build -DCMAKE_BUILD_TYPE=Release
@@ -58,6 +62,24 @@ $(OUT)/fig2.png $(OUT)/fig2.csv $(OUT)/fig2.md &: $(OUT)/fig2-2030/metrics.json 
 	$(PYTHON) plot/frequency_comparison.py --run 2030=$(OUT)/fig2-2030 \
 	  --run pre-RES=$(OUT)/fig2-pre-res --out $(OUT)/fig2 \
 	  --title "Fig. 2: 0.02 pu load step in Central, no IBR support" > /dev/null
+
+# Stage: primary design (paper Sec. IV-A): the paper's problem, and with the isolated nadir
+# constrained above UFLS + 0.01 Hz (beyond the paper).
+PRIMARY_SETTINGS := $(CONFIGS)/primary/ksa-2030.json
+PRIMARY_UFLS_SETTINGS := $(CONFIGS)/primary/ksa-2030-ufls.json
+$(OUT)/primary.json $(OUT)/primary-responses.csv &: $(GRID_2030) $(PRIMARY_SETTINGS) $(FFR) | $(OUT)
+	$(FFR) design-primary $< --settings $(PRIMARY_SETTINGS) -q -o $(OUT)/primary.json \
+	  --responses $(OUT)/primary-responses.csv
+$(OUT)/primary-ufls.json $(OUT)/primary-ufls-responses.csv &: $(GRID_2030) $(PRIMARY_UFLS_SETTINGS) $(FFR) | $(OUT)
+	$(FFR) design-primary $< --settings $(PRIMARY_UFLS_SETTINGS) -q -o $(OUT)/primary-ufls.json \
+	  --responses $(OUT)/primary-ufls-responses.csv
+
+$(OUT)/table3.md $(OUT)/fig5.png &: $(OUT)/primary.json $(OUT)/primary-ufls.json plot/primary_table3_fig5.py
+	$(PYTHON) plot/primary_table3_fig5.py \
+	  --design paper-problem=$(OUT)/primary.json=$(OUT)/primary-responses.csv \
+	  --design UFLS-constrained=$(OUT)/primary-ufls.json=$(OUT)/primary-ufls-responses.csv \
+	  --out $(OUT)/table3 > /dev/null
+	mv $(OUT)/table3.png $(OUT)/fig5.png
 
 # Stage: reduced model (paper Sec. IV-C), and Fig. 6 for the Western region.
 $(OUT)/reduced.json $(OUT)/responses/step_Western.csv &: $(GRID_2030) $(FFR) | $(OUT)

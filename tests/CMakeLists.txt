@@ -47,6 +47,19 @@ foreach(case ${FFR_MALFORMED_REDUCTIONS})
            WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 endforeach()
 
+file(GLOB FFR_MALFORMED_PRIMARY RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/primary/*.json)
+foreach(case ${FFR_MALFORMED_PRIMARY})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.primary.${stem}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                   primary/${stem}.expected design-primary grid-ok.json --settings ${case} -q
+                   -o ${FFR_MALFORMED_OUT}/${stem}.primary.json
+           WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+endforeach()
+add_test(NAME cli.design-primary.chain3
+         COMMAND $<TARGET_FILE:ffr> design-primary ${PROJECT_SOURCE_DIR}/configs/chain3-hydro.json
+                 --starts 2 -q -o ${CMAKE_BINARY_DIR}/cli-chain3.primary.json)
+
 # Every committed grid validates and builds; every committed scenario runs.
 file(GLOB FFR_CONFIG_GRIDS ${PROJECT_SOURCE_DIR}/configs/*.json)
 foreach(grid ${FFR_CONFIG_GRIDS})
@@ -78,3 +91,4 @@ add_test(NAME cli.usage.unknown-flag
                  ${PROJECT_SOURCE_DIR}/configs/ksa-2030.json --frobnicate)
 ffr_test(lti_test lti/lti_test.cpp)
 ffr_test(reduce_test reduce/reduction_test.cpp)
+ffr_test(primary_test primary/primary_test.cpp)
