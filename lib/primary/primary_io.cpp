@@ -218,8 +218,9 @@ std::string format_primary_table(const PrimaryDesign& d) {
     }
     out += line;
   }
-  out += "\nIsolated nadirs for the design step (Hz; UFLS " + format_number(d.ufls_deviation_hz) +
-         " Hz):\n";
+  std::snprintf(line, sizeof(line), "\nIsolated nadirs for the design step (Hz; UFLS %.4f Hz):\n",
+                d.ufls_deviation_hz);
+  out += line;
   std::snprintf(line, sizeof(line), "%-10s %12s %12s %14s\n", "region", "without IBR", "with IBR",
                 "with reference");
   out += line;
@@ -234,8 +235,11 @@ std::string format_primary_table(const PrimaryDesign& d) {
   if (!d.regions.empty() && !d.regions[0].identifiable) {
     out +=
         "\nT_d = T_c: the controller depends only on K_eff = (1-gamma) Kbar_d + gamma D_c and "
-        "M_eff = 2 gamma H_c;\nthe optimum is a set. " +
-        d.regions[0].representative_rule + ".\n";
+        "M_eff = 2 gamma H_c;\nthe optimum is a set. Reported per region:\n";
+    for (const auto& r : d.regions) {
+      out += "  " + r.name + ": " +
+             r.representative_rule.substr(r.representative_rule.find("; ") + 2) + "\n";
+    }
   }
   return out;
 }
