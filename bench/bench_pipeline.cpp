@@ -13,6 +13,7 @@
 #include "io/errors.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
+#include "primary/primary_design.hpp"
 #include "reduce/reduction.hpp"
 #include "sim/open_loop.hpp"
 #include "sim/scenario.hpp"
@@ -78,29 +79,41 @@ int main(int argc, char** argv) {
     const Summary reduce = time_it(repeat, [&] {
       reduced_states = static_cast<int>(ffr::reduce::reduce_model(grid, {}).A.rows());
     });
+    int best_starts = 0, starts = 0;
+    const Summary design = time_it(std::min(repeat, 5), [&] {
+      const ffr::primary::PrimaryDesign d = ffr::primary::design_primary(grid, {});
+      best_starts = starts = 0;
+      for (const auto& r : d.regions) {
+        best_starts += r.starts_at_best;
+        starts += static_cast<int>(r.starts.size());
+      }
+    });
     std::string csv;
     const Summary out = time_it(repeat, [&] {
       auto metrics = ffr::sim::compute_run_metrics(model, scenario, result.series);
       csv = ffr::sim::timeseries_csv(model, result.series);
     });
     char buf[2048];
-    std::snprintf(buf, sizeof(buf),
-                  "## ffr_bench: %s, %s (%d repetitions, in process)\n\n"
-                  "| stage | min [ms] | median [ms] | max [ms] |\n|---|---|---|---|\n"
-                  "| load grid + build model (%d states) | %.3f | %.3f | %.3f |\n"
-                  "| open-loop run, %.0f s, %zu samples | %.3f | %.3f | %.3f |\n"
-                  "| metrics + CSV text | %.3f | %.3f | %.3f |\n"
+    std::snprintf(
+        buf, sizeof(buf),
+        "## ffr_bench: %s, %s (%d repetitions, in process)\n\n"
+        "| stage | min [ms] | median [ms] | max [ms] |\n|---|---|---|---|\n"
+        "| load grid + build model (%d states) | %.3f | %.3f | %.3f |\n"
+        "| open-loop run, %.0f s, %zu samples | %.3f | %.3f | %.3f |\n"
+        "| metrics + CSV text | %.3f | %.3f | %.3f |\n"
         "| reduce model (minimal realisation, balanced truncation, H-inf errors, RMSE) -> %d "
-        "states | %.3f | %.3f | %.3f |\n\n"
-                  "CVODE: %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, %ld error-test "
-                  "failures, %ld re-initialisations per run.\n",
-                  grid_path.c_str(), scenario_path.c_str(), repeat, model.num_states(),
-                  build.min_ms, build.median_ms, build.max_ms, scenario.duration_s,
-                  result.series.t_s.size(), run.min_ms, run.median_ms, run.max_ms, out.min_ms,
-                  out.median_ms, out.max_ms, reduced_states, reduce.min_ms, reduce.median_ms,
-                  reduce.max_ms, result.stats.steps, result.stats.rhs_evaluations,
-                  result.stats.jacobian_evaluations, result.stats.error_test_failures,
-                  result.stats.reinitialisations);
+        "states | %.3f | %.3f | %.3f |\n"
+        "| design-primary, 20 starts x 4 regions, NLopt, 2 threads (%d of %d starts at the best; "
+        "min(N, 5) repetitions) | %.3f | %.3f | %.3f |\n\n"
+        "CVODE: %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, %ld error-test "
+        "failures, %ld re-initialisations per run.\n",
+        grid_path.c_str(), scenario_path.c_str(), repeat, model.num_states(), build.min_ms,
+        build.median_ms, build.max_ms, scenario.duration_s, result.series.t_s.size(), run.min_ms,
+        run.median_ms, run.max_ms, out.min_ms, out.median_ms, out.max_ms, reduced_states,
+        reduce.min_ms, reduce.median_ms, reduce.max_ms, best_starts, starts, design.min_ms,
+        design.median_ms, design.max_ms, result.stats.steps, result.stats.rhs_evaluations,
+        result.stats.jacobian_evaluations, result.stats.error_test_failures,
+        result.stats.reinitialisations);
     std::fputs(buf, stdout);
     if (!report.empty()) ffr::io::write_file_atomic(report, buf);
   } catch (const ffr::InputError& e) {

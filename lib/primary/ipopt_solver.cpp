@@ -2,6 +2,7 @@
 // Hessian. MUMPS (Ipopt's linear solver in Debian) is not thread-safe, so the caller runs Ipopt
 // solves one at a time.
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
 #include <cmath>
 #include <mutex>
@@ -86,13 +87,15 @@ class Tnlp : public Ipopt::TNLP {
   void finalize_solution(Ipopt::SolverReturn, Ipopt::Index, const Ipopt::Number* y,
                          const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index,
                          const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number obj,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                         const Ipopt::IpoptData* data, Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = data ? data->iter_count() : 0;
     x_final_ = unscale(y);
     f_final_ = obj;
   }
   std::array<double, 4> x_final_{};
   double f_final_ = 0.0;
   int evaluations_ = 0;
+  int iterations_ = 0;
 
  private:
   std::array<double, 4> unscale(const Ipopt::Number* y) const {
@@ -167,6 +170,7 @@ LocalResult solve_ipopt(const LocalProblem& p, const std::array<double, 4>& star
   for (int i = 0; i < 4; ++i) r.x[i] = std::clamp(r.x[i], p.lower[i], p.upper[i]);
   r.f = nlp->f_final_;
   r.evaluations = nlp->evaluations_;
+  r.iterations = nlp->iterations_;
   r.status = status_name(status);
   r.converged = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
   return r;

@@ -28,7 +28,8 @@ struct LocalOptions {
 struct LocalResult {
   std::array<double, 4> x{};
   double f = 0.0;
-  int evaluations = 0;
+  int evaluations = 0;  ///< objective (with gradient) evaluations
+  int iterations = 0;  ///< Ipopt: its iteration count; NLopt: evaluations (SLSQP's are not exposed)
   std::string status;  ///< the backend's own status name
   bool converged = false;
 };

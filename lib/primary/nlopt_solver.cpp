@@ -107,6 +107,7 @@ LocalResult solve_nlopt(const LocalProblem& p, const std::array<double, 4>& star
   for (int i = 0; i < 4; ++i) r.x[i] = std::clamp(r.x[i], p.lower[i], p.upper[i]);
   r.f = f;
   r.evaluations = s.evaluations;
+  r.iterations = s.evaluations;
   r.status = result_name(code);
   r.converged = code > 0;
   return r;

@@ -248,6 +248,7 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
         r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         r.end = from_array(lr.x);
         r.evaluations = lr.evaluations;
+        r.iterations = lr.iterations;
         r.status = lr.status;
         r.converged = lr.converged;
         r.cost = design_cost(problem, r.end);

@@ -48,6 +48,7 @@ struct StartRecord {
   double cost = 0.0;
   double nadir_hz = 0.0;
   int evaluations = 0;
+  int iterations = 0;
   std::string status;
   bool converged = false;
   bool feasible = true;

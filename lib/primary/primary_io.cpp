@@ -161,6 +161,7 @@ io::Json primary_to_json(const PrimaryDesign& d) {
                         {"cost", st.cost},
                         {"nadir_hz", st.nadir_hz},
                         {"evaluations", st.evaluations},
+                        {"iterations", st.iterations},
                         {"status", st.status},
                         {"converged", st.converged},
                         {"feasible", st.feasible},
