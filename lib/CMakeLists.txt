@@ -17,7 +17,7 @@ ffr_library(ffr_sim SOURCES sim/cvode_integrator.cpp sim/scenario.cpp sim/open_l
        SUNDIALS::sunlinsoldense_shared)
 
 # Design-time areas (link SLICOT): LTI numerics and model reduction.
-ffr_library(ffr_lti SOURCES lti/state_space.cpp lti/slicot.cpp DEPS ffr_io Eigen3::Eigen SLICOT::SLICOT)
+ffr_library(ffr_lti SOURCES lti/state_space.cpp lti/slicot.cpp lti/riccati.cpp DEPS ffr_io Eigen3::Eigen SLICOT::SLICOT)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
@@ -25,7 +25,8 @@ ffr_library(ffr_primary SOURCES primary/primary_controller.cpp primary/primary_c
   primary/local_solver.cpp primary/nlopt_solver.cpp primary/ipopt_solver.cpp
   primary/primary_design.cpp primary/primary_io.cpp
   DEPS ffr_model PkgConfig::NLOPT PkgConfig::IPOPT Threads::Threads)
+ffr_library(ffr_observer SOURCES observer/kalman_bucy.cpp DEPS ffr_lti)
 ffr_library(ffr_reduce SOURCES reduce/reduction.cpp reduce/reduction_io.cpp DEPS ffr_lti ffr_model)
 
 add_library(ffr_lib INTERFACE)
-target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim ffr_lti ffr_reduce ffr_primary)
+target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim ffr_lti ffr_reduce ffr_primary ffr_observer)

@@ -92,3 +92,4 @@ add_test(NAME cli.usage.unknown-flag
 ffr_test(lti_test lti/lti_test.cpp)
 ffr_test(reduce_test reduce/reduction_test.cpp)
 ffr_test(primary_test primary/primary_test.cpp)
+ffr_test(observer_test observer/kalman_bucy_test.cpp)

@@ -36,6 +36,15 @@ void ab13dd_(const char* dico, const char* jobe, const char* equil, const char* 
              int* iwork, double* dwork, const int* ldwork, std::complex<double>* cwork,
              const int* lcwork, int* info, flen, flen, flen, flen);
 
+void sb02od_(const char* dico, const char* jobb, const char* fact, const char* uplo,
+             const char* jobl, const char* sort, const int* n, const int* m, const int* p,
+             const double* a, const int* lda, const double* b, const int* ldb, double* q,
+             const int* ldq, double* r, const int* ldr, double* l, const int* ldl, double* rcond,
+             double* x, const int* ldx, double* alfar, double* alfai, double* beta, double* s,
+             const int* lds, double* t, const int* ldt, double* u, const int* ldu,
+             const double* tol, int* iwork, double* dwork, const int* ldwork, int* bwork, int* info,
+             flen, flen, flen, flen, flen, flen);
+
 void sb03md_(const char* dico, const char* job, const char* fact, const char* trana, const int* n,
              double* a, const int* lda, double* u, const int* ldu, double* c, const int* ldc,
              double* scale, double* sep, double* ferr, double* wr, double* wi, int* iwork,

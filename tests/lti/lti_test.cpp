@@ -171,8 +171,10 @@ TEST_CASE("balanced truncation: balanced Gramians, bound >= H-inf error >= sigma
       // and Aᵀ Σ + Σ A + Cᵀ C vanish to 1e-7 of ||A|| σ_1.
       const StateSpace& rd = bt.reduced;
       const double scale = rd.A.norm() * hsv(0);
-      CHECK((rd.A * sigma + sigma * rd.A.transpose() + rd.B * rd.B.transpose()).norm() <= 1e-7 * scale);
-      CHECK((rd.A.transpose() * sigma + sigma * rd.A + rd.C.transpose() * rd.C).norm() <= 1e-7 * scale);
+      CHECK((rd.A * sigma + sigma * rd.A.transpose() + rd.B * rd.B.transpose()).norm() <=
+            1e-7 * scale);
+      CHECK((rd.A.transpose() * sigma + sigma * rd.A + rd.C.transpose() * rd.C).norm() <=
+            1e-7 * scale);
       const StateSpace err = difference(full, bt.reduced);
       const double e = hinf_norm(err).norm;
       // With one neglected HSV the bound is attained (Glover 1984: ||G - G_{n-1}|| = 2 σ_n), so

@@ -1,0 +1,58 @@
+#include "lti/riccati.hpp"
+
+#include <vector>
+
+#include "io/errors.hpp"
+#include "lti/slicot_internal.hpp"
+#include "lti/state_space.hpp"
+
+namespace ffr::lti {
+
+CareSolution solve_continuous_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                                   const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R) {
+  const int n = static_cast<int>(A.rows()), m = static_cast<int>(B.cols());
+  if (A.cols() != n || B.rows() != n || Q.rows() != n || Q.cols() != n || R.rows() != m ||
+      R.cols() != m || n == 0 || m == 0) {
+    throw InputError(
+        "solve_continuous_care: inconsistent sizes (A n x n, B n x m, Q n x n, R m x m)");
+  }
+  if ((R - R.transpose()).norm() > 1e-12 * R.norm() ||
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(R).eigenvalues().minCoeff() <= 0.0) {
+    throw InputError("solve_continuous_care: R must be symmetric positive definite");
+  }
+  Eigen::MatrixXd q = 0.5 * (Q + Q.transpose()), r = R, l = Eigen::MatrixXd::Zero(n, m);
+  Eigen::MatrixXd x(n, n), s(2 * n + m, 2 * n + m), t(2 * n + m, 2 * n), u(2 * n, 2 * n);
+  std::vector<double> alfar(2 * n), alfai(2 * n), beta(2 * n);
+  const int ldwork = std::max({14 * n + 23, 16 * n, 2 * n + m, 3 * m});
+  std::vector<double> dwork(ldwork);
+  std::vector<int> iwork(std::max({1, m, 2 * n})), bwork(2 * n);
+  const int p = 1, lda = n, ldr = m, ldl = n, lds = 2 * n + m, ldu = 2 * n;
+  double rcond = 0.0;
+  const double tol = 0.0;
+  int info = 0;
+  internal::sb02od_("C", "B", "N", "U", "Z", "S", &n, &m, &p, A.data(), &lda, B.data(), &lda,
+                    q.data(), &lda, r.data(), &ldr, l.data(), &ldl, &rcond, x.data(), &lda,
+                    alfar.data(), alfai.data(), beta.data(), s.data(), &lds, t.data(), &lds,
+                    u.data(), &ldu, &tol, iwork.data(), dwork.data(), &ldwork, bwork.data(), &info,
+                    1, 1, 1, 1, 1, 1);
+  internal::check_info("SB02OD", info,
+                       info == 5 || info == 6
+                           ? "no stabilising solution (the pair is not stabilisable/detectable)"
+                           : "the generalised Schur form could not be computed or ordered");
+  CareSolution sol;
+  sol.X = 0.5 * (x + x.transpose());
+  sol.rcond = rcond;
+  const Eigen::MatrixXd G = B * R.llt().solve(B.transpose());
+  const Eigen::MatrixXd res = Q + A.transpose() * sol.X + sol.X * A - sol.X * G * sol.X;
+  sol.relative_residual = res.norm() / (Q.norm() + 2.0 * A.norm() * sol.X.norm());
+  const double alpha = spectral_abscissa(A - G * sol.X);
+  if (!(alpha < 0.0) || !sol.X.allFinite()) {
+    throw NumericalError(
+        "SLICOT SB02OD: the Riccati solution is not stabilising (largest real "
+        "part of the closed-loop eigenvalues " +
+        format_number(alpha) + ")");
+  }
+  return sol;
+}
+
+}  // namespace ffr::lti

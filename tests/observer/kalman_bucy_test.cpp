@@ -1,0 +1,111 @@
+// The CARE solver and the Kalman-Bucy observer: analytic Riccati solutions, residuals and
+// definiteness, Hurwitz error dynamics, convergence of the disturbance estimate, and a
+// constructed undetectable case.
+#include "observer/kalman_bucy.hpp"
+
+#include <catch2/catch.hpp>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "io/errors.hpp"
+#include "lti/riccati.hpp"
+#include "reduce/reduction.hpp"
+#include "test_support.hpp"
+
+using namespace ffr;
+
+namespace {
+
+observer::ObserverModel ksa_reduced(bool measure_ties = true) {
+  const reduce::ReducedModel rm = reduce::reduce_model(test::load_config("ksa-2030.json"), {});
+  observer::ObserverModel m{rm.A,           rm.B_disturbance, rm.B_ibr, rm.C,
+                            rm.state_names, rm.output_names,  {}};
+  for (const auto& r : rm.regions) m.region_names.push_back(r.name);
+  if (!measure_ties) {
+    m.C = rm.C.topRows(4);
+    m.output_names.resize(4);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("CARE: analytic scalar and double-integrator solutions", "[observer][riccati]") {
+  // 1 + 2X - X^2 = 0 -> X = 1 + sqrt(2).
+  const lti::CareSolution s =
+      lti::solve_continuous_care(Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1),
+                                 Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1));
+  CHECK(s.X(0, 0) == Approx(1.0 + std::sqrt(2.0)).epsilon(1e-12));
+  // LQR of the double integrator, Q = I, R = 1: X = [[sqrt 3, 1], [1, sqrt 3]].
+  Eigen::MatrixXd A(2, 2), B(2, 1);
+  A << 0, 1, 0, 0;
+  B << 0, 1;
+  const lti::CareSolution d = lti::solve_continuous_care(A, B, Eigen::MatrixXd::Identity(2, 2),
+                                                         Eigen::MatrixXd::Ones(1, 1));
+  CHECK(d.X(0, 0) == Approx(std::sqrt(3.0)).epsilon(1e-12));
+  CHECK(d.X(0, 1) == Approx(1.0).epsilon(1e-12));
+  CHECK(d.X(1, 1) == Approx(std::sqrt(3.0)).epsilon(1e-12));
+  // No stabilising solution: an unstable mode B cannot reach.
+  Eigen::MatrixXd Au(2, 2), Bu(2, 1);
+  Au << 1, 0, 0, -1;
+  Bu << 0, 1;
+  REQUIRE_THROWS_AS(lti::solve_continuous_care(Au, Bu, Eigen::MatrixXd::Identity(2, 2),
+                                               Eigen::MatrixXd::Ones(1, 1)),
+                    NumericalError);
+}
+
+TEST_CASE("KSA observer: certificate, Riccati residual, stable error dynamics", "[observer][ksa]") {
+  const observer::KalmanBucyObserver o = observer::design_kalman_bucy(ksa_reduced(), {});
+  REQUIRE(o.A.rows() == 20);
+  REQUIRE(o.C.rows() == 8);
+  CHECK(o.certificate.detectable);
+  // Eigenvalues with Re >= 0: 0 (four disturbance integrators and the tie-line loop).
+  REQUIRE(!o.certificate.modes.empty());
+  CHECK(std::abs(o.certificate.modes[0].eigenvalue) == 0.0);
+  CHECK(o.certificate.rosenbrock_rank_at_zero == 20);
+  // Relative residual 1e-10: SB02OD is backward stable; the residual is normalised by
+  // ||Q|| + 2 ||A|| ||Σ||.
+  CHECK(o.riccati_relative_residual <= 1e-10);
+  CHECK((o.Sigma - o.Sigma.transpose()).norm() <= 1e-12 * o.Sigma.norm());
+  CHECK(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(o.Sigma).eigenvalues().minCoeff() > 0.0);
+  CHECK(o.error_eigenvalues.real().maxCoeff() < 0.0);
+  // The filter gain is Σ Cᵀ R⁻¹ (not the predictor's A Σ Cᵀ ...).
+  CHECK((o.gain - o.Sigma * o.C.transpose() * o.R.inverse()).norm() <= 1e-14 * o.gain.norm());
+}
+
+TEST_CASE("noise-free, the disturbance estimate converges to the true constant disturbance",
+          "[observer][ksa]") {
+  const observer::ObserverModel m = ksa_reduced();
+  const observer::KalmanBucyObserver o = observer::design_kalman_bucy(m, {});
+  const Eigen::Index r = m.A.rows(), n = o.A.rows();
+  // Joint system [x; ẑ]: x' = Â x + B̂_d dP,  ẑ' = (A_a − M C_a) ẑ + M Ĉ x.
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(r + n, r + n);
+  Eigen::VectorXd dp(4);
+  dp << -0.02, 0.0, 0.005, -0.01;
+  J.topLeftCorner(r, r) = m.A;
+  J.bottomRightCorner(n, n) = o.A - o.gain * o.C;
+  J.bottomLeftCorner(n, r) = o.gain * m.C;
+  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(r + n + 1, r + n + 1);
+  aug.topLeftCorner(r + n, r + n) = J;
+  aug.block(0, r + n, r, 1) = m.B_disturbance * dp;
+  const Eigen::MatrixXd E = (aug * 300.0).exp();
+  const Eigen::VectorXd z = E.block(r, r + n, n, 1);  // ẑ(300 s) from rest
+  // The slowest error mode of the KSA design is at about -0.08 1/s: after 300 s the initial
+  // error (0.02 pu) has decayed by e^{-24} ~ 4e-11, so 1e-9 pu leaves room for the matrix
+  // exponential's rounding and nothing for a biased estimate.
+  const double slowest = -o.error_eigenvalues.real().maxCoeff();
+  CAPTURE(slowest);
+  REQUIRE(slowest > 0.07);
+  CHECK((z.tail(4) - dp).cwiseAbs().maxCoeff() <= 1e-9);
+}
+
+TEST_CASE("without the tie-line flows the loop mode is undetectable and the design is refused",
+          "[observer][errors]") {
+  // Only the four frequencies measured: the C-S-W loop's circulating flow (the zero
+  // eigenvalue of Â) does not show in any frequency.
+  REQUIRE_THROWS_WITH(observer::design_kalman_bucy(ksa_reduced(false), {}),
+                      Catch::StartsWith("observer design refused: the mode at lambda = 0 is not "
+                                        "detectable from the measured outputs (4 of them); it "
+                                        "lives on ") &&
+                          Catch::Contains("tie.Central-Southern") &&
+                          Catch::Contains("tie.Southern-Western"));
+}
