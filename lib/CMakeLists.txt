@@ -25,8 +25,10 @@ ffr_library(ffr_primary SOURCES primary/primary_controller.cpp primary/primary_c
   primary/local_solver.cpp primary/nlopt_solver.cpp primary/ipopt_solver.cpp
   primary/primary_design.cpp primary/primary_io.cpp
   DEPS ffr_model PkgConfig::NLOPT PkgConfig::IPOPT Threads::Threads)
+# Runtime: the QP solvers the closed-loop MPC calls (Eigen only).
+ffr_library(ffr_qp SOURCES qp/qp.cpp qp/goldfarb_idnani.cpp DEPS ffr_io Eigen3::Eigen)
 ffr_library(ffr_observer SOURCES observer/kalman_bucy.cpp DEPS ffr_lti)
 ffr_library(ffr_reduce SOURCES reduce/reduction.cpp reduce/reduction_io.cpp DEPS ffr_lti ffr_model)
 
 add_library(ffr_lib INTERFACE)
-target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim ffr_lti ffr_reduce ffr_primary ffr_observer)
+target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim ffr_lti ffr_reduce ffr_primary ffr_observer ffr_qp)

@@ -1,0 +1,52 @@
+#include "qp/qp.hpp"
+
+#include "io/errors.hpp"
+
+namespace ffr::qp {
+
+void QpProblem::Validate() const {
+  const Eigen::Index n = g.size(), m = A.rows();
+  if (H.rows() != n || H.cols() != n || (m > 0 && A.cols() != n) || lower.size() != m ||
+      upper.size() != m) {
+    throw InputError("QP: inconsistent sizes (H n x n, g n, A m x n, lower and upper m)");
+  }
+  if (!H.allFinite() || !g.allFinite() || !A.allFinite()) {
+    throw InputError("QP: H, g or A has a non-finite entry");
+  }
+  for (Eigen::Index i = 0; i < m; ++i) {
+    if (std::isnan(lower(i)) || std::isnan(upper(i)) || lower(i) > upper(i)) {
+      throw InputError("QP: row " + std::to_string(i) + " has bounds [" + format_number(lower(i)) +
+                       ", " + format_number(upper(i)) + "]; expected lower <= upper");
+    }
+  }
+}
+
+std::string to_string(QpStatus s) {
+  switch (s) {
+    case QpStatus::kSolved:
+      return "solved";
+    case QpStatus::kInfeasible:
+      return "infeasible";
+    case QpStatus::kMaxIterations:
+      return "max_iterations";
+    case QpStatus::kNumericalError:
+      return "numerical_error";
+  }
+  return "unknown";
+}
+
+void qp_residuals(const QpProblem& p, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                  double& primal, double& dual) {
+  primal = 0.0;
+  if (p.A.rows() > 0) {
+    const Eigen::VectorXd ax = p.A * x;
+    for (Eigen::Index i = 0; i < ax.size(); ++i) {
+      primal = std::max({primal, p.lower(i) - ax(i), ax(i) - p.upper(i)});
+    }
+  }
+  Eigen::VectorXd grad = p.H * x + p.g;
+  if (p.A.rows() > 0) grad -= p.A.transpose() * y;
+  dual = grad.cwiseAbs().maxCoeff();
+}
+
+}  // namespace ffr::qp

@@ -1,0 +1,70 @@
+#pragma once
+/// @file qp.hpp
+/// Dense convex QPs and one interface for their solvers (one file per backend):
+///
+///   minimise ½ xᵀ H x + gᵀ x   subject to   lower <= A x <= upper
+///
+/// H symmetric positive definite (the condensed MPC Hessian is), bounds may be ±infinity, and a
+/// row with lower = upper is an equality. Every solve returns its status, iterations, objective,
+/// residuals and time; a failed or iteration-limited solve is reported, never silent.
+#include <Eigen/Dense>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ffr::qp {
+
+struct QpProblem {
+  Eigen::MatrixXd H;      ///< n x n, symmetric positive definite
+  Eigen::VectorXd g;      ///< n
+  Eigen::MatrixXd A;      ///< m x n
+  Eigen::VectorXd lower;  ///< m, may be -inf
+  Eigen::VectorXd upper;  ///< m, may be +inf
+  /// Throws InputError on size mismatches, non-finite data, lower > upper.
+  void Validate() const;
+};
+
+struct QpSettings {
+  int max_iterations = 1000;
+  double feasibility_tolerance = 1e-9;  ///< allowed violation, relative to ||row|| (1, |bound|)
+};
+
+enum class QpStatus { kSolved, kInfeasible, kMaxIterations, kNumericalError };
+std::string to_string(QpStatus status);
+
+/// The rows active at the solution: +1 lower, -1 upper (for warm starts).
+struct ActiveSet {
+  std::vector<int> rows;
+  std::vector<int> sides;
+};
+
+struct QpResult {
+  QpStatus status = QpStatus::kNumericalError;
+  Eigen::VectorXd x;
+  Eigen::VectorXd y;  ///< multipliers per row: > 0 lower bound active, < 0 upper bound active
+  double objective = 0.0;
+  int iterations = 0;
+  double primal_residual = 0.0;  ///< max violation of lower <= A x <= upper
+  double dual_residual = 0.0;    ///< ||H x + g - Aᵀ y||_∞
+  double solve_time_s = 0.0;
+  ActiveSet active;
+  std::string message;
+};
+
+class QpSolver {
+ public:
+  virtual ~QpSolver() = default;
+  virtual std::string name() const = 0;
+  /// Solves; `warm` (may be null) lists rows expected active (tried first).
+  virtual QpResult solve(const QpProblem& problem, const QpSettings& settings,
+                         const ActiveSet* warm = nullptr) = 0;
+};
+
+/// The Goldfarb-Idnani dual active-set solver (qp/goldfarb_idnani.cpp).
+std::unique_ptr<QpSolver> make_goldfarb_idnani_solver();
+
+/// Residuals of (x, y) for the problem: primal (max violation) and dual (stationarity).
+void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                  double& primal, double& dual);
+
+}  // namespace ffr::qp

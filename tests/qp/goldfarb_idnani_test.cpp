@@ -1,0 +1,142 @@
+// The dense dual active-set QP solver against the KKT conditions (a certificate of optimality
+// for a strictly convex QP), the unconstrained KKT solution, separable box problems with a
+// closed-form answer, and infeasible problems.
+#include <catch2/catch.hpp>
+#include <limits>
+#include <random>
+
+#include "qp/qp.hpp"
+
+using namespace ffr::qp;
+
+namespace {
+
+const double kInf = std::numeric_limits<double>::infinity();
+
+QpProblem random_problem(std::mt19937& rng, int n, int m) {
+  std::normal_distribution<double> N01(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  QpProblem p;
+  Eigen::MatrixXd M(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) M(i, j) = N01(rng);
+  p.H = M * M.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+  p.g.resize(n);
+  for (int i = 0; i < n; ++i) p.g(i) = 5.0 * N01(rng);
+  p.A.resize(m, n);
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < n; ++j) p.A(i, j) = N01(rng);
+  // Bounds around a known feasible point, some one-sided, some equalities.
+  Eigen::VectorXd x0(n);
+  for (int i = 0; i < n; ++i) x0(i) = 0.3 * N01(rng);
+  const Eigen::VectorXd ax = p.A * x0;
+  p.lower.resize(m);
+  p.upper.resize(m);
+  for (int i = 0; i < m; ++i) {
+    const double kind = U(rng);
+    p.lower(i) = ax(i) - 0.5 * U(rng);
+    p.upper(i) = ax(i) + 0.5 * U(rng);
+    if (kind < 0.2)
+      p.lower(i) = -kInf;
+    else if (kind < 0.4)
+      p.upper(i) = kInf;
+    else if (kind < 0.45)
+      p.lower(i) = p.upper(i) = ax(i);
+  }
+  return p;
+}
+
+// KKT: stationarity H x + g = Aᵀ y, primal feasibility, dual sign (y_i > 0 only at the lower
+// bound, y_i < 0 only at the upper), complementarity.
+void check_kkt(const QpProblem& p, const QpResult& r, double tol) {
+  REQUIRE(r.status == QpStatus::kSolved);
+  const Eigen::VectorXd ax = p.A * r.x;
+  const double scale = std::max(1.0, p.g.cwiseAbs().maxCoeff());
+  CHECK((p.H * r.x + p.g - p.A.transpose() * r.y).cwiseAbs().maxCoeff() <= tol * scale);
+  for (Eigen::Index i = 0; i < ax.size(); ++i) {
+    CAPTURE(i, ax(i), p.lower(i), p.upper(i), r.y(i));
+    CHECK(ax(i) >= p.lower(i) - tol * std::max(1.0, std::abs(p.lower(i))));
+    CHECK(ax(i) <= p.upper(i) + tol * std::max(1.0, std::abs(p.upper(i))));
+    if (r.y(i) > tol)
+      CHECK(std::abs(ax(i) - p.lower(i)) <= tol * std::max(1.0, std::abs(p.lower(i))));
+    if (r.y(i) < -tol)
+      CHECK(std::abs(ax(i) - p.upper(i)) <= tol * std::max(1.0, std::abs(p.upper(i))));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("QP: unconstrained optimum solves the KKT linear system", "[qp]") {
+  std::mt19937 rng(1);
+  QpProblem p = random_problem(rng, 12, 0);
+  const QpResult r = make_goldfarb_idnani_solver()->solve(p, {});
+  REQUIRE(r.status == QpStatus::kSolved);
+  const Eigen::VectorXd x = p.H.ldlt().solve(-p.g);
+  CHECK((r.x - x).cwiseAbs().maxCoeff() <= 1e-10 * x.cwiseAbs().maxCoeff());
+  CHECK(r.iterations == 0);
+}
+
+TEST_CASE("QP: separable box problem has the clamped solution", "[qp]") {
+  // min Σ ½ h_i x_i² + g_i x_i, l_i <= x_i <= u_i: x_i = clamp(-g_i / h_i, l_i, u_i).
+  const int n = 30;
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  QpProblem p;
+  p.H = Eigen::MatrixXd::Zero(n, n);
+  p.g.resize(n);
+  p.A = Eigen::MatrixXd::Identity(n, n);
+  p.lower = Eigen::VectorXd::Constant(n, -0.3);
+  p.upper = Eigen::VectorXd::Constant(n, 0.4);
+  Eigen::VectorXd expected(n);
+  for (int i = 0; i < n; ++i) {
+    p.H(i, i) = 1.0 + U(rng) * 0.5;
+    p.g(i) = U(rng);
+    expected(i) = std::clamp(-p.g(i) / p.H(i, i), -0.3, 0.4);
+  }
+  const QpResult r = make_goldfarb_idnani_solver()->solve(p, {});
+  REQUIRE(r.status == QpStatus::kSolved);
+  CHECK((r.x - expected).cwiseAbs().maxCoeff() <= 1e-12);
+  check_kkt(p, r, 1e-10);
+}
+
+TEST_CASE("QP: random problems satisfy KKT; warm starts give the same answer", "[qp]") {
+  std::mt19937 rng(3);
+  auto solver = make_goldfarb_idnani_solver();
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 5 + trial % 20, m = 2 * n + trial % 7;
+    const QpProblem p = random_problem(rng, n, m);
+    CAPTURE(trial, n, m);
+    const QpResult r = solver->solve(p, {});
+    // 1e-8: the factors' conditioning (H has eigenvalues from 0.1 to ~100) times ε, with margin.
+    check_kkt(p, r, 1e-8);
+    CHECK(r.primal_residual <= 1e-8);
+    CHECK(r.objective == Approx(0.5 * r.x.dot(p.H * r.x) + p.g.dot(r.x)).epsilon(1e-12));
+    const QpResult w = solver->solve(p, {}, &r.active);
+    REQUIRE(w.status == QpStatus::kSolved);
+    CHECK(w.objective == Approx(r.objective).epsilon(1e-9));
+    CHECK(w.iterations <= r.iterations);
+  }
+}
+
+TEST_CASE("QP: infeasible constraints and the iteration limit are reported", "[qp]") {
+  QpProblem p;
+  p.H = Eigen::MatrixXd::Identity(2, 2);
+  p.g = Eigen::Vector2d(1.0, -1.0);
+  p.A.resize(2, 2);
+  p.A << 1, 1, 1, 1;  // x1 + x2 >= 1 and x1 + x2 <= 0
+  p.lower = Eigen::Vector2d(1.0, -kInf);
+  p.upper = Eigen::Vector2d(kInf, 0.0);
+  const QpResult r = make_goldfarb_idnani_solver()->solve(p, {});
+  CHECK(r.status == QpStatus::kInfeasible);
+  std::mt19937 rng(4);
+  const QpProblem q = random_problem(rng, 20, 60);
+  QpSettings tight;
+  tight.max_iterations = 1;
+  const QpResult s = make_goldfarb_idnani_solver()->solve(q, tight);
+  CHECK(s.status == QpStatus::kMaxIterations);
+  QpProblem bad = q;
+  bad.lower(0) = 1.0;
+  bad.upper(0) = 0.0;
+  REQUIRE_THROWS_WITH(make_goldfarb_idnani_solver()->solve(bad, {}),
+                      "QP: row 0 has bounds [1, 0]; expected lower <= upper");
+}
