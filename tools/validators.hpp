@@ -6,34 +6,28 @@
 
 namespace ffr::tools {
 
-/// A finite number > 0 (CLI11's PositiveNumber lets NaN through).
-inline CLI::Validator positive_finite() {
+/// A finite number accepted by `ok` (CLI11's PositiveNumber lets NaN through).
+template <class Predicate>
+CLI::Validator finite_number(Predicate ok, const std::string& expected, const std::string& name) {
   return CLI::Validator(
-      [](std::string& s) -> std::string {
+      [ok, expected](std::string& s) -> std::string {
         try {
           std::size_t used = 0;
           const double v = std::stod(s, &used);
-          if (used == s.size() && std::isfinite(v) && v > 0.0) return "";
+          if (used == s.size() && std::isfinite(v) && ok(v)) return "";
         } catch (...) {
         }
-        return "got " + s + "; expected a finite number > 0";
+        return "got " + s + "; expected " + expected;
       },
-      "POSITIVE");
+      name);
 }
 
-/// A finite number >= 0.
+inline CLI::Validator positive_finite() {
+  return finite_number([](double v) { return v > 0.0; }, "a finite number > 0", "POSITIVE");
+}
+
 inline CLI::Validator nonnegative_finite() {
-  return CLI::Validator(
-      [](std::string& s) -> std::string {
-        try {
-          std::size_t used = 0;
-          const double v = std::stod(s, &used);
-          if (used == s.size() && std::isfinite(v) && v >= 0.0) return "";
-        } catch (...) {
-        }
-        return "got " + s + "; expected a finite number >= 0";
-      },
-      "NONNEGATIVE");
+  return finite_number([](double v) { return v >= 0.0; }, "a finite number >= 0", "NONNEGATIVE");
 }
 
 }  // namespace ffr::tools

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "ffr/version.hpp"
+#include "io/csv.hpp"
 #include "model/model_builder.hpp"
 
 namespace ffr::primary {
@@ -256,18 +257,7 @@ std::string isolated_responses_csv(const model::Grid& grid, const PrimaryDesign&
     header +=
         ",df_" + d.regions[i].name + "_without_ibr_hz,df_" + d.regions[i].name + "_with_ibr_hz";
   }
-  std::string out = header + "\n";
-  char b[32];
-  for (std::size_t k = 0; k < cols[0].size(); ++k) {
-    std::snprintf(b, sizeof(b), "%.6g", static_cast<double>(k) * d.settings.cost.nadir_dt_s);
-    out += b;
-    for (const auto& c : cols) {
-      std::snprintf(b, sizeof(b), ",%.10g", c[k]);
-      out += b;
-    }
-    out += "\n";
-  }
-  return out;
+  return io::uniform_columns_csv(header, d.settings.cost.nadir_dt_s, cols);
 }
 
 }  // namespace ffr::primary

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "ffr/version.hpp"
+#include "io/csv.hpp"
 #include "io/json_matrix.hpp"
 #include "lti/balanced_truncation.hpp"
 
@@ -167,20 +168,9 @@ std::string step_responses_csv(const RegionReduction& r, const ReductionOptions&
     cols.push_back(step_response_hz(lti::balanced_truncation(r.minimal, k).reduced,
                                     o.step_magnitude_pu, f0_hz, o.step_horizon_s, o.step_dt_s));
   }
-  std::string out = "t_s,full_hz";
-  for (int k = 1; k <= r.order_minimal; ++k) out += ",r" + std::to_string(k) + "_hz";
-  out += "\n";
-  char b[32];
-  for (std::size_t s = 0; s < cols[0].size(); ++s) {
-    std::snprintf(b, sizeof(b), "%.6g", static_cast<double>(s) * o.step_dt_s);
-    out += b;
-    for (const auto& c : cols) {
-      std::snprintf(b, sizeof(b), ",%.10g", c[s]);
-      out += b;
-    }
-    out += "\n";
-  }
-  return out;
+  std::string header = "t_s,full_hz";
+  for (int k = 1; k <= r.order_minimal; ++k) header += ",r" + std::to_string(k) + "_hz";
+  return io::uniform_columns_csv(header, o.step_dt_s, cols);
 }
 
 }  // namespace ffr::reduce

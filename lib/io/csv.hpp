@@ -1,0 +1,15 @@
+#pragma once
+/// @file csv.hpp
+/// CSV text of uniformly sampled columns: the header line as given, then one row per sample
+/// with t = k dt (%.6g) and each column (%.10g).
+#include <string>
+#include <vector>
+
+namespace ffr::io {
+
+/// @param header   the full header line without the newline (first column: the time)
+/// @param columns  equally long columns
+std::string uniform_columns_csv(const std::string& header, double dt_s,
+                                const std::vector<std::vector<double>>& columns);
+
+}  // namespace ffr::io
