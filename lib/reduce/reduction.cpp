@@ -176,6 +176,7 @@ ReducedModel reduce_model(const model::Grid& grid, const ReductionOptions& o) {
   for (int i = 0; i < nr; ++i) {
     rm.regions.push_back(reduce_region(
         model::build_isolated_region_model(grid, static_cast<std::size_t>(i)), o, grid.f0_hz));
+    rm.regions.back().ibr_share = full.regions[static_cast<std::size_t>(i)].ibr_share;
     rm.region_first_state.push_back(n);
     n += rm.regions.back().order_reduced;
     n_min += rm.regions.back().order_minimal;

@@ -46,6 +46,7 @@ struct ReductionOptions {
 
 struct RegionReduction {
   std::string name;
+  double ibr_share = 0.0;  ///< λ_i of the region (B̂_ibr = λ_i B̂_disturbance)
   int order_full = 0, order_minimal = 0, order_reduced = 0;
   Eigen::VectorXd hsv;               ///< of the minimal realisation, decreasing (n_min values)
   std::vector<double> rho_by_order;  ///< ρ(r), r = 1..n_min

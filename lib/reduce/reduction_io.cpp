@@ -100,6 +100,7 @@ io::Json reduced_to_json(const ReducedModel& m) {
   for (std::size_t i = 0; i < m.regions.size(); ++i) {
     const RegionReduction& r = m.regions[i];
     regions.push_back({{"name", r.name},
+                       {"ibr_share", r.ibr_share},
                        {"first_state", m.region_first_state[i]},
                        {"order_full", r.order_full},
                        {"order_minimal", r.order_minimal},

@@ -1,0 +1,88 @@
+#include "mpc/artifacts.hpp"
+
+#include "io/hash.hpp"
+#include "io/json_matrix.hpp"
+#include "io/json_reader.hpp"
+
+namespace ffr::mpc {
+namespace {
+
+using io::JsonView;
+using io::Range;
+
+void check_schema(const JsonView& root, const char* schema) {
+  const std::string expected = std::string("\"") + schema + "\"";
+  if (root.string("schema", expected) != schema) root.at("schema", expected).fail(expected);
+}
+
+std::vector<std::string> string_list(const JsonView& v, std::size_t size) {
+  if (!v.json().is_array() || v.size() != size)
+    v.fail("an array of " + std::to_string(size) + " names");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < size; ++i) out.push_back(v.element(i).as_string("a name"));
+  return out;
+}
+
+}  // namespace
+
+ReducedArtifact load_reduced(const std::string& path) {
+  const io::Json doc = io::parse_json_file(path);
+  JsonView root(doc, path);
+  check_schema(root, "ffr.reduced/1");
+  ReducedArtifact a;
+  a.file = path;
+  a.hash = io::file_hash(path);
+  JsonView src = root.at("source", "an object");
+  a.grid_name = src.string("grid_name", "a string");
+  a.grid_hash = src.string("grid_hash_fnv1a64", "a string");
+  a.f0_hz = root.number("f0_hz", Range::open_closed(0.0, 1000.0), "Hz");
+  JsonView regions = root.at("regions", "an array");
+  regions.expect_array(1, "a non-empty array of regions");
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    a.region_names.push_back(regions.element(i).string("name", "a name"));
+    a.ibr_share.push_back(regions.element(i).number("ibr_share", Range::closed(0.0, 1.0), ""));
+  }
+  const Eigen::Index N = static_cast<Eigen::Index>(a.region_names.size());
+  a.A = io::matrix_from_json(root.at("A", "a square matrix"));
+  const Eigen::Index r = a.A.rows();
+  if (a.A.cols() != r) root.at("A", "").fail("a square matrix");
+  a.B_disturbance = io::matrix_from_json(root.at("B_disturbance", "a matrix"), r, N);
+  a.B_ibr = io::matrix_from_json(root.at("B_ibr", "a matrix"), r, N);
+  a.C = io::matrix_from_json(root.at("C", "a matrix"), -1, r);
+  if (a.C.rows() < N) root.at("C", "").fail("at least " + std::to_string(N) + " output rows");
+  a.state_names = string_list(root.at("state_names", "names"), static_cast<std::size_t>(r));
+  a.output_names =
+      string_list(root.at("output_names", "names"), static_cast<std::size_t>(a.C.rows()));
+  return a;
+}
+
+PrimaryArtifact load_primary(const std::string& path) {
+  const io::Json doc = io::parse_json_file(path);
+  JsonView root(doc, path);
+  check_schema(root, "ffr.primary/1");
+  PrimaryArtifact a;
+  a.file = path;
+  a.hash = io::file_hash(path);
+  JsonView src = root.at("source", "an object");
+  a.grid_name = src.string("grid_name", "a string");
+  a.grid_hash = src.string("grid_hash_fnv1a64", "a string");
+  JsonView c = root.at("converter", "an object");
+  a.converter.t_d_s = c.number("t_d_s", Range::open_closed(0.0, 1e4), "s");
+  a.converter.t_c_s = c.number("t_c_s", Range::open_closed(0.0, 1e4), "s");
+  a.converter.r_d_pu = c.number("r_d_pu", Range::positive(), "pu");
+  JsonView regions = root.at("regions", "an array");
+  regions.expect_array(1, "a non-empty array of regions");
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    JsonView r = regions.element(i);
+    a.region_names.push_back(r.string("name", "a name"));
+    primary::PrimaryParameters p;
+    p.h_c = r.number("h_c", Range::closed(0.0, 1e4), "s");
+    p.d_c = r.number("d_c", Range::closed(0.0, 1e4), "pu");
+    p.kbar_d = r.number("kbar_d", Range::closed(0.0, 1e4), "pu");
+    p.gamma = r.number("gamma", Range::closed(0.0, 1.0), "");
+    a.theta.push_back(p);
+  }
+  return a;
+}
+
+}  // namespace ffr::mpc

@@ -1,0 +1,67 @@
+#pragma once
+/// @file condensed_qp.hpp
+/// The MPC problem of paper eqs. (MPC Cost Function)-(MPC relaxation), condensed into a dense
+/// parametric QP in the moves and slacks:
+///
+///   v = [Δu_0 .. Δu_{Ω-1} (N Ω); ε_f (N); ε_r (N); ε_t (L); ε_u (N)],   p = [ξ_0; ΔP̂; u_{-1}]
+///   minimise ½ vᵀ H v + (G p + c)ᵀ v   s.t.   lower − E p <= A v <= upper − E p
+///
+/// Indices (the paper's index sets disagree; these are ffr's): moves Δu_0..Δu_{Ω-1} with
+/// u_k = u_{-1} + Σ_{j<=k} Δu_j applied on [k Δt, (k+1) Δt); predicted states ξ_1..ξ_Ω. Cost
+/// Σ_{k=1}^{Ω} ||Δf_k||²_Q (pu) + Σ_{k=0}^{Ω-1} ||Δu_k||²_R + ηᵀ ε + ρ ||ε||² (ρ small: keeps H
+/// positive definite in the slack directions). Constraints: frequency band |f0 Δf_k| <= band + ε_f
+/// (k = 1..Ω), averaged RoCoF |f0 (Δf_{k+n_r} − Δf_k) / (n_r Δt)| <= M + ε_r (k = 0..Ω−n_r),
+/// tie flows |P_l,k| <= limit + ε_t (k = 1..Ω), scheduled power |μ_k| <= band_u / λ + ε_u
+/// (k = 0..Ω−1): soft; slew |Δu_k| <= slew and headroom −P* <= μ_k <= 1 − P* (k = 0..Ω−1): hard;
+/// ε >= 0. μ_k = u_k + ν_k is the total IBR injection, ν_k the predicted primary output.
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "mpc/prediction.hpp"
+#include "qp/qp.hpp"
+
+namespace ffr::mpc {
+
+struct MpcSettings {
+  double dt_s = 0.2;
+  int horizon_steps = 30;                      ///< Ω
+  int applied_steps = 20;                      ///< h = T_s / Δt (T_s = 4 s)
+  std::vector<double> q_diag{15, 15, 75, 15};  ///< region order C, E, S, W (case sheet)
+  std::vector<double> r_diag{1, 1, 1, 1};
+  double eta_frequency = 1e6, eta_rocof = 1e6, eta_tie = 1e6, eta_scheduled = 1e3;
+  double slack_quadratic_weight = 1.0;  ///< ρ
+  double frequency_band_hz = 0.015;
+  double rocof_limit_hz_per_s = 0.6;
+  int rocof_window_steps = 3;  ///< n_r
+  double tie_limit_pu = 0.2;
+  double slew_pu_per_step = 0.005;
+  double p_star = 0.8;               ///< IBR operating point: headroom μ in [−P*, 1 − P*]
+  double scheduled_band_pu = 0.015;  ///< μ_i in ±band / λ_i
+  PrimaryEmbedding embedding = PrimaryEmbedding::kExact;
+  void Validate() const;
+};
+
+struct CondensedQp {
+  int num_moves = 0, num_slacks = 0;
+  Eigen::MatrixXd H;             ///< n_v x n_v
+  Eigen::MatrixXd G;             ///< n_v x n_p
+  Eigen::VectorXd c;             ///< n_v
+  Eigen::MatrixXd A;             ///< m x n_v
+  Eigen::MatrixXd E;             ///< m x n_p
+  Eigen::VectorXd lower, upper;  ///< m (±inf where one-sided)
+  std::vector<std::string>
+      row_kind;  ///< per row: frequency, rocof, tie, scheduled, slew, headroom, slack
+  /// Prediction maps: ξ_k = Sx[k] v + Px[k] p, k = 0..Ω (for tests and the runner's logs).
+  std::vector<Eigen::MatrixXd> Sx, Px;
+  int num_variables() const { return static_cast<int>(H.rows()); }
+  int num_constraints() const { return static_cast<int>(A.rows()); }
+  int num_parameters() const { return static_cast<int>(G.cols()); }
+  /// The QP for parameter p (vectors only: H and A are shared).
+  qp::QpProblem instantiate(const Eigen::VectorXd& p) const;
+};
+
+CondensedQp condense(const PredictionModel& model, const MpcSettings& settings,
+                     const std::vector<double>& ibr_share, double f0_hz);
+
+}  // namespace ffr::mpc

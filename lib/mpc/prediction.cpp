@@ -1,0 +1,154 @@
+#include "mpc/prediction.hpp"
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "io/errors.hpp"
+
+namespace ffr::mpc {
+namespace {
+
+void check_regions(const ReducedArtifact& r, const PrimaryArtifact& p) {
+  if (r.region_names != p.region_names) {
+    throw InputError(p.file + ": /regions: the regions (" + std::to_string(p.region_names.size()) +
+                     ") do not match those of " + r.file +
+                     "; expected the same regions in the "
+                     "same order (re-run design-primary or reduce-model on the same grid)");
+  }
+}
+
+// Zero-order hold of x' = A x + B w over dt: [Φ, Γ].
+void zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dt, Eigen::MatrixXd& Phi,
+         Eigen::MatrixXd& Gamma) {
+  const Eigen::Index n = A.rows(), m = B.cols();
+  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + m, n + m);
+  aug.topLeftCorner(n, n) = A * dt;
+  aug.topRightCorner(n, m) = B * dt;
+  const Eigen::MatrixXd E = aug.exp();
+  Phi = E.topLeftCorner(n, n);
+  Gamma = E.topRightCorner(n, m);
+}
+
+}  // namespace
+
+ContinuousLoop continuous_loop(const ReducedArtifact& red, const PrimaryArtifact& prim) {
+  check_regions(red, prim);
+  const Eigen::Index r = red.A.rows(), N = red.num_regions(), L = red.num_tie_lines();
+  const Eigen::Index n = r + 2 * N;
+  ContinuousLoop c;
+  c.A = Eigen::MatrixXd::Zero(n, n);
+  c.A.topLeftCorner(r, r) = red.A;
+  c.B_u = Eigen::MatrixXd::Zero(n, N);
+  c.B_u.topRows(r) = red.B_ibr;
+  c.B_d = Eigen::MatrixXd::Zero(n, N);
+  c.B_d.topRows(r) = red.B_disturbance;
+  c.C_f = Eigen::MatrixXd::Zero(N, n);
+  c.C_f.leftCols(r) = red.C.topRows(N);
+  c.C_t = Eigen::MatrixXd::Zero(L, n);
+  c.C_t.leftCols(r) = red.C.bottomRows(L);
+  c.C_nu = Eigen::MatrixXd::Zero(N, n);
+  for (Eigen::Index i = 0; i < N; ++i) {
+    const auto& th = prim.theta[static_cast<std::size_t>(i)];
+    const primary::PrimaryBlock<double> b =
+        primary::primary_block(th.h_c, th.d_c, th.kbar_d, th.gamma, prim.converter);
+    const Eigen::Index z = r + 2 * i;
+    const Eigen::RowVectorXd cf = red.C.row(i);  // Δf_i = ĉ_i x̂
+    // ν_i = C z + D e, e = -Δf_i.
+    c.C_nu.block(i, 0, 1, r) = -b.D * cf;
+    c.C_nu.block(i, z, 1, 2) = b.C;
+    c.A.block(z, z, 2, 2) = b.A;
+    c.A.block(z, 0, 2, r) = -b.B * cf;
+  }
+  c.A.topRows(r) += red.B_ibr * c.C_nu;  // the IBR injection includes ν
+  return c;
+}
+
+PredictionModel make_prediction_model(const ReducedArtifact& red, const PrimaryArtifact& prim,
+                                      double dt, PrimaryEmbedding embedding) {
+  check_regions(red, prim);
+  PredictionModel pm;
+  pm.embedding = embedding;
+  pm.dt_s = dt;
+  const Eigen::Index r = red.A.rows(), N = red.num_regions(), L = red.num_tie_lines();
+  pm.num_reduced_states = static_cast<int>(r);
+  if (embedding == PrimaryEmbedding::kExact) {
+    const ContinuousLoop c = continuous_loop(red, prim);
+    Eigen::MatrixXd B(c.A.rows(), 2 * N);
+    B << c.B_u, c.B_d;
+    Eigen::MatrixXd Phi, Gamma;
+    zoh(c.A, B, dt, Phi, Gamma);
+    pm.Phi = Phi;
+    pm.Gamma_u = Gamma.leftCols(N);
+    pm.Gamma_d = Gamma.rightCols(N);
+    pm.C_f = c.C_f;
+    pm.C_t = c.C_t;
+    pm.C_nu = c.C_nu;
+    return pm;
+  }
+  // Tustin: reduced model by ZOH with input μ = u + ν and ΔP; each F_i bilinear.
+  Eigen::MatrixXd B(r, 2 * N);
+  B << red.B_ibr, red.B_disturbance;
+  Eigen::MatrixXd Ad, Gd;
+  zoh(red.A, B, dt, Ad, Gd);
+  const Eigen::MatrixXd Bu = Gd.leftCols(N), Bdp = Gd.rightCols(N);
+  const Eigen::Index n = r + 2 * N;
+  pm.Phi = Eigen::MatrixXd::Zero(n, n);
+  pm.Phi.topLeftCorner(r, r) = Ad;
+  pm.Gamma_u = Eigen::MatrixXd::Zero(n, N);
+  pm.Gamma_u.topRows(r) = Bu;
+  pm.Gamma_d = Eigen::MatrixXd::Zero(n, N);
+  pm.Gamma_d.topRows(r) = Bdp;
+  pm.C_f = Eigen::MatrixXd::Zero(N, n);
+  pm.C_f.leftCols(r) = red.C.topRows(N);
+  pm.C_t = Eigen::MatrixXd::Zero(L, n);
+  pm.C_t.leftCols(r) = red.C.bottomRows(L);
+  pm.C_nu = Eigen::MatrixXd::Zero(N, n);
+  for (Eigen::Index i = 0; i < N; ++i) {
+    const auto& th = prim.theta[static_cast<std::size_t>(i)];
+    const primary::PrimaryBlock<double> b =
+        primary::primary_block(th.h_c, th.d_c, th.kbar_d, th.gamma, prim.converter);
+    // Bilinear transform: M = (I − A Δt/2)^-1; A_f = M (I + A Δt/2), B_f = M B Δt,
+    // C_f = C M, D_f = D + C M B Δt/2 (same DC gain as F_i, tested).
+    const Eigen::Matrix2d I = Eigen::Matrix2d::Identity();
+    const Eigen::Matrix2d M = (I - b.A * (dt / 2)).inverse();
+    const Eigen::Matrix2d Af = M * (I + b.A * (dt / 2));
+    const Eigen::Vector2d Bf = M * b.B * dt;
+    const Eigen::RowVector2d Cf = b.C * M;
+    const double Df = b.D + (b.C * M * b.B)(0) * dt / 2;
+    const Eigen::Index w = r + 2 * i;
+    const Eigen::RowVectorXd cf = red.C.row(i);
+    // ν_k = C_f w_k + D_f e_k, e_k = −Δf_k.
+    pm.C_nu.block(i, 0, 1, r) = -Df * cf;
+    pm.C_nu.block(i, w, 1, 2) = Cf;
+    pm.Phi.block(w, w, 2, 2) = Af;
+    pm.Phi.block(w, 0, 2, r) = -Bf * cf;
+  }
+  pm.Phi.topRows(r) += Bu * pm.C_nu;
+  return pm;
+}
+
+double prediction_error_hz(const ReducedArtifact& red, const PrimaryArtifact& prim,
+                           const PredictionModel& pm, double magnitude_pu, int steps) {
+  const ContinuousLoop c = continuous_loop(red, prim);
+  const Eigen::Index N = red.num_regions();
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < N; ++i) {
+    Eigen::VectorXd dp = Eigen::VectorXd::Zero(N);
+    dp(i) = magnitude_pu;
+    // Continuous reference at t = k Δt: [x(t); 1] = expm([[A, B_d dP], [0, 0]] t) [0; 1].
+    const Eigen::Index n = c.A.rows();
+    Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
+    aug.topLeftCorner(n, n) = c.A;
+    aug.topRightCorner(n, 1) = c.B_d * dp;
+    Eigen::VectorXd xi = Eigen::VectorXd::Zero(pm.Phi.rows());
+    for (int k = 0; k <= steps; ++k) {
+      const Eigen::VectorXd x = (aug * (k * pm.dt_s)).exp().topRightCorner(n, 1);
+      const Eigen::VectorXd f_true = c.C_f * x;
+      const Eigen::VectorXd f_pred = pm.C_f * xi;
+      worst = std::max(worst, red.f0_hz * (f_true - f_pred).cwiseAbs().maxCoeff());
+      xi = pm.Phi * xi + pm.Gamma_d * dp;
+    }
+  }
+  return worst;
+}
+
+}  // namespace ffr::mpc
