@@ -16,17 +16,20 @@ ffr_library(ffr_sim SOURCES sim/cvode_integrator.cpp sim/scenario.cpp sim/open_l
   DEPS ffr_model SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
        SUNDIALS::sunlinsoldense_shared)
 
-# Design-time areas (link SLICOT): LTI numerics and model reduction.
-ffr_library(ffr_lti SOURCES lti/state_space.cpp lti/slicot.cpp lti/riccati.cpp DEPS ffr_io Eigen3::Eigen SLICOT::SLICOT)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+# Design-time areas (link SLICOT): LTI numerics and model reduction.
+ffr_library(ffr_lti SOURCES lti/state_space.cpp lti/slicot.cpp lti/riccati.cpp DEPS ffr_io Eigen3::Eigen SLICOT::SLICOT)
 ffr_library(ffr_primary SOURCES primary/primary_controller.cpp primary/primary_cost.cpp
   primary/local_solver.cpp primary/nlopt_solver.cpp primary/ipopt_solver.cpp
   primary/primary_design.cpp primary/primary_io.cpp
   DEPS ffr_model PkgConfig::NLOPT PkgConfig::IPOPT Threads::Threads)
-# Runtime: the QP solvers the closed-loop MPC calls (Eigen only).
-ffr_library(ffr_qp SOURCES qp/qp.cpp qp/goldfarb_idnani.cpp DEPS ffr_io Eigen3::Eigen)
+# The QP solvers the closed-loop MPC calls: the active-set one is Eigen only; Ipopt is the
+# reference.
+ffr_library(ffr_qp SOURCES qp/qp.cpp qp/goldfarb_idnani.cpp qp/ipopt_qp.cpp
+  DEPS ffr_io Eigen3::Eigen PkgConfig::IPOPT)
 ffr_library(ffr_mpc SOURCES mpc/artifacts.cpp mpc/prediction.cpp mpc/condensed_qp.cpp DEPS ffr_primary ffr_qp)
 ffr_library(ffr_observer SOURCES observer/kalman_bucy.cpp DEPS ffr_lti)
 ffr_library(ffr_reduce SOURCES reduce/reduction.cpp reduce/reduction_io.cpp DEPS ffr_lti ffr_model)

@@ -60,8 +60,10 @@ class QpSolver {
                          const ActiveSet* warm = nullptr) = 0;
 };
 
-/// The Goldfarb-Idnani dual active-set solver (qp/goldfarb_idnani.cpp).
+/// The Goldfarb-Idnani dual active-set solver (qp/goldfarb_idnani.cpp): the fast backend.
 std::unique_ptr<QpSolver> make_goldfarb_idnani_solver();
+/// Ipopt (qp/ipopt_qp.cpp): the general reference backend.
+std::unique_ptr<QpSolver> make_ipopt_qp_solver();
 
 /// Residuals of (x, y) for the problem: primal (max violation) and dual (stationarity).
 void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,

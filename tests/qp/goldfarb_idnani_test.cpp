@@ -140,3 +140,21 @@ TEST_CASE("QP: infeasible constraints and the iteration limit are reported", "[q
   REQUIRE_THROWS_WITH(make_goldfarb_idnani_solver()->solve(bad, {}),
                       "QP: row 0 has bounds [1, 0]; expected lower <= upper");
 }
+
+TEST_CASE("QP: the Ipopt backend agrees with the active-set backend", "[qp][ipopt]") {
+  std::mt19937 rng(6);
+  auto gi = make_goldfarb_idnani_solver();
+  auto ip = make_ipopt_qp_solver();
+  for (int trial = 0; trial < 50; ++trial) {
+    const QpProblem p = random_problem(rng, 6 + trial % 8, 15 + trial % 10);
+    const QpResult a = gi->solve(p, {});
+    const QpResult b = ip->solve(p, {});
+    CAPTURE(trial, a.objective, b.objective, to_string(b.status));
+    REQUIRE(b.status == QpStatus::kSolved);
+    // Ipopt's tol 1e-10 on the scaled KKT error: objectives within 1e-6 relative (the issue's
+    // agreement criterion), multipliers close enough to satisfy KKT at 1e-6.
+    CHECK(b.objective == Approx(a.objective).epsilon(1e-6).margin(1e-9));
+    CHECK(b.primal_residual <= 1e-8);
+    CHECK(b.dual_residual <= 1e-6 * std::max(1.0, p.g.cwiseAbs().maxCoeff()));
+  }
+}
