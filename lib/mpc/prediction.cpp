@@ -32,33 +32,16 @@ void zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dt, Eigen::M
 
 ContinuousLoop continuous_loop(const ReducedArtifact& red, const PrimaryArtifact& prim) {
   check_regions(red, prim);
-  const Eigen::Index r = red.A.rows(), N = red.num_regions(), L = red.num_tie_lines();
-  const Eigen::Index n = r + 2 * N;
+  const Eigen::Index N = red.num_regions(), L = red.num_tie_lines();
+  const primary::ClosedLoop cl = primary::close_primary_loop(
+      red.A, red.B_disturbance, red.B_ibr, red.C.topRows(N), red.C, prim.theta, prim.converter);
   ContinuousLoop c;
-  c.A = Eigen::MatrixXd::Zero(n, n);
-  c.A.topLeftCorner(r, r) = red.A;
-  c.B_u = Eigen::MatrixXd::Zero(n, N);
-  c.B_u.topRows(r) = red.B_ibr;
-  c.B_d = Eigen::MatrixXd::Zero(n, N);
-  c.B_d.topRows(r) = red.B_disturbance;
-  c.C_f = Eigen::MatrixXd::Zero(N, n);
-  c.C_f.leftCols(r) = red.C.topRows(N);
-  c.C_t = Eigen::MatrixXd::Zero(L, n);
-  c.C_t.leftCols(r) = red.C.bottomRows(L);
-  c.C_nu = Eigen::MatrixXd::Zero(N, n);
-  for (Eigen::Index i = 0; i < N; ++i) {
-    const auto& th = prim.theta[static_cast<std::size_t>(i)];
-    const primary::PrimaryBlock<double> b =
-        primary::primary_block(th.h_c, th.d_c, th.kbar_d, th.gamma, prim.converter);
-    const Eigen::Index z = r + 2 * i;
-    const Eigen::RowVectorXd cf = red.C.row(i);  // Δf_i = ĉ_i x̂
-    // ν_i = C z + D e, e = -Δf_i.
-    c.C_nu.block(i, 0, 1, r) = -b.D * cf;
-    c.C_nu.block(i, z, 1, 2) = b.C;
-    c.A.block(z, z, 2, 2) = b.A;
-    c.A.block(z, 0, 2, r) = -b.B * cf;
-  }
-  c.A.topRows(r) += red.B_ibr * c.C_nu;  // the IBR injection includes ν
+  c.A = cl.A;
+  c.B_u = cl.B_ibr;
+  c.B_d = cl.B_disturbance;
+  c.C_f = cl.C.topRows(N);
+  c.C_t = cl.C.middleRows(N, L);
+  c.C_nu = cl.C.bottomRows(N);
   return c;
 }
 

@@ -75,4 +75,12 @@ ClosedLoop close_primary_loop(const model::Model& model,
                               const std::vector<PrimaryParameters>& parameters,
                               const ConverterSettings& converter);
 
+/// The same on bare matrices: x' = A x + B_d ΔP + B_ibr u, Δf_i = C_frequency.row(i) x (pu),
+/// outputs C_outputs x; the closed loop's outputs are C_outputs x followed by u_prim.
+ClosedLoop close_primary_loop(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B_disturbance,
+                              const Eigen::MatrixXd& B_ibr, const Eigen::MatrixXd& C_frequency,
+                              const Eigen::MatrixXd& C_outputs,
+                              const std::vector<PrimaryParameters>& parameters,
+                              const ConverterSettings& converter);
+
 }  // namespace ffr::primary
