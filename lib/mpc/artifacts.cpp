@@ -23,18 +23,25 @@ std::vector<std::string> string_list(const JsonView& v, std::size_t size) {
   return out;
 }
 
+// Opens `path`, checks its schema and reads its provenance into `out`.
+io::Json open_artifact(const std::string& path, const char* schema, Provenance& out) {
+  io::Json doc = io::parse_json_file(path);
+  JsonView root(doc, path);
+  check_schema(root, schema);
+  out.file = path;
+  out.hash = io::file_hash(path);
+  JsonView src = root.at("source", "an object");
+  out.grid_name = src.string("grid_name", "a string");
+  out.grid_hash = src.string("grid_hash_fnv1a64", "a string");
+  return doc;
+}
+
 }  // namespace
 
 ReducedArtifact load_reduced(const std::string& path) {
-  const io::Json doc = io::parse_json_file(path);
-  JsonView root(doc, path);
-  check_schema(root, "ffr.reduced/1");
   ReducedArtifact a;
-  a.file = path;
-  a.hash = io::file_hash(path);
-  JsonView src = root.at("source", "an object");
-  a.grid_name = src.string("grid_name", "a string");
-  a.grid_hash = src.string("grid_hash_fnv1a64", "a string");
+  const io::Json doc = open_artifact(path, "ffr.reduced/1", a);
+  JsonView root(doc, path);
   a.f0_hz = root.number("f0_hz", Range::open_closed(0.0, 1000.0), "Hz");
   JsonView regions = root.at("regions", "an array");
   regions.expect_array(1, "a non-empty array of regions");
@@ -57,15 +64,9 @@ ReducedArtifact load_reduced(const std::string& path) {
 }
 
 PrimaryArtifact load_primary(const std::string& path) {
-  const io::Json doc = io::parse_json_file(path);
-  JsonView root(doc, path);
-  check_schema(root, "ffr.primary/1");
   PrimaryArtifact a;
-  a.file = path;
-  a.hash = io::file_hash(path);
-  JsonView src = root.at("source", "an object");
-  a.grid_name = src.string("grid_name", "a string");
-  a.grid_hash = src.string("grid_hash_fnv1a64", "a string");
+  const io::Json doc = open_artifact(path, "ffr.primary/1", a);
+  JsonView root(doc, path);
   JsonView c = root.at("converter", "an object");
   a.converter.t_d_s = c.number("t_d_s", Range::open_closed(0.0, 1e4), "s");
   a.converter.t_c_s = c.number("t_c_s", Range::open_closed(0.0, 1e4), "s");

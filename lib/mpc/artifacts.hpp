@@ -11,8 +11,12 @@
 
 namespace ffr::mpc {
 
-struct ReducedArtifact {
+/// Where an artifact came from: its own file and hash, and the grid it was made for.
+struct Provenance {
   std::string file, hash, grid_name, grid_hash;
+};
+
+struct ReducedArtifact : Provenance {
   double f0_hz = 60.0;
   Eigen::MatrixXd A, B_disturbance, B_ibr, C;  ///< r x r, r x N, r x N, (N + L) x r
   std::vector<std::string> state_names, output_names, region_names;
@@ -21,8 +25,7 @@ struct ReducedArtifact {
   int num_tie_lines() const { return static_cast<int>(C.rows()) - num_regions(); }
 };
 
-struct PrimaryArtifact {
-  std::string file, hash, grid_name, grid_hash;
+struct PrimaryArtifact : Provenance {
   primary::ConverterSettings converter;
   std::vector<std::string> region_names;
   std::vector<primary::PrimaryParameters> theta;

@@ -14,6 +14,7 @@ import json
 import os
 import sys
 
+import atomic  # noqa: E402  (results/plot/atomic.py)
 import matplotlib
 
 matplotlib.use("Agg")
@@ -60,8 +61,7 @@ def main():
     ax.legend(fontsize=7, ncol=2, loc="lower right")
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    fig.savefig(args.out + ".png.tmp", format="png")
-    os.replace(args.out + ".png.tmp", args.out + ".png")
+    atomic.save_png(fig, args.out + ".png")
 
     t = runs[0][1]["t_s"]
     for label, cols, _ in runs[1:]:
@@ -88,9 +88,7 @@ def main():
                          f"| {r['max_rocof_hz_per_s']:.4f} | {r['max_rocof_window_hz_per_s']:.4f} "
                          f"| {verdict} |")
     text = "\n".join(lines).lstrip("\n") + "\n"
-    with open(args.out + ".md.tmp", "w") as f:
-        f.write(text)
-    os.replace(args.out + ".md.tmp", args.out + ".md")
+    atomic.write_text(args.out + ".md", text)
     sys.stdout.write(text)
 
 

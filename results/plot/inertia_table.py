@@ -8,6 +8,8 @@ import json
 import os
 import sys
 
+import atomic  # results/plot/atomic.py
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -30,9 +32,7 @@ def main():
                          f"{r['beta_pu']:.2f} |")
     lines += ["", "Southern: 2.7 GW x 5 s / 10.7 GW = 1.262 s; the paper prints 1.23."]
     text = "\n".join(lines) + "\n"
-    with open(args.out + ".tmp", "w") as f:
-        f.write(text)
-    os.replace(args.out + ".tmp", args.out)
+    atomic.write_text(args.out, text)
     sys.stdout.write(text)
 
 

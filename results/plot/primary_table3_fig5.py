@@ -14,6 +14,7 @@ import json
 import os
 import sys
 
+import atomic  # noqa: E402  (results/plot/atomic.py)
 import matplotlib
 
 matplotlib.use("Agg")
@@ -69,9 +70,7 @@ def main():
                       "; ".join(sorted({r['representative_rule'].split('; ', 1)[1] for r in prim['regions']})) + "."]
         lines.append("")
     text = "\n".join(lines)
-    with open(args.out + ".md.tmp", "w") as f:
-        f.write(text)
-    os.replace(args.out + ".md.tmp", args.out + ".md")
+    atomic.write_text(args.out + ".md", text)
 
     regions = [r["name"] for r in designs[0][1]["regions"]]
     fig, axes = plt.subplots(2, (len(regions) + 1) // 2, figsize=(9, 6), dpi=120, squeeze=False)
@@ -88,8 +87,7 @@ def main():
     axes.flat[0].legend(fontsize=7)
     fig.suptitle("Fig. 5: 0.02 pu load step, each region isolated")
     fig.tight_layout()
-    fig.savefig(args.out + ".png.tmp", format="png")
-    os.replace(args.out + ".png.tmp", args.out + ".png")
+    atomic.save_png(fig, args.out + ".png")
     sys.stdout.write(text)
 
 

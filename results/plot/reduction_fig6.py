@@ -14,6 +14,7 @@ import json
 import os
 import sys
 
+import atomic  # noqa: E402  (results/plot/atomic.py)
 import matplotlib
 
 matplotlib.use("Agg")
@@ -65,8 +66,7 @@ def main():
     right.set_ylabel("step-response RMSE [Hz]")
     right.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(args.out + ".png.tmp", format="png")
-    os.replace(args.out + ".png.tmp", args.out + ".png")
+    atomic.save_png(fig, args.out + ".png")
 
     lines = ["### Model reduction (paper Sec. IV-C, Fig. 6)", "",
              f"Minimal realisation tolerance {settings['minimal_realization_tolerance']:g}; "
@@ -84,9 +84,7 @@ def main():
     lines += ["", f"Totals: {red['num_states_full']} → {red['num_states_minimal']} → {red['num_states']} "
               f"states (full → minimal → reduced, tie-lines included)."]
     text = "\n".join(lines) + "\n"
-    with open(args.out + ".md.tmp", "w") as f:
-        f.write(text)
-    os.replace(args.out + ".md.tmp", args.out + ".md")
+    atomic.write_text(args.out + ".md", text)
     sys.stdout.write(text)
 
 
