@@ -18,7 +18,7 @@ GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
 
 all: headline
 
-headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md
+headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)/controller.md
 	@echo
 	@echo "================ ffr: KSA headline results ================"
 	@cat $(OUT)/table2.md
@@ -28,6 +28,8 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md
 	@cat $(OUT)/table3.md
 	@echo
 	@cat $(OUT)/fig6.md
+	@echo
+	@cat $(OUT)/controller.md
 	@echo "Figures and CSV in results/$(OUT)/"
 
 table2: $(OUT)/table2.md
@@ -91,3 +93,16 @@ $(OUT)/fig6.png $(OUT)/fig6.md &: $(OUT)/reduced.json $(OUT)/responses/step_West
 
 clean:
 	rm -rf $(OUT)
+
+# Stage: observer and MPC (paper Sec. IV-B, IV-C), frozen into controller.json; the wide-band
+# controller (scheduled band ±0.02 / λ_i) for the multi-area and pseudorandom scenarios.
+MPC_SETTINGS := $(CONFIGS)/mpc/ksa-2030.json
+MPC_WIDE_SETTINGS := $(CONFIGS)/mpc/ksa-2030-wide-band.json
+$(OUT)/controller.json $(OUT)/controller.md &: $(OUT)/reduced.json $(OUT)/primary.json $(MPC_SETTINGS) $(FFR)
+	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary.json \
+	  --mpc $(MPC_SETTINGS) -o $(OUT)/controller.json > $(OUT)/controller.md.tmp
+	@{ echo "### Controller (observer, prediction model, MPC QP)"; echo; echo '```'; \
+	  cat $(OUT)/controller.md.tmp; echo '```'; } > $(OUT)/controller.md && rm $(OUT)/controller.md.tmp
+$(OUT)/controller-wide.json: $(OUT)/reduced.json $(OUT)/primary.json $(MPC_WIDE_SETTINGS) $(FFR)
+	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary.json \
+	  --mpc $(MPC_WIDE_SETTINGS) -q -o $@

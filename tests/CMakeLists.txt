@@ -56,6 +56,34 @@ foreach(case ${FFR_MALFORMED_PRIMARY})
                    -o ${FFR_MALFORMED_OUT}/${stem}.primary.json
            WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 endforeach()
+# MPC settings: refused by design-controller against small artifacts made once (a fixture).
+add_test(NAME fixture.mpc-artifacts
+         COMMAND sh -c "$<TARGET_FILE:ffr> reduce-model grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.reduced.json && $<TARGET_FILE:ffr> design-primary grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.primary.json && $<TARGET_FILE:ffr> design-primary ${PROJECT_SOURCE_DIR}/configs/chain3-hydro.json -q -o ${FFR_MALFORMED_OUT}/chain3.primary.json"
+         WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+set_tests_properties(fixture.mpc-artifacts PROPERTIES FIXTURES_SETUP mpc_artifacts)
+file(GLOB FFR_MALFORMED_MPC RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/mpc/*.json)
+foreach(case ${FFR_MALFORMED_MPC})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.mpc.${stem}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                   mpc/${stem}.expected design-controller
+                   --reduced ${FFR_MALFORMED_OUT}/ok.reduced.json
+                   --primary ${FFR_MALFORMED_OUT}/ok.primary.json --mpc ${case} -q
+                   -o ${FFR_MALFORMED_OUT}/${stem}.controller.json
+           WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+  set_tests_properties(malformed.mpc.${stem} PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
+endforeach()
+# A primary design made for another grid is refused, naming both files and what to re-run.
+add_test(NAME cli.design-controller.other-grid
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error_regex.sh $<TARGET_FILE:ffr>
+                 "^error: .*chain3.primary.json: /source/grid_hash_fnv1a64: got \"[0-9a-f]+\" \\(grid \"chain3-hydro\"\\); expected \"[0-9a-f]+\", the grid .*ok.reduced.json was reduced from \\(re-run design-primary or reduce-model on the same grid\\)$"
+                 design-controller --reduced ${FFR_MALFORMED_OUT}/ok.reduced.json
+                 --primary ${FFR_MALFORMED_OUT}/chain3.primary.json
+                 --mpc ${PROJECT_SOURCE_DIR}/configs/mpc/ksa-2030.json -q
+                 -o ${FFR_MALFORMED_OUT}/other-grid.controller.json
+         WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+set_tests_properties(cli.design-controller.other-grid PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
+
 add_test(NAME cli.design-primary.chain3
          COMMAND $<TARGET_FILE:ffr> design-primary ${PROJECT_SOURCE_DIR}/configs/chain3-hydro.json
                  --starts 2 -q -o ${CMAKE_BINARY_DIR}/cli-chain3.primary.json)

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   ffr::tools::register_build_model(app);
   ffr::tools::register_design_primary(app);
+  ffr::tools::register_design_controller(app);
   ffr::tools::register_reduce_model(app);
   ffr::tools::register_simulate(app);
   try {

@@ -1,6 +1,135 @@
 #include "io/json_matrix.hpp"
 
+#include <cmath>
+#include <cstdint>
+#include <algorithm>
+#include <cstring>
+
+#include "io/errors.hpp"
+
 namespace ffr::io {
+namespace {
+
+constexpr const char* kPackedEncoding = "base64-f64le-rowmajor";
+constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+std::string base64_encode(const std::string& bytes) {
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const std::uint32_t v = (static_cast<unsigned char>(bytes[i]) << 16) |
+                            (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                            static_cast<unsigned char>(bytes[i + 2]);
+    for (int k = 3; k >= 0; --k) out.push_back(kAlphabet[(v >> (6 * k)) & 63]);
+  }
+  const std::size_t rest = bytes.size() - i;
+  if (rest > 0) {
+    std::uint32_t v = static_cast<unsigned char>(bytes[i]) << 16;
+    if (rest == 2) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    out.push_back(kAlphabet[(v >> 18) & 63]);
+    out.push_back(kAlphabet[(v >> 12) & 63]);
+    out.push_back(rest == 2 ? kAlphabet[(v >> 6) & 63] : '=');
+    out.push_back('=');
+  }
+  return out;
+}
+
+// Returns false on a character outside the alphabet or a bad length.
+bool base64_decode(const std::string& text, std::string& out) {
+  if (text.size() % 4 != 0) return false;
+  int table[256];
+  for (int& t : table) t = -1;
+  for (int k = 0; k < 64; ++k) table[static_cast<unsigned char>(kAlphabet[k])] = k;
+  out.clear();
+  out.reserve(text.size() / 4 * 3);
+  for (std::size_t i = 0; i < text.size(); i += 4) {
+    std::uint32_t v = 0;
+    int pad = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = text[i + static_cast<std::size_t>(k)];
+      if (c == '=' && i + 4 == text.size() && k >= 2) {
+        ++pad;
+        v <<= 6;
+        continue;
+      }
+      if (pad > 0) return false;
+      const int d = table[static_cast<unsigned char>(c)];
+      if (d < 0) return false;
+      v = (v << 6) | static_cast<std::uint32_t>(d);
+    }
+    out.push_back(static_cast<char>((v >> 16) & 255));
+    if (pad < 2) out.push_back(static_cast<char>((v >> 8) & 255));
+    if (pad < 1) out.push_back(static_cast<char>(v & 255));
+  }
+  return true;
+}
+
+static_assert(sizeof(double) == 8, "IEEE-754 doubles expected");
+
+bool little_endian() {
+  const std::uint16_t one = 1;
+  unsigned char first;
+  std::memcpy(&first, &one, 1);
+  return first == 1;
+}
+
+Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols,
+                                 bool allow_infinite) {
+  view.expect_object({"rows", "cols", "encoding", "data"});
+  const long long r = view.integer_or("rows", -1, 0, 100000000);
+  const long long c = view.integer_or("cols", -1, 0, 100000000);
+  if (r < 0) view.at("rows", "a row count").fail("a row count");
+  if (c < 0) view.at("cols", "a column count").fail("a column count");
+  if (rows >= 0 && r != rows) view.at("rows", "").fail(std::to_string(rows) + " rows");
+  if (cols >= 0 && c != cols) view.at("cols", "").fail(std::to_string(cols) + " columns");
+  if (view.string("encoding", kPackedEncoding) != kPackedEncoding)
+    view.at("encoding", "").fail(std::string("\"") + kPackedEncoding + "\"");
+  const JsonView data = view.at("data", "a base64 string");
+  std::string bytes;
+  if (!base64_decode(data.as_string("a base64 string"), bytes))
+    data.fail_message("is not valid base64");
+  if (bytes.size() != static_cast<std::size_t>(r * c) * 8) {
+    data.fail_message("holds " + std::to_string(bytes.size() / 8) + " numbers; expected " +
+                      std::to_string(r * c) + " (rows x cols)");
+  }
+  Eigen::MatrixXd out(r, c);
+  const bool le = little_endian();
+  for (long long i = 0; i < r; ++i) {
+    for (long long j = 0; j < c; ++j) {
+      char b[8];
+      std::memcpy(b, bytes.data() + 8 * (i * c + j), 8);
+      if (!le) std::reverse(b, b + 8);
+      double v;
+      std::memcpy(&v, b, 8);
+      if (std::isnan(v) || (!allow_infinite && std::isinf(v))) {
+        data.fail_message("entry (" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
+                          format_number(v) + "; expected a finite number");
+      }
+      out(i, j) = v;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Json matrix_to_packed_json(const Eigen::MatrixXd& m) {
+  std::string bytes(static_cast<std::size_t>(m.size()) * 8, '\0');
+  const bool le = little_endian();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      char* b = bytes.data() + 8 * (i * m.cols() + j);
+      const double v = m(i, j);
+      std::memcpy(b, &v, 8);
+      if (!le) std::reverse(b, b + 8);
+    }
+  }
+  return Json{{"rows", m.rows()},
+              {"cols", m.cols()},
+              {"encoding", kPackedEncoding},
+              {"data", base64_encode(bytes)}};
+}
 
 Json matrix_to_json(const Eigen::MatrixXd& m) {
   Json rows = Json::array();
@@ -18,7 +147,9 @@ Json vector_to_json(const Eigen::VectorXd& v) {
   return out;
 }
 
-Eigen::MatrixXd matrix_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols) {
+Eigen::MatrixXd matrix_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols,
+                                 bool allow_infinite) {
+  if (view.json().is_object()) return packed_from_json(view, rows, cols, allow_infinite);
   const std::string shape = "an array of " + (rows >= 0 ? std::to_string(rows) : std::string("N")) +
                             " rows of " + (cols >= 0 ? std::to_string(cols) : std::string("M")) +
                             " numbers";

@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "io/errors.hpp"
+#include "io/hash.hpp"
 
 namespace ffr::mpc {
 namespace {
@@ -31,12 +32,30 @@ void MpcSettings::Validate() const {
 qp::QpProblem CondensedQp::instantiate(const Eigen::VectorXd& p) const {
   qp::QpProblem q;
   q.H = H;
-  q.g = G * p + c;
   q.A = A;
-  const Eigen::VectorXd shift = E * p;
-  q.lower = lower - shift;
-  q.upper = upper - shift;
+  q.structure_id = structure_id;
+  update(p, q);
   return q;
+}
+
+void CondensedQp::update(const Eigen::VectorXd& p, qp::QpProblem& q) const {
+  if (p.size() != G.cols()) {
+    throw InputError("MPC QP: parameter vector has " + std::to_string(p.size()) +
+                     " entries; expected " + std::to_string(G.cols()));
+  }
+  q.g.noalias() = G * p;
+  q.g += c;
+  q.lower.noalias() = -E * p;
+  q.upper = q.lower;
+  q.lower += lower;
+  q.upper += upper;
+}
+
+void CondensedQp::compute_structure_id() {
+  std::string bytes(reinterpret_cast<const char*>(H.data()), sizeof(double) * H.size());
+  bytes.append(reinterpret_cast<const char*>(A.data()), sizeof(double) * A.size());
+  structure_id = std::stoull(io::fnv1a64_hex(bytes), nullptr, 16);
+  if (structure_id == 0) structure_id = 1;
 }
 
 CondensedQp condense(const PredictionModel& pm, const MpcSettings& s,
@@ -169,6 +188,7 @@ CondensedQp condense(const PredictionModel& pm, const MpcSettings& s,
     qp.upper(i) = hi[static_cast<std::size_t>(i)];
   }
   qp.row_kind = std::move(kind);
+  qp.compute_structure_id();
   return qp;
 }
 

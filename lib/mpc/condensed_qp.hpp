@@ -15,6 +15,7 @@
 /// (k = 0..Ω−1): soft; slew |Δu_k| <= slew and headroom −P* <= μ_k <= 1 − P* (k = 0..Ω−1): hard;
 /// ε >= 0. μ_k = u_k + ν_k is the total IBR injection, ν_k the predicted primary output.
 #include <Eigen/Dense>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -57,8 +58,14 @@ struct CondensedQp {
   int num_variables() const { return static_cast<int>(H.rows()); }
   int num_constraints() const { return static_cast<int>(A.rows()); }
   int num_parameters() const { return static_cast<int>(G.cols()); }
-  /// The QP for parameter p (vectors only: H and A are shared).
+  /// Identifies H and A (a hash of their bytes) for the solvers' factorisation cache.
+  std::uint64_t structure_id = 0;
+  /// The QP for parameter p.
   qp::QpProblem instantiate(const Eigen::VectorXd& p) const;
+  /// Re-targets an instantiated QP to parameter p: only g, lower and upper change.
+  void update(const Eigen::VectorXd& p, qp::QpProblem& problem) const;
+  /// Sets structure_id from H and A (condense and the controller loader call it).
+  void compute_structure_id();
 };
 
 CondensedQp condense(const PredictionModel& model, const MpcSettings& settings,

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "io/errors.hpp"
 #include "qp/qp.hpp"
@@ -30,17 +31,31 @@ class GoldfarbIdnani final : public QpSolver {
 
   QpResult solve(const QpProblem& p, const QpSettings& s, const ActiveSet* warm) override {
     const auto t0 = std::chrono::steady_clock::now();
-    p.Validate();
-    QpResult res = run(p, s, warm);
+    const bool reuse = p.structure_id != 0 && p.structure_id == cached_id_ &&
+                       cached_n_ == p.g.size() && cached_m_ == p.A.rows();
+    if (reuse)
+      p.ValidateVectors();
+    else
+      p.Validate();
+    QpResult res;
+    if (!reuse && !factorise(p, res)) {
+      res.solve_time_s = seconds_since(t0);
+      return res;
+    }
+    run(p, s, warm, res);
     double primal = 0.0, dual = 0.0;
     if (res.x.size() == p.g.size()) qp_residuals(p, res.x, res.y, primal, dual);
     res.primal_residual = primal;
     res.dual_residual = dual;
-    res.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    res.solve_time_s = seconds_since(t0);
     return res;
   }
 
  private:
+  static double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
   // Givens rotation zeroing b in (a, b): returns c, s with [c s; -s c] [a; b] = [h; 0].
   static void givens(double a, double b, double& c, double& s) {
     const double h = std::hypot(a, b);
@@ -53,143 +68,162 @@ class GoldfarbIdnani final : public QpSolver {
     }
   }
 
-  QpResult run(const QpProblem& p, const QpSettings& st, const ActiveSet* warm) {
-    const Eigen::Index n = p.g.size(), m = p.A.rows();
-    QpResult res;
-    Eigen::LLT<Eigen::MatrixXd> llt(p.H);
-    if (llt.info() != Eigen::Success) {
+  // Columns i, j of M become c M_i + s M_j and -s M_i + c M_j (contiguous: vectorised).
+  static void rotate_columns(Eigen::MatrixXd& M, Eigen::Index i, Eigen::Index j, double c,
+                             double s) {
+    double* a = M.col(i).data();
+    double* b = M.col(j).data();
+    for (Eigen::Index r = 0; r < M.rows(); ++r) {
+      const double ar = a[r], br = b[r];
+      a[r] = c * ar + s * br;
+      b[r] = -s * ar + c * br;
+    }
+  }
+
+  // The part that depends on H and A only: the Cholesky factor, J0 = L^-T, the row norms.
+  bool factorise(const QpProblem& p, QpResult& res) {
+    const Eigen::Index n = p.g.size();
+    cached_id_ = 0;
+    llt_.compute(p.H);
+    if (llt_.info() != Eigen::Success) {
       res.status = QpStatus::kNumericalError;
       res.message = "the Hessian is not positive definite";
-      return res;
-    }
-    const Eigen::MatrixXd L = llt.matrixL();
-    // J = L^-T.
-    Eigen::MatrixXd J =
-        L.transpose().triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(n, n));
-    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, n);
-    Eigen::VectorXd x = -llt.solve(p.g);
-    std::vector<Constraint> active;
-    std::vector<double> u;  // multipliers of the active constraints
-    auto normal = [&](const Constraint& c) -> Eigen::VectorXd {
-      return c.side > 0 ? Eigen::VectorXd(p.A.row(c.row).transpose())
-                        : Eigen::VectorXd(-p.A.row(c.row).transpose());
-    };
-    auto rhs = [&](const Constraint& c) { return c.side > 0 ? p.lower(c.row) : -p.upper(c.row); };
-    const Eigen::VectorXd row_norms = p.A.rowwise().norm();
-    auto tolerance = [&](const Constraint& c) {
-      return st.feasibility_tolerance * std::max({1.0, row_norms(c.row), std::abs(rhs(c))});
-    };
-    auto is_active = [&](int row) {
-      for (const auto& c : active)
-        if (c.row == row) return true;
       return false;
+    }
+    J0_ = llt_.matrixU().solve(Eigen::MatrixXd::Identity(n, n));
+    row_norms_ = p.A.rowwise().norm();
+    cached_id_ = p.structure_id;
+    cached_n_ = n;
+    cached_m_ = p.A.rows();
+    return true;
+  }
+
+  void run(const QpProblem& p, const QpSettings& st, const ActiveSet* warm, QpResult& res) {
+    const Eigen::Index n = p.g.size(), m = p.A.rows();
+    J_ = J0_;
+    R_.setZero(n, n);
+    x_ = -llt_.solve(p.g);
+    d_.resize(n);
+    z_.resize(n);
+    np_.resize(n);
+    ax_.resize(m);
+    active_.clear();
+    u_.clear();
+    is_active_.assign(static_cast<std::size_t>(m), 0);
+    auto rhs = [&](const Constraint& c) { return c.side > 0 ? p.lower(c.row) : -p.upper(c.row); };
+    auto tolerance = [&](int row, double b) {
+      return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
     };
-    std::vector<Constraint> preferred;
+    preferred_.clear();
     if (warm) {
-      for (std::size_t k = 0; k < warm->rows.size(); ++k) {
+      for (std::size_t k = 0; k < warm->rows.size() && k < warm->sides.size(); ++k) {
         if (warm->rows[k] >= 0 && warm->rows[k] < m)
-          preferred.push_back({warm->rows[k], warm->sides[k] >= 0 ? 1 : -1});
+          preferred_.push_back({warm->rows[k], warm->sides[k] >= 0 ? 1 : -1});
       }
     }
     // Removes active constraint k, restoring R upper triangular by rotations applied to J.
     auto drop = [&](std::size_t k) {
-      const Eigen::Index q = static_cast<Eigen::Index>(active.size());
-      for (Eigen::Index j = static_cast<Eigen::Index>(k); j + 1 < q; ++j) R.col(j) = R.col(j + 1);
-      R.col(q - 1).setZero();
+      const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+      for (Eigen::Index j = static_cast<Eigen::Index>(k); j + 1 < q; ++j) R_.col(j) = R_.col(j + 1);
+      R_.col(q - 1).setZero();
       for (Eigen::Index j = static_cast<Eigen::Index>(k); j + 1 < q; ++j) {
         double c, s;
-        givens(R(j, j), R(j + 1, j), c, s);
+        givens(R_(j, j), R_(j + 1, j), c, s);
         for (Eigen::Index col = j; col < q - 1; ++col) {
-          const double a = R(j, col), b = R(j + 1, col);
-          R(j, col) = c * a + s * b;
-          R(j + 1, col) = -s * a + c * b;
+          const double a = R_(j, col), b = R_(j + 1, col);
+          R_(j, col) = c * a + s * b;
+          R_(j + 1, col) = -s * a + c * b;
         }
-        const Eigen::VectorXd ja = J.col(j), jb = J.col(j + 1);
-        J.col(j) = c * ja + s * jb;
-        J.col(j + 1) = -s * ja + c * jb;
+        rotate_columns(J_, j, j + 1, c, s);
       }
-      active.erase(active.begin() + static_cast<std::ptrdiff_t>(k));
-      u.erase(u.begin() + static_cast<std::ptrdiff_t>(k));
+      is_active_[static_cast<std::size_t>(active_[k].row)] = 0;
+      active_.erase(active_.begin() + static_cast<std::ptrdiff_t>(k));
+      u_.erase(u_.begin() + static_cast<std::ptrdiff_t>(k));
+    };
+    auto fail = [&](QpStatus status, std::string message, int iterations) {
+      res.status = status;
+      res.message = std::move(message);
+      res.x = x_;
+      res.iterations = iterations;
+      res.y = Eigen::VectorXd::Zero(m);
     };
 
     int iterations = 0;
     while (true) {
       // Step 1: the most violated constraint (a warm-start row first, if violated).
+      if (m > 0) ax_.noalias() = p.A * x_;
       Constraint pick{-1, 0};
       double worst = 0.0;
-      auto consider = [&](const Constraint& c) {
-        if (!std::isfinite(rhs(c)) || is_active(c.row)) return false;
-        const double slack = normal(c).dot(x) - rhs(c);
-        if (slack < -tolerance(c) && slack / std::max(1.0, row_norms(c.row)) < worst) {
-          worst = slack / std::max(1.0, row_norms(c.row));
-          pick = c;
+      auto consider = [&](int row, int side) {
+        if (is_active_[static_cast<std::size_t>(row)]) return;
+        const double b = side > 0 ? p.lower(row) : -p.upper(row);
+        if (!std::isfinite(b)) return;
+        const double slack = side * ax_(row) - b;
+        if (slack >= -tolerance(row, b)) return;
+        const double scaled = slack / std::max(1.0, row_norms_(row));
+        if (scaled < worst) {
+          worst = scaled;
+          pick = {row, side};
         }
-        return true;
       };
-      for (const auto& c : preferred) consider(c);
+      for (const auto& c : preferred_) consider(c.row, c.side);
       if (pick.row < 0) {
         for (Eigen::Index i = 0; i < m; ++i) {
-          consider({static_cast<int>(i), 1});
-          consider({static_cast<int>(i), -1});
+          consider(static_cast<int>(i), 1);
+          consider(static_cast<int>(i), -1);
         }
       }
       if (pick.row < 0) break;  // primal feasible: optimal
-      const Eigen::VectorXd np = normal(pick);
+      np_ = static_cast<double>(pick.side) * p.A.row(pick.row).transpose();
+      const double b_pick = rhs(pick);
       double u_new = 0.0;
       // Step 2: steps towards satisfying the picked constraint.
       while (true) {
         if (++iterations > st.max_iterations) {
-          res.status = QpStatus::kMaxIterations;
-          res.message = "iteration limit reached";
-          res.x = x;
-          res.iterations = iterations - 1;
-          res.y = Eigen::VectorXd::Zero(m);
-          return res;
+          fail(QpStatus::kMaxIterations, "iteration limit reached", iterations - 1);
+          return;
         }
-        const Eigen::Index q = static_cast<Eigen::Index>(active.size());
-        const Eigen::VectorXd d = J.transpose() * np;
-        const Eigen::VectorXd z = J.rightCols(n - q) * d.tail(n - q);
-        Eigen::VectorXd r;
-        if (q > 0) r = R.topLeftCorner(q, q).triangularView<Eigen::Upper>().solve(d.head(q));
+        const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+        d_.noalias() = J_.transpose() * np_;
+        z_.noalias() = J_.rightCols(n - q) * d_.tail(n - q);
         double t1 = kInf;
         std::size_t k_block = 0;
-        for (Eigen::Index j = 0; j < q; ++j) {
-          if (r(j) > 1e-14 && u[static_cast<std::size_t>(j)] / r(j) < t1) {
-            t1 = u[static_cast<std::size_t>(j)] / r(j);
-            k_block = static_cast<std::size_t>(j);
+        if (q > 0) {
+          r_ = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solve(d_.head(q));
+          for (Eigen::Index j = 0; j < q; ++j) {
+            if (r_(j) > 1e-14 && u_[static_cast<std::size_t>(j)] / r_(j) < t1) {
+              t1 = u_[static_cast<std::size_t>(j)] / r_(j);
+              k_block = static_cast<std::size_t>(j);
+            }
           }
         }
-        const double zn = z.dot(np);
+        const double zn = z_.dot(np_);
         const double t2 =
-            zn > 1e-14 * std::max(1.0, np.squaredNorm()) ? -(np.dot(x) - rhs(pick)) / zn : kInf;
+            zn > 1e-14 * std::max(1.0, np_.squaredNorm()) ? -(np_.dot(x_) - b_pick) / zn : kInf;
         const double t = std::min(t1, t2);
         if (!std::isfinite(t)) {
-          res.status = QpStatus::kInfeasible;
-          res.message = "the constraints are infeasible (row " + std::to_string(pick.row) +
-                        " cannot be satisfied together with the active set)";
-          res.x = x;
-          res.iterations = iterations;
-          res.y = Eigen::VectorXd::Zero(m);
-          return res;
+          fail(QpStatus::kInfeasible,
+               "the constraints are infeasible (row " + std::to_string(pick.row) +
+                   " cannot be satisfied together with the active set)",
+               iterations);
+          return;
         }
-        if (t2 < kInf) x += t * z;
-        for (Eigen::Index j = 0; j < q; ++j) u[static_cast<std::size_t>(j)] -= t * r(j);
+        if (t2 < kInf) x_ += t * z_;
+        for (Eigen::Index j = 0; j < q; ++j) u_[static_cast<std::size_t>(j)] -= t * r_(j);
         u_new += t;
         if (t2 <= t1) {
           // Add the constraint: rotate d(q:) to a multiple of e_q, apply to J's columns.
-          Eigen::VectorXd dd = d;
           for (Eigen::Index i = n - 1; i > q; --i) {
             double c, s;
-            givens(dd(i - 1), dd(i), c, s);
-            dd(i - 1) = c * dd(i - 1) + s * dd(i);
-            dd(i) = 0.0;
-            const Eigen::VectorXd ja = J.col(i - 1), jb = J.col(i);
-            J.col(i - 1) = c * ja + s * jb;
-            J.col(i) = -s * ja + c * jb;
+            givens(d_(i - 1), d_(i), c, s);
+            d_(i - 1) = c * d_(i - 1) + s * d_(i);
+            d_(i) = 0.0;
+            rotate_columns(J_, i - 1, i, c, s);
           }
-          R.col(q).head(q + 1) = dd.head(q + 1);
-          active.push_back(pick);
-          u.push_back(u_new);
+          R_.col(q).head(q + 1) = d_.head(q + 1);
+          active_.push_back(pick);
+          u_.push_back(u_new);
+          is_active_[static_cast<std::size_t>(pick.row)] = 1;
           break;
         }
         // A partial step: drop the blocking constraint and try again.
@@ -197,17 +231,29 @@ class GoldfarbIdnani final : public QpSolver {
       }
     }
     res.status = QpStatus::kSolved;
-    res.x = x;
+    res.x = x_;
     res.iterations = iterations;
     res.y = Eigen::VectorXd::Zero(m);
-    for (std::size_t k = 0; k < active.size(); ++k) {
-      res.y(active[k].row) += active[k].side * u[k];
-      res.active.rows.push_back(active[k].row);
-      res.active.sides.push_back(active[k].side);
+    for (std::size_t k = 0; k < active_.size(); ++k) {
+      res.y(active_[k].row) += active_[k].side * u_[k];
+      res.active.rows.push_back(active_[k].row);
+      res.active.sides.push_back(active_[k].side);
     }
-    res.objective = 0.5 * x.dot(p.H * x) + p.g.dot(x);
-    return res;
+    res.objective = 0.5 * x_.dot(p.H * x_) + p.g.dot(x_);
   }
+
+  // Factorisation cache (valid while cached_id_ matches a problem's structure_id).
+  std::uint64_t cached_id_ = 0;
+  Eigen::Index cached_n_ = -1, cached_m_ = -1;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::MatrixXd J0_;
+  Eigen::VectorXd row_norms_;
+  // Workspace (reused between solves: no allocation once sized).
+  Eigen::MatrixXd J_, R_;
+  Eigen::VectorXd x_, d_, z_, np_, r_, ax_;
+  std::vector<Constraint> active_, preferred_;
+  std::vector<double> u_;
+  std::vector<char> is_active_;
 };
 
 }  // namespace

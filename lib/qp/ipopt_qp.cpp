@@ -4,9 +4,12 @@
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptData.hpp>
 #include <IpTNLP.hpp>
+#include <Eigen/Sparse>
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <utility>
+#include <vector>
 
 #include "qp/qp.hpp"
 
@@ -15,15 +18,29 @@ namespace {
 
 constexpr double kIpoptInf = 2e19;
 
+// The QP's dense matrices are passed to Ipopt by their non-zero entries (the lifted MPC QP
+// is sparse; a dense condensed QP stays dense), A held as a sparse matrix for the evaluations.
 class QpTnlp : public Ipopt::TNLP {
  public:
-  QpTnlp(const QpProblem& p, const Eigen::VectorXd& x0) : p_(p), x0_(x0) {}
+  QpTnlp(const QpProblem& p, const Eigen::VectorXd& x0) : p_(p), x0_(x0) {
+    std::vector<Eigen::Triplet<double>> t;
+    for (Eigen::Index j = 0; j < p.A.cols(); ++j)
+      for (Eigen::Index i = 0; i < p.A.rows(); ++i)
+        if (p.A(i, j) != 0.0) t.emplace_back(static_cast<int>(i), static_cast<int>(j), p.A(i, j));
+    A_.resize(p.A.rows(), p.A.cols());
+    A_.setFromTriplets(t.begin(), t.end());
+    A_.makeCompressed();
+    for (Eigen::Index i = 0; i < p.H.rows(); ++i)
+      for (Eigen::Index j = 0; j <= i; ++j)
+        if (p.H(i, j) != 0.0 || i == j) h_.emplace_back(static_cast<int>(i), static_cast<int>(j));
+    H_ = p.H.sparseView();
+  }
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
     n = static_cast<Ipopt::Index>(p_.g.size());
     m = static_cast<Ipopt::Index>(p_.A.rows());
-    nnz_jac = n * m;
-    nnz_h = n * (n + 1) / 2;
+    nnz_jac = static_cast<Ipopt::Index>(A_.nonZeros());
+    nnz_h = static_cast<Ipopt::Index>(h_.size());
     style = C_STYLE;
     return true;
   }
@@ -46,47 +63,44 @@ class QpTnlp : public Ipopt::TNLP {
   }
   bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
     Eigen::Map<const Eigen::VectorXd> v(x, n);
-    f = 0.5 * v.dot(p_.H * v) + p_.g.dot(v);
+    f = 0.5 * v.dot(H_ * v) + p_.g.dot(v);
     return true;
   }
   bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
     Eigen::Map<const Eigen::VectorXd> v(x, n);
-    Eigen::Map<Eigen::VectorXd>(g, n) = p_.H * v + p_.g;
+    Eigen::Map<Eigen::VectorXd>(g, n) = H_ * v + p_.g;
     return true;
   }
   bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Index m,
               Ipopt::Number* g) override {
     Eigen::Map<const Eigen::VectorXd> v(x, n);
-    Eigen::Map<Eigen::VectorXd>(g, m) = p_.A * v;
+    Eigen::Map<Eigen::VectorXd>(g, m) = A_ * v;
     return true;
   }
-  bool eval_jac_g(Ipopt::Index n, const Ipopt::Number*, bool, Ipopt::Index m, Ipopt::Index,
+  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index,
                   Ipopt::Index* rows, Ipopt::Index* cols, Ipopt::Number* values) override {
     Ipopt::Index k = 0;
-    for (Ipopt::Index i = 0; i < m; ++i) {
-      for (Ipopt::Index j = 0; j < n; ++j, ++k) {
-        if (values)
-          values[k] = p_.A(i, j);
-        else {
-          rows[k] = i;
-          cols[k] = j;
+    for (Eigen::Index j = 0; j < A_.outerSize(); ++j) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(A_, j); it; ++it, ++k) {
+        if (values) {
+          values[k] = it.value();
+        } else {
+          rows[k] = static_cast<Ipopt::Index>(it.row());
+          cols[k] = static_cast<Ipopt::Index>(it.col());
         }
       }
     }
     return true;
   }
-  bool eval_h(Ipopt::Index n, const Ipopt::Number*, bool, Ipopt::Number obj_factor, Ipopt::Index,
+  bool eval_h(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Number obj_factor, Ipopt::Index,
               const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index* rows, Ipopt::Index* cols,
               Ipopt::Number* values) override {
-    Ipopt::Index k = 0;
-    for (Ipopt::Index i = 0; i < n; ++i) {
-      for (Ipopt::Index j = 0; j <= i; ++j, ++k) {
-        if (values)
-          values[k] = obj_factor * p_.H(i, j);
-        else {
-          rows[k] = i;
-          cols[k] = j;
-        }
+    for (std::size_t k = 0; k < h_.size(); ++k) {
+      if (values) {
+        values[k] = obj_factor * p_.H(h_[k].first, h_[k].second);
+      } else {
+        rows[k] = h_[k].first;
+        cols[k] = h_[k].second;
       }
     }
     return true;
@@ -107,6 +121,8 @@ class QpTnlp : public Ipopt::TNLP {
  private:
   const QpProblem& p_;
   Eigen::VectorXd x0_;
+  Eigen::SparseMatrix<double> A_, H_;
+  std::vector<std::pair<int, int>> h_;
 };
 
 std::mutex g_mutex;
@@ -127,6 +143,9 @@ class IpoptQp final : public QpSolver {
     app->Options()->SetStringValue("jac_d_constant", "yes");
     app->Options()->SetStringValue("mu_strategy", "adaptive");
     app->Options()->SetNumericValue("tol", 1e-10);
+    // No gradient scaling: the MPC's slack weights (η = 1e6) would scale the objective by 1e-6
+    // and loosen the tolerance on the cost that matters by as much.
+    app->Options()->SetStringValue("nlp_scaling_method", "none");
     // No bound relaxation: the default 1e-8 lets slacks go slightly negative, which the linear
     // slack penalties (1e6) turn into a visibly lower, infeasible objective.
     app->Options()->SetNumericValue("bound_relax_factor", 0.0);

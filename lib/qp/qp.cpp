@@ -5,14 +5,17 @@
 namespace ffr::qp {
 
 void QpProblem::Validate() const {
+  ValidateVectors();
+  if (!H.allFinite() || !A.allFinite()) throw InputError("QP: H or A has a non-finite entry");
+}
+
+void QpProblem::ValidateVectors() const {
   const Eigen::Index n = g.size(), m = A.rows();
   if (H.rows() != n || H.cols() != n || (m > 0 && A.cols() != n) || lower.size() != m ||
       upper.size() != m) {
     throw InputError("QP: inconsistent sizes (H n x n, g n, A m x n, lower and upper m)");
   }
-  if (!H.allFinite() || !g.allFinite() || !A.allFinite()) {
-    throw InputError("QP: H, g or A has a non-finite entry");
-  }
+  if (!g.allFinite()) throw InputError("QP: g has a non-finite entry");
   for (Eigen::Index i = 0; i < m; ++i) {
     if (std::isnan(lower(i)) || std::isnan(upper(i)) || lower(i) > upper(i)) {
       throw InputError("QP: row " + std::to_string(i) + " has bounds [" + format_number(lower(i)) +

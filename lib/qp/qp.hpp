@@ -4,10 +4,12 @@
 ///
 ///   minimise ½ xᵀ H x + gᵀ x   subject to   lower <= A x <= upper
 ///
-/// H symmetric positive definite (the condensed MPC Hessian is), bounds may be ±infinity, and a
+/// H symmetric positive definite for the active-set backend (the condensed MPC Hessian is;
+/// Ipopt also takes a semidefinite H, as in the lifted MPC QP), bounds may be ±infinity, and a
 /// row with lower = upper is an equality. Every solve returns its status, iterations, objective,
 /// residuals and time; a failed or iteration-limited solve is reported, never silent.
 #include <Eigen/Dense>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,13 +17,19 @@
 namespace ffr::qp {
 
 struct QpProblem {
-  Eigen::MatrixXd H;      ///< n x n, symmetric positive definite
+  Eigen::MatrixXd H;      ///< n x n, symmetric (positive definite: see above)
   Eigen::VectorXd g;      ///< n
   Eigen::MatrixXd A;      ///< m x n
   Eigen::VectorXd lower;  ///< m, may be -inf
   Eigen::VectorXd upper;  ///< m, may be +inf
+  /// Non-zero: the caller promises that H and A are the same as in every earlier solve with
+  /// this id, so a solver may reuse its factorisation of H and its checks of H and A (the MPC
+  /// runner's sequence of QPs changes only g, lower and upper). Zero: nothing is reused.
+  std::uint64_t structure_id = 0;
   /// Throws InputError on size mismatches, non-finite data, lower > upper.
   void Validate() const;
+  /// The vector part of Validate (sizes, g finite, bounds ordered).
+  void ValidateVectors() const;
 };
 
 struct QpSettings {

@@ -8,6 +8,8 @@
 
 #include "io/atomic_write.hpp"
 #include "mpc/condensed_qp.hpp"
+#include "mpc/controller.hpp"
+#include "mpc/lifted_qp.hpp"
 #include "mpc/prediction.hpp"
 #include "primary/primary_io.hpp"
 #include "reduce/reduction_io.hpp"
@@ -153,4 +155,124 @@ TEST_CASE("the KSA MPC QP: unconstrained optimum solves KKT, constrained optimum
   // The first move is within the slew limit and raises the Central injection.
   CHECK(r.x(0) > 0.0);
   CHECK(r.x.head(120).cwiseAbs().maxCoeff() <= s.slew_pu_per_step * (1 + 1e-9));
+}
+
+namespace {
+
+// Realistic parameter vectors: the prediction model's own response to a random load step in a
+// random region (0-0.04 pu), sampled at a random step 0-20, with an estimate within ±20 % of
+// the true step and a last setpoint inside the slew-reachable range.
+std::vector<Eigen::VectorXd> realistic_parameters(const mpc::PredictionModel& pm, int count,
+                                                  unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> region(0, 3), step(0, 20);
+  std::uniform_real_distribution<double> mag(0.0, 0.04), rel(0.8, 1.2), set(-0.02, 0.02);
+  std::vector<Eigen::VectorXd> out;
+  const Eigen::Index nx = pm.Phi.rows();
+  for (int t = 0; t < count; ++t) {
+    Eigen::VectorXd dp = Eigen::VectorXd::Zero(4), u = Eigen::VectorXd::Zero(4);
+    dp(region(rng)) = -mag(rng);
+    for (int i = 0; i < 4; ++i) u(i) = set(rng);
+    Eigen::VectorXd xi = Eigen::VectorXd::Zero(nx);
+    const int k = step(rng);
+    for (int j = 0; j < k; ++j) xi = pm.Phi * xi + pm.Gamma_u * u + pm.Gamma_d * dp;
+    Eigen::VectorXd p(nx + 8);
+    p << xi, dp * rel(rng), u;
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+// 200 vectors in four test cases of 50 (Ipopt takes about 0.5 s on the lifted QP: the cases run
+// in parallel under ctest -j2).
+static void check_backends_agree(unsigned seed, int count) {
+  const Artifacts& a = ksa_artifacts();
+  const mpc::PredictionModel pm =
+      mpc::make_prediction_model(a.reduced, a.primary, 0.2, mpc::PrimaryEmbedding::kExact);
+  const mpc::MpcSettings s;
+  const mpc::CondensedQp cq = mpc::condense(pm, s, a.reduced.ibr_share, a.reduced.f0_hz);
+  auto gi = qp::make_goldfarb_idnani_solver();
+  auto ip = qp::make_ipopt_qp_solver();
+  qp::QpProblem problem = cq.instantiate(Eigen::VectorXd::Zero(cq.num_parameters()));
+  int solved = 0;
+  for (const Eigen::VectorXd& p : realistic_parameters(pm, count, seed)) {
+    cq.update(p, problem);
+    const qp::QpResult r = gi->solve(problem, {});
+    const mpc::LiftedQp lifted = mpc::lift(pm, s, a.reduced.ibr_share, a.reduced.f0_hz, p);
+    const qp::QpResult ri = ip->solve(lifted.problem, {});
+    CAPTURE(solved, r.message, ri.message, r.objective, ri.objective, lifted.free_response_cost);
+    REQUIRE(r.status == qp::QpStatus::kSolved);
+    REQUIRE(ri.status == qp::QpStatus::kSolved);
+    // Objective within 1e-6 relative, with a floor of 1e-7 absolute for costs near zero:
+    // an interior point keeps every slack ε > 0 at about μ_final, and η = 1e6 turns the 16
+    // slacks into up to ~1e-7 of cost (observed up to 2e-8).
+    const double full = r.objective + lifted.free_response_cost;
+    CHECK(std::abs(full - ri.objective) <= 1e-6 * std::max(0.1, std::abs(full)));
+    // The first moves, which the runner applies, agree to 1e-5 pu (0.2 % of the slew limit;
+    // near-flat costs leave Ipopt a few 1e-6 pu off, observed 3e-6).
+    CHECK((r.x.head(4) - ri.x.head(4)).cwiseAbs().maxCoeff() <= 1e-5);
+    ++solved;
+  }
+  CHECK(solved == count);
+}
+
+TEST_CASE("backends agree on realistic KSA MPC QPs (condensed vs lifted), vectors 1-50",
+          "[mpc][qp][ipopt]") {
+  check_backends_agree(11, 50);
+}
+TEST_CASE("backends agree on realistic KSA MPC QPs (condensed vs lifted), vectors 51-100",
+          "[mpc][qp][ipopt]") {
+  check_backends_agree(12, 50);
+}
+TEST_CASE("backends agree on realistic KSA MPC QPs (condensed vs lifted), vectors 101-150",
+          "[mpc][qp][ipopt]") {
+  check_backends_agree(13, 50);
+}
+TEST_CASE("backends agree on realistic KSA MPC QPs (condensed vs lifted), vectors 151-200",
+          "[mpc][qp][ipopt]") {
+  check_backends_agree(14, 50);
+}
+
+TEST_CASE("controller.json: design, write, load round-trips every frozen number", "[mpc][io]") {
+  const Artifacts& a = ksa_artifacts();
+  const mpc::MpcConfig cfg = mpc::load_mpc_config(
+      std::string(FFR_SOURCE_DIR) + "/configs/mpc/ksa-2030.json", a.reduced.region_names);
+  CHECK(cfg.mpc.q_diag == std::vector<double>{15, 15, 75, 15});
+  const mpc::ControllerDesign d = mpc::design_controller(a.reduced, a.primary, cfg);
+  const auto path = std::filesystem::temp_directory_path() / "ffr-mpc-test" / "controller.json";
+  io::write_file_atomic(path.string(), mpc::controller_to_json(d).dump(1));
+  const mpc::Controller c = mpc::load_controller(path.string());
+  const mpc::Controller& o = d.controller;
+  // Exact: packed doubles are bit copies, decimal ones are written with 17 digits.
+  CHECK(c.qp.H == o.qp.H);
+  CHECK(c.qp.A == o.qp.A);
+  CHECK(c.qp.E == o.qp.E);
+  CHECK(c.qp.G == o.qp.G);
+  CHECK(c.qp.c == o.qp.c);
+  CHECK(c.qp.lower == o.qp.lower);
+  CHECK(c.qp.upper == o.qp.upper);
+  CHECK(c.qp.row_kind == o.qp.row_kind);
+  CHECK(c.qp.structure_id == o.qp.structure_id);
+  CHECK(c.prediction.Phi == o.prediction.Phi);
+  CHECK(c.prediction.C_nu == o.prediction.C_nu);
+  CHECK(c.observer_gain == o.observer_gain);
+  CHECK(c.observer_A == o.observer_A);
+  CHECK(c.settings.q_diag == o.settings.q_diag);
+  CHECK(c.grid_hash == a.reduced.grid_hash);
+  CHECK(c.reduced.hash == a.reduced.hash);
+  // The observer's error dynamics are Hurwitz, the certificate held, the exact embedding wins.
+  CHECK(c.detectable);
+  CHECK(c.observer_error_eigenvalues.real().maxCoeff() < 0.0);
+  CHECK(c.prediction_error_exact_hz < 1e-9);
+  CHECK(c.prediction_error_tustin_hz > 1e3 * c.prediction_error_exact_hz);
+  // The loaded QP solves to the designed test solve's objective.
+  auto gi = qp::make_goldfarb_idnani_solver();
+  const qp::QpResult r = gi->solve(c.qp.instantiate(d.test_parameter), c.qp_settings);
+  REQUIRE(r.status == qp::QpStatus::kSolved);
+  CHECK(r.objective == Approx(d.test_solves[0].result.objective).epsilon(1e-12));
+  // And the two backends' test solves agree (objective relative 1e-6).
+  CHECK(d.test_solves[1].result.objective ==
+        Approx(d.test_solves[0].result.objective).epsilon(1e-6));
 }

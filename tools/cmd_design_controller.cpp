@@ -1,0 +1,51 @@
+// ffr design-controller --reduced R --primary P --mpc M -o controller.json: the observer, the
+// prediction model and the condensed MPC QP, frozen into one artifact (paper Sec. IV-B, IV-C).
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "io/atomic_write.hpp"
+#include "mpc/controller.hpp"
+
+namespace ffr::tools {
+namespace {
+
+struct DesignControllerOptions {
+  std::string reduced, primary, mpc, output;
+  bool quiet = false;
+};
+
+void run(const DesignControllerOptions& o) {
+  const mpc::ReducedArtifact reduced = mpc::load_reduced(o.reduced);
+  const mpc::PrimaryArtifact primary = mpc::load_primary(o.primary);
+  mpc::check_same_grid(reduced, primary);
+  const mpc::MpcConfig config = mpc::load_mpc_config(o.mpc, reduced.region_names);
+  const mpc::ControllerDesign design = mpc::design_controller(reduced, primary, config);
+  io::write_file_atomic(o.output, mpc::controller_to_json(design).dump(1) + "\n");
+  if (!o.quiet) {
+    std::printf("Controller for grid %s (%s, %s, %s)\n", reduced.grid_name.c_str(),
+                o.reduced.c_str(), o.primary.c_str(), o.mpc.c_str());
+    std::fputs(mpc::format_controller_report(design).c_str(), stdout);
+    std::printf("wrote %s\n", o.output.c_str());
+  }
+}
+
+}  // namespace
+
+void register_design_controller(CLI::App& app) {
+  auto opts = std::make_shared<DesignControllerOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "design-controller",
+      "Design the Kalman-Bucy observer and the MPC on the reduced model and freeze them, with "
+      "the condensed QP, into controller.json; print the observer poles, the detectability "
+      "certificate, the QP size and a test solve with both QP backends.");
+  sub->add_option("--reduced", opts->reduced, "reduced model (ffr.reduced/1 JSON)")->required();
+  sub->add_option("--primary", opts->primary, "primary design (ffr.primary/1 JSON)")->required();
+  sub->add_option("--mpc", opts->mpc, "MPC and observer settings (ffr.mpc/1 JSON)")->required();
+  sub->add_option("-o,--output", opts->output, "controller to write (ffr.controller/1 JSON)")
+      ->required();
+  sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
+  sub->callback([opts] { run(*opts); });
+}
+
+}  // namespace ffr::tools
