@@ -103,6 +103,14 @@ $(OUT)/controller.json $(OUT)/controller.md &: $(OUT)/reduced.json $(OUT)/primar
 	  --mpc $(MPC_SETTINGS) -o $(OUT)/controller.json > $(OUT)/controller.md.tmp
 	@{ echo "### Controller (observer, prediction model, MPC QP)"; echo; echo '```'; \
 	  cat $(OUT)/controller.md.tmp; echo '```'; } > $(OUT)/controller.md && rm $(OUT)/controller.md.tmp
-$(OUT)/controller-wide.json: $(OUT)/reduced.json $(OUT)/primary.json $(MPC_WIDE_SETTINGS) $(FFR)
-	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary.json \
+MPC_NO_PRIMARY_SETTINGS := $(CONFIGS)/mpc/ksa-2030-no-primary.json
+# The closed-loop runs use the UFLS-constrained primary design (docs/closed_loop.md).
+$(OUT)/controller-ufls.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_SETTINGS) $(FFR)
+	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
+	  --mpc $(MPC_SETTINGS) -q -o $@
+$(OUT)/controller-ufls-wide.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_WIDE_SETTINGS) $(FFR)
+	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
 	  --mpc $(MPC_WIDE_SETTINGS) -q -o $@
+$(OUT)/controller-no-primary.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_NO_PRIMARY_SETTINGS) $(FFR)
+	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
+	  --mpc $(MPC_NO_PRIMARY_SETTINGS) -q -o $@

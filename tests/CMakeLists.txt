@@ -14,6 +14,7 @@ endfunction()
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
 ffr_test(io_test io/json_reader_test.cpp)
+ffr_test(closedloop_test closedloop/closed_loop_test.cpp)
 
 # Malformed-input corpus: each file must be refused with exit code 2 and exactly the message in
 # its .expected file (first line of stderr), leaving no output behind.
@@ -99,11 +100,21 @@ foreach(grid ${FFR_CONFIG_GRIDS})
                    --settings ${PROJECT_SOURCE_DIR}/configs/reduction/ksa-default.json
                    -o ${CMAKE_BINARY_DIR}/cli-${stem}.reduced.json)
 endforeach()
-file(GLOB FFR_CONFIG_SCENARIOS ${PROJECT_SOURCE_DIR}/configs/scenarios/*.json)
+# Every committed scenario runs. The closed-loop ones (s*) name design artifacts under
+# results/ksa: a fixture makes them in a copy of configs/ (tests/cli/ksa_artifacts.sh).
+set(FFR_KSA_WORK ${CMAKE_BINARY_DIR}/cli-ksa)
+add_test(NAME fixture.ksa-artifacts
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ksa_artifacts.sh $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
+set_tests_properties(fixture.ksa-artifacts PROPERTIES FIXTURES_SETUP ksa_artifacts)
+file(GLOB FFR_CONFIG_SCENARIOS RELATIVE ${PROJECT_SOURCE_DIR}/configs/scenarios
+     ${PROJECT_SOURCE_DIR}/configs/scenarios/*.json)
 foreach(scenario ${FFR_CONFIG_SCENARIOS})
-  get_filename_component(stem ${scenario} NAME_WE)
+  get_filename_component(stem ${scenario} NAME_WLE)
   add_test(NAME cli.simulate.${stem}
-           COMMAND $<TARGET_FILE:ffr> simulate ${scenario} -q -o ${CMAKE_BINARY_DIR}/cli-${stem})
+           COMMAND $<TARGET_FILE:ffr> simulate ${FFR_KSA_WORK}/configs/scenarios/${scenario} -q
+                   -o ${CMAKE_BINARY_DIR}/cli-run-${stem})
+  set_tests_properties(cli.simulate.${stem} PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 endforeach()
 # Usage errors: exit code 2 and a one-line message.
 add_test(NAME cli.usage.missing-grid

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <memory>
 
+#include "closedloop/closed_loop.hpp"
+#include "closedloop/run_output.hpp"
 #include "commands.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
@@ -38,8 +40,34 @@ class Progress {
   Clock::time_point start_, last_;
 };
 
+void run_closed_loop(const SimulateOptions& o) {
+  const closedloop::RunInputs in = closedloop::load_run(o.scenario);
+  Progress progress(!o.quiet);
+  const auto t0 = std::chrono::steady_clock::now();
+  const closedloop::RunResult r =
+      closedloop::run(in, [&progress](double t, double t_end) { progress(t, t_end); });
+  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const closedloop::RunSummary summary = closedloop::summarise(in, r);
+  closedloop::write_closed_loop_outputs(o.output_dir, in, r, summary);
+  if (!o.quiet) {
+    std::printf("Scenario %s on grid %s, %.1f s closed loop (%s), %zu samples, %.1f ms\n",
+                in.scenario.name.c_str(), in.model.grid_name.c_str(), in.scenario.duration_s,
+                closedloop::closed_loop_metrics_json(in, r, summary)["mode"].get<std::string>().c_str(),
+                r.t_s.size(), 1e3 * run_s);
+    std::fputs(closedloop::format_run_table(in, summary).c_str(), stdout);
+    std::printf("wrote %s/timeseries.csv, %s/metrics.json%s\n", o.output_dir.c_str(),
+                o.output_dir.c_str(),
+                in.scenario.control.secondary == sim::Secondary::kMpc ? ", mpc_log.csv" : "");
+  }
+}
+
 void run(const SimulateOptions& o) {
   sim::Scenario scenario = sim::load_scenario(o.scenario);
+  if (scenario.control.present || !scenario.pseudorandom.empty() || !scenario.noise.empty() ||
+      !scenario.profiles.empty() || !scenario.grid_set.empty()) {
+    run_closed_loop(o);
+    return;
+  }
   model::Grid grid = model::load_grid(scenario.grid_path);
   std::vector<std::string> names;
   for (const auto& r : grid.regions) names.push_back(r.name);

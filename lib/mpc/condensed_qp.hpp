@@ -40,6 +40,8 @@ struct MpcSettings {
   double p_star = 0.8;               ///< IBR operating point: headroom μ in [−P*, 1 − P*]
   double scheduled_band_pu = 0.015;  ///< μ_i in ±band / λ_i
   PrimaryEmbedding embedding = PrimaryEmbedding::kExact;
+  /// false: the prediction model has no primary control (F_i = 0), for runs without it.
+  bool primary_in_prediction = true;
   void Validate() const;
 };
 

@@ -72,12 +72,17 @@ std::vector<std::string> names_of(const JsonView& v, std::size_t size) {
 
 }  // namespace
 
-ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArtifact& prim,
+ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArtifact& prim_in,
                                    const MpcConfig& cfg) {
-  check_same_grid(red, prim);
+  check_same_grid(red, prim_in);
   const MpcSettings& s = cfg.mpc;
   s.Validate();
   const Eigen::Index N = red.num_regions();
+  // Without primary in the prediction, F_i = 0 (θ = 0): the MPC acts alone.
+  PrimaryArtifact prim_used = prim_in;
+  if (!s.primary_in_prediction)
+    for (auto& t : prim_used.theta) t = primary::PrimaryParameters{};
+  const PrimaryArtifact& prim = prim_used;
   ControllerDesign d;
   Controller& c = d.controller;
   c.grid_name = red.grid_name;
@@ -318,6 +323,7 @@ Controller load_controller(const std::string& path) {
   s.embedding = st.choice_or("primary_embedding", "exact", {"exact", "tustin"}) == "tustin"
                     ? PrimaryEmbedding::kTustin
                     : PrimaryEmbedding::kExact;
+  s.primary_in_prediction = st.boolean_or("primary_in_prediction", true);
   const JsonView qps = st.at("qp", "an object");
   c.qp_settings.max_iterations = static_cast<int>(qps.integer_or("max_iterations", 1000, 1, 1000000));
   c.qp_settings.feasibility_tolerance =

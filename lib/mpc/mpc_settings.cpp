@@ -50,7 +50,7 @@ MpcConfig load_mpc_config(const std::string& path, const std::vector<std::string
                       "slack_weights", "slack_quadratic_weight", "frequency_band_hz",
                       "rocof_limit_hz_per_s", "rocof_window_steps", "tie_limit_pu",
                       "slew_pu_per_step", "p_star", "scheduled_band_pu", "primary_embedding",
-                      "observer", "qp"});
+                      "primary_in_prediction", "observer", "qp"});
   MpcConfig c;
   MpcSettings& s = c.mpc;
   s.dt_s = root.number_or("dt_s", s.dt_s, Range::open_closed(0.0, 60.0), "s");
@@ -85,6 +85,7 @@ MpcConfig load_mpc_config(const std::string& path, const std::vector<std::string
   s.embedding = root.choice_or("primary_embedding", "exact", {"exact", "tustin"}) == "tustin"
                     ? PrimaryEmbedding::kTustin
                     : PrimaryEmbedding::kExact;
+  s.primary_in_prediction = root.boolean_or("primary_in_prediction", true);
   if (auto o = root.find("observer")) {
     o->expect_object({"q_scale", "r_scale", "hautus_tolerance"});
     c.observer.q_scale =
@@ -133,6 +134,7 @@ io::Json mpc_config_to_json(const MpcConfig& c, const std::vector<std::string>& 
       {"p_star", s.p_star},
       {"scheduled_band_pu", s.scheduled_band_pu},
       {"primary_embedding", s.embedding == PrimaryEmbedding::kTustin ? "tustin" : "exact"},
+      {"primary_in_prediction", s.primary_in_prediction},
       {"observer",
        {{"q_scale", c.observer.q_scale},
         {"r_scale", c.observer.r_scale},

@@ -1,22 +1,236 @@
 #include "sim/scenario.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include "io/hash.hpp"
 #include "io/json_reader.hpp"
 
 namespace ffr::sim {
 
+namespace {
+
+using io::JsonView;
+using io::Range;
+
+std::string resolve_path(const JsonView& v, const std::string& scenario_path,
+                         const std::string& what) {
+  std::filesystem::path p(v.as_string(what));
+  if (p.is_relative()) p = std::filesystem::path(scenario_path).parent_path() / p;
+  const std::string out = p.lexically_normal().string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(out, ec)) {
+    v.fail(what + " (resolved to " + out +
+           (std::filesystem::exists(out, ec) ? ", which is not a regular file)"
+                                             : ", which does not exist)"));
+  }
+  return out;
+}
+
+std::uint64_t seed_of(const JsonView& v) {
+  return static_cast<std::uint64_t>(v.integer_or("seed", 1, 0, 9007199254740991LL));
+}
+
+void load_disturbances(const JsonView& root, const std::string& path, Scenario& s) {
+  if (auto pr = root.find("pseudorandom")) {
+    pr->expect_array(0, "an array of pseudorandom step sequences");
+    for (std::size_t k = 0; k < pr->size(); ++k) {
+      JsonView e = pr->element(k);
+      e.expect_object({"region", "start_s", "end_s", "magnitude_pu", "duration_s", "seed"});
+      PseudorandomSpec p;
+      p.pointer = e.pointer();
+      p.region = e.string("region", "the name of a region of the grid");
+      p.start_s = e.number_or("start_s", 0.0, Range::closed(0.0, s.duration_s), "s");
+      p.end_s = e.number_or("end_s", s.duration_s, Range::closed(p.start_s, s.duration_s), "s");
+      const JsonView m = e.at("magnitude_pu", "[min, max]");
+      const JsonView d = e.at("duration_s", "[min, max]");
+      auto pair = [](const JsonView& v, Range r, const std::string& unit, double& lo, double& hi) {
+        if (!v.json().is_array() || v.size() != 2) v.fail("[min, max] (" + unit + ")");
+        lo = v.element(0).as_number(r, unit);
+        hi = v.element(1).as_number(r, unit);
+        if (lo > hi) v.fail("[min, max] with min <= max");
+      };
+      pair(m, Range::closed(0.0, 1.0), "pu", p.magnitude_min_pu, p.magnitude_max_pu);
+      pair(d, Range::open_closed(0.0, 1e6), "s", p.duration_min_s, p.duration_max_s);
+      if ((p.end_s - p.start_s) / p.duration_min_s > 1e6)
+        d.fail("durations giving at most 1e6 levels over the run");
+      p.seed = seed_of(e);
+      s.pseudorandom.push_back(p);
+    }
+  }
+  if (auto nz = root.find("noise")) {
+    nz->expect_array(0, "an array of load-noise sources");
+    for (std::size_t k = 0; k < nz->size(); ++k) {
+      JsonView e = nz->element(k);
+      e.expect_object({"region", "variance_pu2", "step_s", "seed"});
+      NoiseSpec n;
+      n.pointer = e.pointer();
+      n.region = e.string("region", "the name of a region of the grid");
+      n.variance_pu2 = e.number("variance_pu2", Range::closed(0.0, 1.0), "pu^2");
+      n.step_s = e.number_or("step_s", n.step_s, Range::open_closed(0.0, s.duration_s), "s");
+      if (s.duration_s / n.step_s > 1e7) e.at("step_s", "").fail("at most 1e7 noise samples");
+      n.seed = seed_of(e);
+      s.noise.push_back(n);
+    }
+  }
+  if (auto pf = root.find("profiles")) {
+    pf->expect_array(0, "an array of CSV load profiles");
+    for (std::size_t k = 0; k < pf->size(); ++k) {
+      JsonView e = pf->element(k);
+      e.expect_object({"region", "file"});
+      ProfileSpec p;
+      p.pointer = e.pointer();
+      p.region = e.string("region", "the name of a region of the grid");
+      p.file = resolve_path(e.at("file", "a CSV file"), path, "a CSV file with columns t_s,dp_pu");
+      read_profile_csv(p);
+      s.profiles.push_back(p);
+    }
+  }
+  if (auto gs = root.find("grid_set")) {
+    gs->expect_array(0, "an array of {pointer, value}");
+    for (std::size_t k = 0; k < gs->size(); ++k) {
+      JsonView e = gs->element(k);
+      e.expect_object({"pointer", "value"});
+      GridSet g;
+      g.pointer = e.string("pointer", "a JSON pointer into the grid file, e.g. /regions/0/damping_pu");
+      if (g.pointer.empty() || g.pointer[0] != '/')
+        e.at("pointer", "").fail("a JSON pointer starting with /");
+      g.value = e.at("value", "a JSON value").json();
+      s.grid_set.push_back(g);
+    }
+  }
+}
+
+void load_control(const JsonView& root, const std::string& path, Scenario& s) {
+  auto c = root.find("control");
+  if (!c) return;
+  c->expect_object({"primary", "secondary", "controller", "first_instant_s", "agc", "qp_backend",
+                    "initial_disturbance_pu", "reinitialize_on_event", "propagator",
+                    "effort_window_s"});
+  ControlSpec& k = s.control;
+  k.present = true;
+  if (auto p = c->find("primary")) {
+    if (p->json().is_boolean() && !p->json().get<bool>()) {
+      k.primary = false;
+    } else {
+      k.primary = true;
+      k.primary_path = resolve_path(*p, path, "false, or the path of an ffr.primary/1 file");
+    }
+  }
+  const std::string sec = c->choice_or("secondary", "none", {"none", "mpc", "pi_agc"});
+  k.secondary = sec == "mpc" ? Secondary::kMpc : (sec == "pi_agc" ? Secondary::kPiAgc : Secondary::kNone);
+  if (auto ctl = c->find("controller"))
+    k.controller_path = resolve_path(*ctl, path, "the path of an ffr.controller/1 file");
+  if (k.secondary == Secondary::kMpc && k.controller_path.empty())
+    c->fail_message("secondary \"mpc\" needs \"controller\": the path of an ffr.controller/1 file");
+  k.first_instant_s =
+      c->number_or("first_instant_s", k.first_instant_s, Range::closed(0.0, s.duration_s), "s");
+  if (auto a = c->find("agc")) {
+    a->expect_object({"integral_gain_per_s", "period_s"});
+    k.agc_integral_gain =
+        a->number_or("integral_gain_per_s", k.agc_integral_gain, Range::open_closed(0.0, 100.0), "1/s");
+    k.agc_period_s = a->number_or("period_s", k.agc_period_s, Range::open_closed(0.0, 1e4), "s");
+  }
+  k.backend = c->choice_or("qp_backend", k.backend, {"goldfarb-idnani", "ipopt"});
+  if (auto d = c->find("initial_disturbance_pu")) {
+    if (!d->json().is_object()) d->fail("an object: region name -> pu");
+    k.initial_disturbance_pointer = d->pointer();
+    for (auto it = d->json().begin(); it != d->json().end(); ++it) {
+      if (it.key() == "note") continue;
+      k.initial_disturbance.emplace_back(
+          it.key(), d->number(it.key(), Range::closed(-1.0, 1.0), "pu of the region base"));
+    }
+  }
+  if (auto r = c->find("reinitialize_on_event")) {
+    if (r->json().is_boolean()) {
+      k.reinitialize_on_event = r->json().get<bool>();
+    } else {
+      r->expect_object({"detector", "fraction", "seed"});
+      k.reinitialize_on_event = true;
+      r->choice_or("detector", "oracle", {"oracle"});
+      if (auto f = r->find("fraction")) {
+        if (!f->json().is_array() || f->size() != 2) f->fail("[min, max] fractions in (0, 2]");
+        k.reinit_fraction_min = f->element(0).as_number(Range::open_closed(0.0, 2.0), "");
+        k.reinit_fraction_max = f->element(1).as_number(Range::open_closed(0.0, 2.0), "");
+        if (k.reinit_fraction_min > k.reinit_fraction_max) f->fail("[min, max] with min <= max");
+      }
+      k.reinit_seed = seed_of(*r);
+    }
+  }
+  k.propagator = c->choice_or("propagator", "zoh", {"zoh", "cvode"}) == "cvode"
+                     ? Propagator::kCvode
+                     : Propagator::kZeroOrderHold;
+  k.effort_window_s =
+      c->number_or("effort_window_s", k.effort_window_s, Range::open_closed(0.0, 1e6), "s");
+}
+
+}  // namespace
+
+void read_profile_csv(ProfileSpec& p) {
+  std::ifstream in(p.file);
+  if (!in) throw InputError(p.file + ": cannot be read");
+  std::string line;
+  int line_no = 0;
+  bool header_seen = false;
+  auto fail = [&](const std::string& what) {
+    throw InputError(p.file + ": line " + std::to_string(line_no) + ": " + what);
+  };
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    if (!header_seen) {
+      if (line != "t_s,dp_pu") fail("got header \"" + line + "\"; expected \"t_s,dp_pu\"");
+      header_seen = true;
+      continue;
+    }
+    const auto comma = line.find(',');
+    if (comma == std::string::npos) fail("got \"" + line + "\"; expected t_s,dp_pu");
+    char* end = nullptr;
+    const std::string a = line.substr(0, comma), b = line.substr(comma + 1);
+    const double t = std::strtod(a.c_str(), &end);
+    if (end == a.c_str() || *end != '\0' || !std::isfinite(t)) fail("got t_s \"" + a + "\"; expected a finite number");
+    const double v = std::strtod(b.c_str(), &end);
+    if (end == b.c_str() || *end != '\0' || !std::isfinite(v) || std::abs(v) > 1.0)
+      fail("got dp_pu \"" + b + "\"; expected a number in [-1, 1] (pu)");
+    if (!p.t_s.empty() && !(t > p.t_s.back())) fail("times must increase");
+    p.t_s.push_back(t);
+    p.dp_pu.push_back(v);
+  }
+  if (p.t_s.empty()) throw InputError(p.file + ": no data rows; expected t_s,dp_pu rows");
+}
+
+io::Json patched_grid_document(const Scenario& s) {
+  io::Json doc = io::parse_json_file(s.grid_path);
+  for (std::size_t k = 0; k < s.grid_set.size(); ++k) {
+    const GridSet& g = s.grid_set[k];
+    const std::string where = s.source_file + ": /grid_set/" + std::to_string(k) + "/pointer";
+    io::Json::json_pointer ptr;
+    try {
+      ptr = io::Json::json_pointer(g.pointer);
+    } catch (const std::exception&) {
+      throw InputError(where + ": got \"" + g.pointer + "\"; expected a valid JSON pointer");
+    }
+    if (!doc.contains(ptr)) {
+      throw InputError(where + ": got \"" + g.pointer + "\"; expected a field that exists in " +
+                       s.grid_path);
+    }
+    doc[ptr] = g.value;
+  }
+  return doc;
+}
+
 Scenario load_scenario(const std::string& path) {
-  using io::JsonView;
-  using io::Range;
   io::Json doc = io::parse_json_file(path);
   JsonView root(doc, path);
   const std::string schema = "\"ffr.scenario/1\"";
   if (root.string("schema", schema) != "ffr.scenario/1") root.at("schema", schema).fail(schema);
-  root.expect_object(
-      {"schema", "name", "description", "grid", "duration_s", "events", "integrator", "output"});
+  root.expect_object({"schema", "name", "description", "grid", "duration_s", "events",
+                      "pseudorandom", "noise", "profiles", "grid_set", "control", "integrator",
+                      "output"});
   Scenario s;
   s.source_file = path;
   s.source_hash = io::file_hash(path);
@@ -73,6 +287,8 @@ Scenario load_scenario(const std::string& path) {
         out->number_or("settling_band_fraction", s.output.settling_band_fraction,
                        Range::open(0.0, 1.0), "fraction of |nadir|");
   }
+  load_disturbances(root, path, s);
+  load_control(root, path, s);
   const double samples = s.duration_s / s.output.step_s;
   if (samples > 1e7) {
     const std::string expected =
@@ -84,7 +300,25 @@ Scenario load_scenario(const std::string& path) {
   return s;
 }
 
+namespace {
+int region_index_or_throw(const Scenario& scenario, const std::string& region,
+                          const std::string& pointer, const std::vector<std::string>& names) {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == region) return static_cast<int>(i);
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + ("\"" + n + "\"");
+  throw InputError(scenario.source_file + ": " + pointer + "/region: got \"" + region +
+                   "\"; expected the name of a region of the grid (" + list + ")");
+}
+}  // namespace
+
 void resolve_events(Scenario& scenario, const std::vector<std::string>& region_names) {
+  for (auto& p : scenario.pseudorandom)
+    p.region_index = region_index_or_throw(scenario, p.region, p.pointer, region_names);
+  for (auto& n : scenario.noise)
+    n.region_index = region_index_or_throw(scenario, n.region, n.pointer, region_names);
+  for (auto& p : scenario.profiles)
+    p.region_index = region_index_or_throw(scenario, p.region, p.pointer, region_names);
   for (auto& e : scenario.events) {
     e.region_index = -1;
     for (std::size_t i = 0; i < region_names.size(); ++i) {

@@ -2,9 +2,12 @@
 /// @file scenario.hpp
 /// The scenario description `ffr.scenario/1` (docs/scenario.md): which grid, which events, how
 /// long, the integrator tolerances and the output options.
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "io/json_reader.hpp"
 #include "sim/cvode_integrator.hpp"
 
 namespace ffr::sim {
@@ -25,6 +28,67 @@ struct OutputOptions {
   double settling_band_fraction = 0.02;  ///< settling band, fraction of |nadir|
 };
 
+/// Multilevel pseudorandom load steps in one region (paper Sec. VI): from start_s, the level
+/// ΔP = −m is held for a duration d, m ~ U(magnitude range), d ~ U(duration range), seeded.
+struct PseudorandomSpec {
+  std::string region;
+  int region_index = -1;
+  double start_s = 0.0, end_s = 0.0;  ///< end_s: the level returns to 0 (default: the run end)
+  double magnitude_min_pu = 0.0, magnitude_max_pu = 0.04;
+  double duration_min_s = 2.0, duration_max_s = 8.0;
+  std::uint64_t seed = 1;
+  std::string pointer;
+};
+
+/// Gaussian load noise in one region: ΔP += n_k on [k step, (k+1) step), n_k ~ N(0, variance).
+struct NoiseSpec {
+  std::string region;
+  int region_index = -1;
+  double variance_pu2 = 0.0;
+  double step_s = 0.1;
+  std::uint64_t seed = 1;
+  std::string pointer;
+};
+
+/// A CSV profile of ΔP for one region: columns t_s, dp_pu, held from each time to the next.
+struct ProfileSpec {
+  std::string region, file;
+  int region_index = -1;
+  std::vector<double> t_s, dp_pu;
+  std::string pointer;
+};
+
+/// One assignment to the grid document before it is parsed (a sweep over any grid field):
+/// the value at JSON pointer `pointer` is replaced by `value` (it must exist).
+struct GridSet {
+  std::string pointer;
+  io::Json value;
+};
+
+enum class Secondary { kNone, kMpc, kPiAgc };
+enum class Propagator { kZeroOrderHold, kCvode };
+
+/// The closed-loop part of a scenario (docs/scenario.md §5); absent: the open-loop run.
+struct ControlSpec {
+  bool present = false;
+  bool primary = false;
+  std::string primary_path;     ///< ffr.primary/1, resolved against the scenario's folder
+  Secondary secondary = Secondary::kNone;
+  std::string controller_path;  ///< ffr.controller/1 (MPC; and the limits for the metrics)
+  double first_instant_s = 1.0; ///< first SCADA instant (MPC solve or AGC dispatch)
+  double agc_period_s = 4.0;
+  double agc_integral_gain = 0.1;  ///< K_I, 1/s
+  std::string backend = "goldfarb-idnani";
+  /// ΔP̂(0) per region (region name -> pu), the rest 0.
+  std::vector<std::pair<std::string, double>> initial_disturbance;
+  std::string initial_disturbance_pointer;
+  bool reinitialize_on_event = false;  ///< the seeded oracle detector
+  double reinit_fraction_min = 0.8, reinit_fraction_max = 0.9;
+  std::uint64_t reinit_seed = 1;
+  Propagator propagator = Propagator::kZeroOrderHold;
+  double effort_window_s = 30.0;
+};
+
 struct Scenario {
   std::string name;
   std::string source_file;
@@ -34,11 +98,23 @@ struct Scenario {
   std::vector<StepEvent> events;  ///< sorted by time
   IntegratorOptions integrator;
   OutputOptions output;
+  std::vector<PseudorandomSpec> pseudorandom;
+  std::vector<NoiseSpec> noise;
+  std::vector<ProfileSpec> profiles;
+  std::vector<GridSet> grid_set;
+  ControlSpec control;
 };
 
 /// Loads and validates a scenario file (event regions are checked against the grid by
 /// resolve_events). Throws InputError naming file, pointer, value and expectation.
 Scenario load_scenario(const std::string& path);
+
+/// Reads a profile's CSV (header t_s,dp_pu; increasing times; |dp| <= 1).
+void read_profile_csv(ProfileSpec& profile);
+
+/// The grid document with the scenario's grid_set applied (throws InputError naming the
+/// scenario's pointer if a target does not exist).
+io::Json patched_grid_document(const Scenario& scenario);
 
 /// Sets each event's region_index from `region_names`; throws InputError naming the scenario
 /// file, the event's pointer and the known regions if a region is unknown.

@@ -1,0 +1,244 @@
+#include "closedloop/run_output.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "io/atomic_write.hpp"
+
+namespace ffr::closedloop {
+namespace {
+
+void append_number(std::string& out, double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.10g", v);
+  out += buf;
+}
+
+const char* mode_name(const sim::ControlSpec& c) {
+  if (!c.present) return "open_loop";
+  const bool p = c.primary;
+  switch (c.secondary) {
+    case sim::Secondary::kNone:
+      return p ? "primary_only" : "no_ibr_support";
+    case sim::Secondary::kMpc:
+      return p ? "primary_and_mpc" : "mpc_only";
+    case sim::Secondary::kPiAgc:
+      return p ? "primary_and_pi_agc" : "pi_agc_only";
+  }
+  return "unknown";
+}
+
+void worst(std::optional<Violation>& v, double excess, double t, const std::string& where) {
+  if (!(excess > 0.0)) return;
+  if (!v || excess > v->excess) v = Violation{excess, t, where};
+}
+
+io::Json violation_json(const std::optional<Violation>& v, const char* unit) {
+  if (!v) return false;
+  return io::Json{{"worst_excess", v->excess}, {"unit", unit}, {"time_s", v->time_s},
+                  {"where", v->where}};
+}
+
+}  // namespace
+
+sim::Timeseries as_timeseries(const RunInputs& in, const RunResult& r) {
+  sim::Timeseries ts;
+  ts.t_s = r.t_s;
+  ts.in_output = r.in_output;
+  ts.outputs.resize(r.df.rows(), r.df.cols() + r.tie.cols());
+  ts.outputs << r.df, r.tie;
+  ts.frequency_rate = r.rocof;
+  ts.disturbance = r.dp;
+  (void)in;
+  return ts;
+}
+
+RunSummary summarise(const RunInputs& in, const RunResult& r) {
+  const model::Model& m = in.model;
+  const sim::Scenario& s = in.scenario;
+  RunSummary out;
+  out.metrics = sim::compute_run_metrics(m, s, as_timeseries(in, r));
+  const mpc::MpcSettings limits = in.controller ? in.controller->settings : mpc::MpcSettings{};
+  const int N = m.num_regions(), L = m.num_tie_lines();
+  const Eigen::Index ns = static_cast<Eigen::Index>(r.t_s.size());
+  out.effort_window_s = std::min(s.control.effort_window_s, s.duration_s);
+  // Effort: trapezoids with the setpoint of each interval (u is constant on [t_k, t_k+1)).
+  for (Eigen::Index k = 0; k + 1 < ns; ++k) {
+    const double a = r.t_s[static_cast<std::size_t>(k)], b = r.t_s[static_cast<std::size_t>(k + 1)];
+    if (a >= out.effort_window_s) break;
+    const double w = std::min(b, out.effort_window_s) - a;
+    for (int i = 0; i < N; ++i) {
+      const double lam = m.regions[static_cast<std::size_t>(i)].ibr_share;
+      const double ya = lam * r.injection(k, i);
+      const double yb = lam * (r.u_primary(k + 1, i) + r.u_secondary(k, i));
+      out.control_effort += 0.5 * w * (std::abs(ya) + std::abs(yb));
+      out.control_effort_squared += 0.5 * w * (ya * ya + yb * yb);
+    }
+  }
+  // Violations at the samples (1e-9 relative slack for round-off at an active limit).
+  for (Eigen::Index k = 0; k < ns; ++k) {
+    const double t = r.t_s[static_cast<std::size_t>(k)];
+    for (int i = 0; i < N; ++i) {
+      const auto& reg = m.regions[static_cast<std::size_t>(i)];
+      const double mu = r.injection(k, i);
+      worst(out.scheduled, reg.ibr_share * std::abs(mu) - limits.scheduled_band_pu * (1 + 1e-9),
+            t, reg.name);
+      worst(out.headroom,
+            std::max(-limits.p_star - mu, mu - (1.0 - limits.p_star)) - 1e-9, t, reg.name);
+      if (k > 0) {
+        worst(out.slew,
+              std::abs(r.u_secondary(k, i) - r.u_secondary(k - 1, i)) -
+                  limits.slew_pu_per_step * (1 + 1e-9),
+              t, reg.name);
+      }
+      worst(out.ufls, m.ufls_deviation_hz - m.f0_hz * r.df(k, i), t, reg.name);
+    }
+    for (int l = 0; l < L; ++l) {
+      const auto& tl = m.tie_lines[static_cast<std::size_t>(l)];
+      worst(out.tie, std::abs(r.tie(k, l)) - tl.limit_pu * (1 + 1e-9), t, tl.name);
+    }
+  }
+  out.mpc_solves = static_cast<int>(r.solves.size());
+  out.failed_qp_solves = r.failed_solves;
+  std::vector<double> times;
+  for (const auto& sr : r.solves) times.push_back(sr.solve_time_s);
+  if (!times.empty()) {
+    std::sort(times.begin(), times.end());
+    out.max_solve_time_s = times.back();
+    out.median_solve_time_s = times[times.size() / 2];
+  }
+  return out;
+}
+
+std::string closed_loop_csv(const RunInputs& in, const RunResult& r) {
+  const model::Model& m = in.model;
+  std::string out = "t_s";
+  for (const auto& g : m.regions) out += ",df_" + g.name + "_hz";
+  for (const auto& g : m.regions) out += ",rocof_" + g.name + "_hz_per_s";
+  for (const auto& g : m.regions) out += ",u_prim_" + g.name + "_pu";
+  for (const auto& g : m.regions) out += ",u_mpc_" + g.name + "_pu";
+  for (const auto& g : m.regions) out += ",mu_" + g.name + "_pu";
+  for (const auto& t : m.tie_lines) out += ",ptie_" + t.name + "_pu";
+  for (const auto& g : m.regions) out += ",dp_hat_" + g.name + "_pu";
+  for (const auto& g : m.regions) out += ",dp_" + g.name + "_pu";
+  out += "\n";
+  const Eigen::Index N = m.num_regions(), L = m.num_tie_lines();
+  for (std::size_t k = 0; k < r.t_s.size(); ++k) {
+    if (!r.in_output[k]) continue;
+    const Eigen::Index kk = static_cast<Eigen::Index>(k);
+    append_number(out, r.t_s[k]);
+    auto cols = [&](const Eigen::MatrixXd& M, Eigen::Index n, double scale) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        out += ",";
+        append_number(out, scale * M(kk, i));
+      }
+    };
+    cols(r.df, N, m.f0_hz);
+    cols(r.rocof, N, m.f0_hz);
+    cols(r.u_primary, N, 1.0);
+    cols(r.u_secondary, N, 1.0);
+    cols(r.injection, N, 1.0);
+    cols(r.tie, L, 1.0);
+    cols(r.dp_hat, N, 1.0);
+    cols(r.dp, N, 1.0);
+    out += "\n";
+  }
+  return out;
+}
+
+std::string mpc_log_csv(const RunInputs& in, const RunResult& r) {
+  const model::Model& m = in.model;
+  std::string out = "t_s,status,applied,iterations,objective";
+  for (const char* kind : {"frequency", "rocof"})
+    for (const auto& g : m.regions) out += std::string(",eps_") + kind + "_" + g.name;
+  for (const auto& t : m.tie_lines) out += ",eps_tie_" + t.name;
+  for (const auto& g : m.regions) out += ",eps_scheduled_" + g.name;
+  out += ",active,primal_residual,dual_residual,solve_time_s\n";
+  for (const auto& s : r.solves) {
+    append_number(out, s.t_s);
+    out += "," + qp::to_string(s.status) + (s.applied ? ",1," : ",0,");
+    out += std::to_string(s.iterations) + ",";
+    append_number(out, s.objective);
+    for (Eigen::Index j = 0; j < s.slacks.size(); ++j) {
+      out += ",";
+      if (std::isfinite(s.slacks(j)))
+        append_number(out, s.slacks(j));
+      else
+        out += "";  // a failed solve has no slacks: an empty field
+    }
+    std::string active;
+    for (const auto& [kind, count] : s.active)
+      active += (active.empty() ? "" : " ") + kind + "=" + std::to_string(count);
+    out += "," + (active.empty() ? std::string("none") : active) + ",";
+    append_number(out, s.primal_residual);
+    out += ",";
+    append_number(out, s.dual_residual);
+    out += ",";
+    append_number(out, s.solve_time_s);
+    out += "\n";
+  }
+  return out;
+}
+
+io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const RunSummary& s) {
+  io::Json j = sim::metrics_to_json(in.model, in.scenario, s.metrics, r.cvode_stats);
+  const sim::ControlSpec& c = in.scenario.control;
+  j["mode"] = mode_name(c);
+  io::Json artifacts = io::Json::object();
+  if (in.primary) artifacts["primary"] = {{"file", in.primary->file}, {"hash_fnv1a64", in.primary->hash}};
+  if (in.controller)
+    artifacts["controller"] = {{"file", in.controller->file}, {"hash_fnv1a64", in.controller->hash}};
+  j["artifacts"] = artifacts;
+  j["propagator"] = c.propagator == sim::Propagator::kCvode || !c.present ? "cvode" : "zoh";
+  j["control_effort"] = {
+      {"abs", s.control_effort},
+      {"squared", s.control_effort_squared},
+      {"window_s", s.effort_window_s},
+      {"definition", "integral over [0, window] of sum_i |lambda_i mu_i| (abs) and "
+                     "(lambda_i mu_i)^2 (squared), mu = u_prim + u_mpc, pu of the region base"}};
+  j["violations"] = {{"scheduled_power", violation_json(s.scheduled, "pu of the region base")},
+                     {"headroom", violation_json(s.headroom, "pu of the IBR rating")},
+                     {"slew", violation_json(s.slew, "pu of the IBR rating per step")},
+                     {"tie_line", violation_json(s.tie, "pu of the system base")},
+                     {"ufls", violation_json(s.ufls, "Hz below the UFLS threshold")}};
+  j["failed_qp_solves"] = s.failed_qp_solves;
+  j["mpc_solves"] = s.mpc_solves;
+  return j;
+}
+
+std::string format_run_table(const RunInputs& in, const RunSummary& s) {
+  std::string out = sim::format_metrics_table(in.model, s.metrics);
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "control effort (0-%.0f s): %.4f pu·s (squared %.3e); MPC solves %d, failed %d\n",
+                s.effort_window_s, s.control_effort, s.control_effort_squared, s.mpc_solves,
+                s.failed_qp_solves);
+  out += line;
+  std::string viol;
+  auto add = [&](const char* name, const std::optional<Violation>& v) {
+    if (!v) return;
+    char b[160];
+    std::snprintf(b, sizeof b, "%s%s (%.3g at %.2f s, %s)", viol.empty() ? "" : ", ", name,
+                  v->excess, v->time_s, v->where.c_str());
+    viol += b;
+  };
+  add("scheduled power", s.scheduled);
+  add("headroom", s.headroom);
+  add("slew", s.slew);
+  add("tie-line", s.tie);
+  add("UFLS", s.ufls);
+  out += "violations: " + (viol.empty() ? std::string("none") : viol) + "\n";
+  return out;
+}
+
+void write_closed_loop_outputs(const std::string& dir, const RunInputs& in, const RunResult& r,
+                               const RunSummary& s) {
+  io::ensure_directory(dir);
+  io::write_file_atomic(dir + "/timeseries.csv", closed_loop_csv(in, r));
+  if (in.scenario.control.secondary == sim::Secondary::kMpc)
+    io::write_file_atomic(dir + "/mpc_log.csv", mpc_log_csv(in, r));
+  io::write_file_atomic(dir + "/metrics.json", closed_loop_metrics_json(in, r, s).dump(1) + "\n");
+}
+
+}  // namespace ffr::closedloop

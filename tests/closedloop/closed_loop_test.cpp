@@ -1,0 +1,289 @@
+// The closed-loop runner against independent references: the open-loop run (no IBR support),
+// the two propagators against each other, the MPC's own prediction when it is built on the full
+// model with the disturbance known, the observer's convergence, the metrics on signals with
+// known answers, and byte-for-byte reproducibility.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "closedloop/closed_loop.hpp"
+#include "closedloop/run_output.hpp"
+#include "io/atomic_write.hpp"
+#include "model/model_builder.hpp"
+#include "mpc/controller.hpp"
+#include "primary/primary_design.hpp"
+#include "primary/primary_io.hpp"
+#include "reduce/reduction.hpp"
+#include "reduce/reduction_io.hpp"
+#include "sim/metrics.hpp"
+#include "sim/open_loop.hpp"
+#include "test_support.hpp"
+
+using namespace ffr;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Ksa {
+  model::Model model;
+  mpc::ReducedArtifact reduced;
+  mpc::PrimaryArtifact primary;
+  mpc::Controller controller;
+  std::string dir;
+};
+
+const Ksa& ksa() {
+  static const Ksa k = [] {
+    Ksa a;
+    const model::Grid g = test::load_config("ksa-2030.json");
+    a.model = model::build_model(g);
+    a.dir = (fs::temp_directory_path() / "ffr-closedloop-test").string();
+    fs::create_directories(a.dir);
+    const std::string red = a.dir + "/reduced.json", prim = a.dir + "/primary.json";
+    io::write_file_atomic(red, reduce::reduced_to_json(reduce::reduce_model(g, {})).dump());
+    primary::DesignSettings s;
+    s.starts = 2;
+    io::write_file_atomic(prim, primary::primary_to_json(primary::design_primary(g, s)).dump());
+    a.reduced = mpc::load_reduced(red);
+    a.primary = mpc::load_primary(prim);
+    mpc::MpcConfig cfg = mpc::load_mpc_config(test::source_path("configs/mpc/ksa-2030.json"),
+                                              a.reduced.region_names);
+    const std::string ctl = a.dir + "/controller.json";
+    io::write_file_atomic(ctl, mpc::controller_to_json(mpc::design_controller(a.reduced, a.primary, cfg)).dump());
+    a.controller = mpc::load_controller(ctl);
+    return a;
+  }();
+  return k;
+}
+
+// A Central 0.02 pu load step at t = 0, 30 s, on the KSA model.
+closedloop::RunInputs central_step(bool primary, sim::Secondary secondary, double duration = 30.0) {
+  const Ksa& k = ksa();
+  closedloop::RunInputs in;
+  in.model = k.model;
+  sim::Scenario& s = in.scenario;
+  s.name = "test";
+  s.source_file = "test-scenario";
+  s.duration_s = duration;
+  sim::StepEvent e;
+  e.region = "Central";
+  e.region_index = 0;
+  e.time_s = 0.0;
+  e.magnitude_pu = -0.02;
+  s.events.push_back(e);
+  s.control.present = true;
+  s.control.primary = primary;
+  s.control.secondary = secondary;
+  s.control.first_instant_s = 1.0;
+  if (primary) in.primary = k.primary;
+  if (secondary == sim::Secondary::kMpc) in.controller = k.controller;
+  return in;
+}
+
+double max_abs_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  REQUIRE(a.rows() == b.rows());
+  REQUIRE(a.cols() == b.cols());
+  return (a - b).cwiseAbs().maxCoeff();
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST_CASE("with no IBR support the closed-loop runner reproduces the open-loop run",
+          "[closedloop]") {
+  closedloop::RunInputs in = central_step(false, sim::Secondary::kNone);
+  const sim::OpenLoopResult ol = sim::simulate_open_loop(in.model, in.scenario);
+  const int N = in.model.num_regions();
+  SECTION("CVODE propagator: the same integrator on the same segments, bit for bit") {
+    in.scenario.control.propagator = sim::Propagator::kCvode;
+    const closedloop::RunResult r = closedloop::run(in);
+    REQUIRE(r.t_s == ol.series.t_s);
+    CHECK(max_abs_diff(r.df, ol.series.outputs.leftCols(N)) == 0.0);
+    CHECK(max_abs_diff(r.tie, ol.series.outputs.rightCols(in.model.num_tie_lines())) == 0.0);
+    CHECK(max_abs_diff(r.rocof, ol.series.frequency_rate) == 0.0);
+  }
+  SECTION("zero-order-hold propagator: exact, within CVODE's tolerance of it") {
+    const closedloop::RunResult r = closedloop::run(in);
+    REQUIRE(r.t_s == ol.series.t_s);
+    // CVODE at rtol 1e-8, atol 1e-10 over 3000 samples: 1e-8 pu (6e-7 Hz); observed 1.3e-9.
+    CHECK(max_abs_diff(r.df, ol.series.outputs.leftCols(N)) <= 1e-8);
+  }
+}
+
+TEST_CASE("the two propagators agree on the full architecture", "[closedloop]") {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc);
+  in.scenario.control.initial_disturbance = {{"Central", -0.018}, {"Western", -0.001}};
+  const closedloop::RunResult zoh = closedloop::run(in);
+  in.scenario.control.propagator = sim::Propagator::kCvode;
+  const closedloop::RunResult cv = closedloop::run(in);
+  REQUIRE(zoh.solves.size() == cv.solves.size());
+  CHECK(zoh.failed_solves == 0);
+  // 1e-8 pu (6e-7 Hz): CVODE's tolerance, carried through 8 QPs (Lipschitz in p).
+  CHECK(max_abs_diff(zoh.df, cv.df) <= 1e-8);
+  CHECK(max_abs_diff(zoh.u_secondary, cv.u_secondary) <= 1e-7);
+}
+
+TEST_CASE("an MPC built on the full model predicts its first applied interval exactly",
+          "[closedloop][mpc]") {
+  // The "reduced" model is the full model itself; the observer starts at the true state and the
+  // true disturbance, so (no noise) its estimate stays exact and so does the prediction.
+  const Ksa& k = ksa();
+  mpc::ReducedArtifact full = k.reduced;
+  full.A = k.model.A;
+  full.B_disturbance = k.model.B_disturbance;
+  full.B_ibr = k.model.B_ibr;
+  full.C = k.model.C;
+  full.state_names = k.model.state_names;
+  mpc::MpcConfig cfg = mpc::load_mpc_config(test::source_path("configs/mpc/ksa-2030.json"),
+                                            full.region_names);
+  const mpc::ControllerDesign d = mpc::design_controller(full, k.primary, cfg);
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 6.0);
+  in.controller = d.controller;
+  in.scenario.control.initial_disturbance = {{"Central", -0.02}};
+  const closedloop::RunResult r = closedloop::run(in);
+  REQUIRE(r.first_prediction_t_s == 1.0);
+  const int h = d.controller.settings.applied_steps;
+  REQUIRE(static_cast<int>(r.first_prediction_df.size()) == h + 1);
+  double worst = 0.0;
+  for (int j = 0; j <= h; ++j) {
+    const double t = 1.0 + 0.2 * j;
+    const auto it = std::lower_bound(r.t_s.begin(), r.t_s.end(), t - 1e-9);
+    REQUIRE(it != r.t_s.end());
+    REQUIRE(std::abs(*it - t) <= 1e-9);
+    const Eigen::Index row = it - r.t_s.begin();
+    worst = std::max(worst, (r.df.row(row).transpose() - r.first_prediction_df[static_cast<std::size_t>(j)])
+                                .cwiseAbs()
+                                .maxCoeff());
+  }
+  // 1e-9 pu (6e-8 Hz): both are exact discretisations of the same linear system.
+  CHECK(worst <= 1e-9);
+}
+
+TEST_CASE("the observer's disturbance estimate converges to a constant true disturbance",
+          "[closedloop][observer]") {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 120.0);
+  const closedloop::RunResult r = closedloop::run(in);  // estimate starts at 0
+  const Eigen::Index last = r.dp_hat.rows() - 1;
+  CAPTURE(r.dp_hat.row(last));
+  // The reduced model's static gain differs from the plant's by the truncated HSVs (bound
+  // 2 Σ σ_neglected <= 2.2e-3 per region): the estimate converges to within 5 % of the step.
+  CHECK(std::abs(r.dp_hat(last, 0) - (-0.02)) <= 0.05 * 0.02);
+  for (int i = 1; i < 4; ++i) CHECK(std::abs(r.dp_hat(last, i)) <= 0.05 * 0.02);
+  // and it has stopped moving.
+  const Eigen::Index earlier = r.dp_hat.rows() - 1001;  // 10 s before the end
+  CHECK((r.dp_hat.row(last) - r.dp_hat.row(earlier)).cwiseAbs().maxCoeff() <= 1e-6);
+}
+
+TEST_CASE("metrics on synthetic signals with known answers", "[closedloop][metrics]") {
+  sim::MetricsOptions opt;
+  opt.rocof_window_s = 0.5;
+  std::vector<double> t, f, r;
+  SECTION("a ramp: instantaneous and windowed RoCoF are its slope") {
+    for (int k = 0; k <= 1000; ++k) {
+      t.push_back(0.01 * k);
+      f.push_back(-0.03 * t.back());
+      r.push_back(-0.03);
+    }
+    const sim::RegionMetrics m = sim::compute_region_metrics("ramp", t, f, r, opt);
+    CHECK(m.max_rocof_hz_per_s == Approx(0.03).epsilon(1e-12));
+    CHECK(m.max_rocof_window_hz_per_s == Approx(0.03).epsilon(1e-9));
+  }
+  SECTION("a ramp that stops: the window halves a step shorter than the window") {
+    // f falls at 1 Hz/s for 0.25 s, then stays: the 0.5 s window sees 0.25 Hz / 0.5 s.
+    for (int k = 0; k <= 500; ++k) {
+      t.push_back(0.01 * k);
+      f.push_back(-std::min(t.back(), 0.25));
+      r.push_back(t.back() < 0.25 ? -1.0 : 0.0);
+    }
+    const sim::RegionMetrics m = sim::compute_region_metrics("stop", t, f, r, opt);
+    CHECK(m.max_rocof_hz_per_s == Approx(1.0));
+    CHECK(m.max_rocof_window_hz_per_s == Approx(0.5).epsilon(1e-9));
+  }
+  SECTION("a damped sinusoid: nadir at the first trough, settling when the envelope enters 2 %") {
+    // f = -A e^{-a t} sin(w t): nadir at tan(w t) = w / a; the envelope A e^{-a t} bounds |f|.
+    const double A = 0.2, a = 0.5, w = 2.0;
+    for (int k = 0; k <= 6000; ++k) {
+      t.push_back(0.005 * k);
+      f.push_back(-A * std::exp(-a * t.back()) * std::sin(w * t.back()));
+      r.push_back(-A * std::exp(-a * t.back()) *
+                  (w * std::cos(w * t.back()) - a * std::sin(w * t.back())));
+    }
+    const sim::RegionMetrics m = sim::compute_region_metrics("sine", t, f, r, opt);
+    const double tn = std::atan(w / a) / w;
+    CHECK(m.nadir_time_s == Approx(tn).margin(0.005));
+    CHECK(m.nadir_hz == Approx(-A * std::exp(-a * tn) * std::sin(w * tn)).epsilon(1e-4));
+    // Settling: the last time |f| >= 2 % |nadir| lies within one half-period before the time the
+    // envelope reaches it; the sampled answer must be in that bracket.
+    REQUIRE(m.settling_time_s.has_value());
+    const double band = 0.02 * std::abs(m.nadir_hz);
+    const double t_env = std::log(A / band) / a;
+    CHECK(*m.settling_time_s <= t_env + 0.005);
+    CHECK(*m.settling_time_s >= t_env - M_PI / w);
+  }
+}
+
+TEST_CASE("control effort and violations of a run with a known answer", "[closedloop][metrics]") {
+  // Primary only, no secondary: effort = ∫ Σ |λ_i u_prim,i|, computed here by the trapezoid rule
+  // on the same samples from the recorded u_prim.
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kNone);
+  const closedloop::RunResult r = closedloop::run(in);
+  const closedloop::RunSummary s = closedloop::summarise(in, r);
+  double effort = 0.0;
+  for (std::size_t k = 0; k + 1 < r.t_s.size(); ++k) {
+    for (int i = 0; i < 4; ++i) {
+      const double lam = in.model.regions[static_cast<std::size_t>(i)].ibr_share;
+      effort += 0.5 * (r.t_s[k + 1] - r.t_s[k]) *
+                (std::abs(lam * r.u_primary(static_cast<Eigen::Index>(k), i)) +
+                 std::abs(lam * r.u_primary(static_cast<Eigen::Index>(k + 1), i)));
+    }
+  }
+  CHECK(s.control_effort == Approx(effort).epsilon(1e-12));
+  // Steady state of the primary: Σ λ_i u_prim,i = the part of the 0.02 pu step the IBRs carry.
+  CHECK(s.control_effort > 0.0);
+  CHECK_FALSE(s.slew.has_value());  // no secondary setpoint moves
+  // The UFLS verdict equals the nadir's.
+  CHECK(s.ufls.has_value() == (s.metrics.regions[0].nadir_hz < in.model.ufls_deviation_hz));
+}
+
+TEST_CASE("the same seed gives the same files, byte for byte", "[closedloop][reproducible]") {
+  const Ksa& k = ksa();
+  const std::string dir = k.dir;
+  io::write_file_atomic(dir + "/s8.json", R"({
+    "schema": "ffr.scenario/1", "name": "repro", "grid": ")" +
+                                             test::source_path("configs/ksa-2030.json") + R"(",
+    "duration_s": 20.0,
+    "events": [{"region": "Western", "time_s": 0.0, "magnitude_pu": -0.01}],
+    "pseudorandom": [{"region": "Southern", "magnitude_pu": [0.0, 0.04], "duration_s": [2, 8], "seed": 8}],
+    "noise": [{"region": "Southern", "variance_pu2": 1e-7, "step_s": 0.1, "seed": 9}],
+    "control": {"primary": "primary.json", "secondary": "mpc", "controller": "controller.json",
+                "first_instant_s": 2.0, "reinitialize_on_event": {"detector": "oracle", "seed": 3}}
+  })");
+  auto run_to = [&](const std::string& out) {
+    const closedloop::RunInputs in = closedloop::load_run(dir + "/s8.json");
+    const closedloop::RunResult r = closedloop::run(in);
+    closedloop::write_closed_loop_outputs(out, in, r, closedloop::summarise(in, r));
+  };
+  run_to(dir + "/run-a");
+  run_to(dir + "/run-b");
+  CHECK(read(dir + "/run-a/timeseries.csv") == read(dir + "/run-b/timeseries.csv"));
+  CHECK(read(dir + "/run-a/metrics.json") == read(dir + "/run-b/metrics.json"));
+  // mpc_log.csv: identical but for the measured solve times (its last column).
+  auto strip_time = [](const std::string& text) {
+    std::string out;
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+    return out;
+  };
+  CHECK(strip_time(read(dir + "/run-a/mpc_log.csv")) == strip_time(read(dir + "/run-b/mpc_log.csv")));
+  CHECK(read(dir + "/run-a/timeseries.csv").size() > 1000);
+}
