@@ -13,12 +13,13 @@ OUT     ?= ksa
 GRID_2030 := $(CONFIGS)/ksa-2030.json
 GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
 
-.PHONY: all headline fig2 fig5 fig6 table2 table3 clean
+.PHONY: all headline fig2 fig5 fig6 table2 table3 table4 figs clean
 .DELETE_ON_ERROR:
 
 all: headline
 
-headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)/controller.md
+headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)/controller.md \
+          $(OUT)/table4.md figs
 	@echo
 	@echo "================ ffr: KSA headline results ================"
 	@cat $(OUT)/table2.md
@@ -30,6 +31,8 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/fig6.md
 	@echo
 	@cat $(OUT)/controller.md
+	@echo
+	@cat $(OUT)/table4.md
 	@echo "Figures and CSV in results/$(OUT)/"
 
 table2: $(OUT)/table2.md
@@ -114,3 +117,44 @@ $(OUT)/controller-ufls-wide.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $
 $(OUT)/controller-no-primary.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_NO_PRIMARY_SETTINGS) $(FFR)
 	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
 	  --mpc $(MPC_NO_PRIMARY_SETTINGS) -q -o $@
+
+# Closed loop (paper Sec. VI): scenarios 4-8 and the baselines, each run in $(OUT)/runs/NAME.
+SCEN := $(CONFIGS)/scenarios
+CL_RUNS := s4-central s4-central-paper-primary s5-central-no-primary s7-multi-area \
+           s8-pseudorandom s4-central-pi-agc s4-central-primary-only \
+           s6-damping-0.6 s6-damping-0.7 s6-damping-0.8 s6-damping-0.9 s6-damping-1.0
+CL_ARTIFACTS := $(OUT)/primary.json $(OUT)/primary-ufls.json $(OUT)/controller.json \
+                $(OUT)/controller-ufls.json $(OUT)/controller-ufls-wide.json \
+                $(OUT)/controller-no-primary.json
+$(OUT)/runs/%/metrics.json: $(SCEN)/%.json $(GRID_2030) $(CL_ARTIFACTS) $(FFR)
+	$(FFR) simulate $< -q -o $(@D)
+
+table4: $(OUT)/table4.md
+$(OUT)/table4.md $(OUT)/fig10.png &: $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) plot/table4.py
+	$(PYTHON) plot/table4.py --out $(OUT)/table4.md --fig10 $(OUT)/fig10.png \
+	  --run s4-central=$(OUT)/runs/s4-central \
+	  --run s4-central-paper-primary=$(OUT)/runs/s4-central-paper-primary \
+	  --run s4-central-primary-only=$(OUT)/runs/s4-central-primary-only \
+	  --run s4-central-pi-agc=$(OUT)/runs/s4-central-pi-agc \
+	  --run s5-central-no-primary=$(OUT)/runs/s5-central-no-primary \
+	  --run s7-multi-area=$(OUT)/runs/s7-multi-area:Western,Eastern \
+	  --run s8-pseudorandom=$(OUT)/runs/s8-pseudorandom:Southern \
+	  $(foreach d,0.6 0.7 0.8 0.9 1.0,--damping $(d)=$(OUT)/runs/s6-damping-$(d)) > /dev/null
+
+FIG := plot/closed_loop_figure.py
+figs: $(OUT)/fig7.png $(OUT)/fig8.png $(OUT)/fig9.png $(OUT)/fig10.png $(OUT)/fig11.png $(OUT)/fig12.png
+$(OUT)/fig7.png: $(OUT)/runs/s4-central/metrics.json $(FIG)
+	$(PYTHON) $(FIG) --run $(<D) --out $@ --signals frequency --tmax 30 \
+	  --title "Fig. 7: full architecture, 0.02 pu load step in Central"
+$(OUT)/fig8.png: $(OUT)/runs/s4-central/metrics.json $(FIG)
+	$(PYTHON) $(FIG) --run $(<D) --out $@ --signals power --regions Central --tmax 30 \
+	  --title "Fig. 8: IBR injection in Central (primary, MPC, total)"
+$(OUT)/fig9.png: $(OUT)/runs/s5-central-no-primary/metrics.json $(FIG)
+	$(PYTHON) $(FIG) --run $(<D) --out $@ --tmax 30 \
+	  --title "Fig. 9: scenario 4 without primary control (MPC only)"
+$(OUT)/fig11.png: $(OUT)/runs/s7-multi-area/metrics.json $(FIG)
+	$(PYTHON) $(FIG) --run $(<D) --out $@ --tmax 40 \
+	  --title "Fig. 11: 0.02 pu in Western at 0 s, 0.025 pu in Eastern at 3 s"
+$(OUT)/fig12.png: $(OUT)/runs/s8-pseudorandom/metrics.json $(FIG)
+	$(PYTHON) $(FIG) --run $(<D) --out $@ --regions Southern \
+	  --title "Fig. 12: Southern, multilevel pseudorandom load steps with noise"
