@@ -1,10 +1,23 @@
-# `cmake --build build --target bench` runs the benchmark and writes build/bench-report.md.
+# `cmake --build build --target bench` runs the benchmarks and writes build/bench-report.md
+# (pipeline stages) and build/bench-closed-loop.md (the Table IV runs and their QPs; it needs
+# the design artifacts of `make -C results`, which it makes first).
 add_executable(ffr_bench bench_pipeline.cpp)
 target_link_libraries(ffr_bench PRIVATE ffr_lib ffr_warnings)
+add_executable(ffr_bench_closed_loop bench_closed_loop.cpp)
+target_link_libraries(ffr_bench_closed_loop PRIVATE ffr_lib ffr_warnings)
+set(FFR_SCEN ${PROJECT_SOURCE_DIR}/configs/scenarios)
 add_custom_target(bench
   COMMAND ffr_bench ${PROJECT_SOURCE_DIR}/configs/ksa-2030.json
-          ${PROJECT_SOURCE_DIR}/configs/scenarios/fig2-ksa-2030.json --repeat 20
+          ${FFR_SCEN}/fig2-ksa-2030.json --repeat 20
           --report ${CMAKE_BINARY_DIR}/bench-report.md
-  DEPENDS ffr_bench
-  COMMENT "Benchmark: build-model and a 30 s open-loop run on KSA 2030"
+  COMMAND make -C ${PROJECT_SOURCE_DIR}/results -j2 FFR=$<TARGET_FILE:ffr> ksa/controller-ufls.json
+          ksa/controller-ufls-wide.json ksa/controller-no-primary.json ksa/controller.json
+  COMMAND ffr_bench_closed_loop ${FFR_SCEN}/s4-central.json ${FFR_SCEN}/s5-central-no-primary.json
+          ${FFR_SCEN}/s6-damping-0.6.json ${FFR_SCEN}/s6-damping-0.8.json
+          ${FFR_SCEN}/s6-damping-1.0.json ${FFR_SCEN}/s7-multi-area.json
+          ${FFR_SCEN}/s8-pseudorandom.json ${FFR_SCEN}/s4-central-pi-agc.json
+          ${FFR_SCEN}/s4-central-primary-only.json --repeat 10
+          --report ${CMAKE_BINARY_DIR}/bench-closed-loop.md
+  DEPENDS ffr_bench ffr_bench_closed_loop ffr
+  COMMENT "Benchmarks: pipeline stages; closed-loop runs and their QPs"
   USES_TERMINAL)

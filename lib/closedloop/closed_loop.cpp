@@ -360,6 +360,7 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
 
   // State and controller memory.
   Eigen::VectorXd X = Eigen::VectorXd::Zero(nx);
+  Eigen::MatrixXd Xs(ns, nx);  // the state at every sample
   if (use_mpc) {
     for (const auto& [region, value] : c.initial_disturbance) {
       for (int i = 0; i < N; ++i)
@@ -379,6 +380,8 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
   if (use_mpc) {
     solver = c.backend == "ipopt" ? qp::make_ipopt_qp_solver() : qp::make_goldfarb_idnani_solver();
     problem = k->qp.instantiate(Eigen::VectorXd::Zero(k->qp.num_parameters()));
+    warm = k->qp.slack_bounds();  // the first solve's warm start
+    have_warm = true;
   }
   const Eigen::Index nr_red = use_mpc ? k->num_reduced_states() : 0;
   const Eigen::Index nxi = use_mpc ? k->prediction.Phi.rows() : 0;
@@ -406,6 +409,7 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
     rec.dual_residual = res.dual_residual;
     rec.solve_time_s = res.solve_time_s;
     rec.message = res.message;
+    rec.parameter = param;
     const bool ok = res.status == qp::QpStatus::kSolved && res.x.allFinite();
     if (ok) {
       rec.slacks = res.x.tail(k->qp.num_slacks);
@@ -436,7 +440,7 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
       rec.applied = false;
       rec.slacks = Eigen::VectorXd::Constant(k->qp.num_slacks, std::nan(""));
       ++r.failed_solves;
-      have_warm = false;
+      warm = k->qp.slack_bounds();
     }
     r.solves.push_back(rec);
   };
@@ -483,19 +487,9 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
       }
       ++next_move;
     }
-    // 5. Record.
-    const Eigen::VectorXd xp = X.head(np);
-    const Eigen::VectorXd deriv = Ap * xp + Bdp * dp + Bup * u;
-    for (int j = 0; j < N; ++j) {
-      const int fs = m.regions[static_cast<std::size_t>(j)].frequency_state;
-      r.df(i, j) = xp(fs);
-      r.rocof(i, j) = deriv(fs);
-    }
-    r.tie.row(i) = (Cy.bottomRows(L) * xp).transpose();
-    r.u_primary.row(i) = (Cnu * xp).transpose();
+    // 5. Record (the outputs are formed from the stored states after the loop).
+    Xs.row(i) = X.transpose();
     r.u_secondary.row(i) = u.transpose();
-    r.injection.row(i) = r.u_primary.row(i) + r.u_secondary.row(i);
-    if (use_mpc) r.dp_hat.row(i) = X.segment(np + nz - N, N).transpose();
     r.dp.row(i) = dp.transpose();
     if (!X.allFinite()) {
       throw NumericalError("simulate: the state is not finite at t = " + format_number(now) +
@@ -519,6 +513,24 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
     if (progress) progress(next, s.duration_s);
   }
   if (cvode) r.cvode_stats = cvode->stats();
+  // Outputs of every sample at once: Δf, dΔf/dt (with the forcing in force from the sample on),
+  // tie flows, u_prim, ΔP̂.
+  const auto xp = Xs.leftCols(np);
+  Eigen::MatrixXd Af(N, np), Bdf(N, N), Buf(N, N);
+  for (int j = 0; j < N; ++j) {
+    const int fs = m.regions[static_cast<std::size_t>(j)].frequency_state;
+    r.df.col(j) = xp.col(fs);
+    Af.row(j) = Ap.row(fs);
+    Bdf.row(j) = Bdp.row(fs);
+    Buf.row(j) = Bup.row(fs);
+  }
+  r.rocof.noalias() = xp * Af.transpose();
+  r.rocof.noalias() += r.dp * Bdf.transpose();
+  r.rocof.noalias() += r.u_secondary * Buf.transpose();
+  r.tie.noalias() = xp * Cy.bottomRows(L).transpose();
+  r.u_primary.noalias() = xp * Cnu.transpose();
+  r.injection = r.u_primary + r.u_secondary;
+  if (use_mpc) r.dp_hat = Xs.middleCols(np + nz - N, N);
   return r;
 }
 

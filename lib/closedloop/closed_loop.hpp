@@ -50,6 +50,7 @@ struct SolveRecord {
   std::vector<std::pair<std::string, int>> active;  ///< active rows per constraint kind
   bool applied = true;                ///< false: failed, the previous plan kept
   std::string message;
+  Eigen::VectorXd parameter;          ///< p = [ξ_0; ΔP̂; u_{−1}] of this solve
 };
 
 struct RunResult {

@@ -5,15 +5,12 @@
 #include <cstdio>
 
 #include "io/atomic_write.hpp"
+#include "io/csv.hpp"
 
 namespace ffr::closedloop {
+using io::append_number;
 namespace {
 
-void append_number(std::string& out, double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.10g", v);
-  out += buf;
-}
 
 const char* mode_name(const sim::ControlSpec& c) {
   if (!c.present) return "open_loop";

@@ -1,8 +1,15 @@
 #include "io/csv.hpp"
 
+#include <charconv>
 #include <cstdio>
 
 namespace ffr::io {
+
+void append_number(std::string& out, double v) {
+  char b[32];
+  const auto r = std::to_chars(b, b + sizeof(b), v, std::chars_format::general, 10);
+  out.append(b, r.ptr);
+}
 
 std::string uniform_columns_csv(const std::string& header, double dt_s,
                                 const std::vector<std::vector<double>>& columns) {
@@ -13,8 +20,8 @@ std::string uniform_columns_csv(const std::string& header, double dt_s,
     std::snprintf(b, sizeof(b), "%.6g", static_cast<double>(k) * dt_s);
     out += b;
     for (const auto& c : columns) {
-      std::snprintf(b, sizeof(b), ",%.10g", c[k]);
-      out += b;
+      out += ',';
+      append_number(out, c[k]);
     }
     out += "\n";
   }

@@ -7,6 +7,10 @@
 
 namespace ffr::io {
 
+/// Appends v as printf's "%.10g" would write it (std::to_chars: the same text, several times
+/// faster, no locale).
+void append_number(std::string& out, double v);
+
 /// @param header   the full header line without the newline (first column: the time)
 /// @param columns  equally long columns
 std::string uniform_columns_csv(const std::string& header, double dt_s,

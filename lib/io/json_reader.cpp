@@ -1,5 +1,7 @@
 #include "io/json_reader.hpp"
 
+#include "io/hash.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -108,17 +110,33 @@ Json parse_json_text(const std::string& text, const std::string& origin) {
   }
 }
 
-Json parse_json_file(const std::string& path) {
+namespace {
+std::string read_text_file(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
     throw InputError(path + ": is a folder; expected a JSON file");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open file for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": read error");
-  return parse_json_text(ss.str(), path);
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  std::string text;
+  if (size > 0) {
+    text.resize(static_cast<std::size_t>(size));
+    in.read(text.data(), size);
+  }
+  if (in.bad() || size < 0) throw InputError(path + ": read error");
+  return text;
+}
+}  // namespace
+
+Json parse_json_file(const std::string& path) { return parse_json_text(read_text_file(path), path); }
+
+Json parse_json_file(const std::string& path, std::string& hash) {
+  const std::string text = read_text_file(path);
+  hash = fnv1a64_hex(text);
+  return parse_json_text(text, path);
 }
 
 bool Range::contains(double v) const {

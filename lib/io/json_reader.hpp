@@ -24,6 +24,8 @@ using Json = nlohmann::json;
 /// JSON (with the line and column), contains a duplicate key in any object, or contains a number
 /// that is not finite.
 Json parse_json_file(const std::string& path);
+/// Same, also returning io::fnv1a64_hex of the file's bytes (the file is read once).
+Json parse_json_file(const std::string& path, std::string& hash);
 
 /// Same as parse_json_file for text already in memory; `origin` names it in messages.
 Json parse_json_text(const std::string& text, const std::string& origin);

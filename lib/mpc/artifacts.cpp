@@ -25,11 +25,10 @@ std::vector<std::string> string_list(const JsonView& v, std::size_t size) {
 
 // Opens `path`, checks its schema and reads its provenance into `out`.
 io::Json open_artifact(const std::string& path, const char* schema, Provenance& out) {
-  io::Json doc = io::parse_json_file(path);
+  io::Json doc = io::parse_json_file(path, out.hash);
   JsonView root(doc, path);
   check_schema(root, schema);
   out.file = path;
-  out.hash = io::file_hash(path);
   JsonView src = root.at("source", "an object");
   out.grid_name = src.string("grid_name", "a string");
   out.grid_hash = src.string("grid_hash_fnv1a64", "a string");

@@ -51,6 +51,17 @@ void CondensedQp::update(const Eigen::VectorXd& p, qp::QpProblem& q) const {
   q.upper += upper;
 }
 
+qp::ActiveSet CondensedQp::slack_bounds() const {
+  qp::ActiveSet a;
+  for (std::size_t i = 0; i < row_kind.size(); ++i) {
+    if (row_kind[i] == "slack") {
+      a.rows.push_back(static_cast<int>(i));
+      a.sides.push_back(1);
+    }
+  }
+  return a;
+}
+
 void CondensedQp::compute_structure_id() {
   std::string bytes(reinterpret_cast<const char*>(H.data()), sizeof(double) * H.size());
   bytes.append(reinterpret_cast<const char*>(A.data()), sizeof(double) * A.size());

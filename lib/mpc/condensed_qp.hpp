@@ -66,6 +66,9 @@ struct CondensedQp {
   qp::QpProblem instantiate(const Eigen::VectorXd& p) const;
   /// Re-targets an instantiated QP to parameter p: only g, lower and upper change.
   void update(const Eigen::VectorXd& p, qp::QpProblem& problem) const;
+  /// The rows ε >= 0 as an active set: the warm start of a first solve (a slack is zero
+  /// unless a soft constraint is violated, so these rows are active at most optima).
+  qp::ActiveSet slack_bounds() const;
   /// Sets structure_id from H and A (condense and the controller loader call it).
   void compute_structure_id();
 };

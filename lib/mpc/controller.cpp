@@ -262,13 +262,12 @@ Json controller_to_json(const ControllerDesign& d) {
 }
 
 Controller load_controller(const std::string& path) {
-  const Json doc = io::parse_json_file(path);
+  Controller c;
+  const Json doc = io::parse_json_file(path, c.hash);
   JsonView root(doc, path);
   const std::string schema = "\"ffr.controller/1\"";
   if (root.string("schema", schema) != "ffr.controller/1") root.at("schema", schema).fail(schema);
-  Controller c;
   c.file = path;
-  c.hash = io::file_hash(path);
   const JsonView src = root.at("source", "an object");
   c.grid_name = src.string("grid_name", "a string");
   c.grid_hash = src.string("grid_hash_fnv1a64", "a string");
@@ -435,7 +434,8 @@ Controller load_controller(const std::string& path) {
   if (static_cast<Eigen::Index>(q.row_kind.size()) != m)
     runs.fail_message("covers " + std::to_string(q.row_kind.size()) + " rows; expected " +
                       std::to_string(m));
-  q.compute_structure_id();
+  // H and A are identified by the file they came from (hashing them again costs as much).
+  q.structure_id = std::stoull(c.hash, nullptr, 16) | 1ULL;
   return c;
 }
 

@@ -42,11 +42,10 @@ class GoldfarbIdnani final : public QpSolver {
       res.solve_time_s = seconds_since(t0);
       return res;
     }
+    residuals_known_ = false;
     run(p, s, warm, res);
-    double primal = 0.0, dual = 0.0;
-    if (res.x.size() == p.g.size()) qp_residuals(p, res.x, res.y, primal, dual);
-    res.primal_residual = primal;
-    res.dual_residual = dual;
+    if (!residuals_known_ && res.x.size() == p.g.size())
+      qp_residuals(p, res.x, res.y, res.primal_residual, res.dual_residual);
     res.solve_time_s = seconds_since(t0);
     return res;
   }
@@ -91,10 +90,92 @@ class GoldfarbIdnani final : public QpSolver {
       return false;
     }
     J0_ = llt_.matrixU().solve(Eigen::MatrixXd::Identity(n, n));
+    hot_rows_.clear();
+    hot_id_ = 0;
     row_norms_ = p.A.rowwise().norm();
     cached_id_ = p.structure_id;
     cached_n_ = n;
     cached_m_ = p.A.rows();
+    return true;
+  }
+
+  // Adds constraint c to the active set's factorisation: d = Jᵀ n is rotated to a multiple of
+  // e_q in its trailing part, the rotations applied to J's columns; d's head becomes R's column.
+  void add_to_factorisation(Eigen::VectorXd& d, Eigen::Index n) {
+    const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+    for (Eigen::Index i = n - 1; i > q; --i) {
+      double c, s;
+      givens(d(i - 1), d(i), c, s);
+      d(i - 1) = c * d(i - 1) + s * d(i);
+      d(i) = 0.0;
+      rotate_columns(J_, i - 1, i, c, s);
+    }
+    R_.col(q).head(q + 1) = d.head(q + 1);
+  }
+
+  // Hot start from the warm active set: the equality-constrained optimum on those rows,
+  //   u = (RᵀR)⁻¹ (b − Nᵀ x0),  x = x0 + J₁ R u,
+  // accepted when dual feasible (u >= 0); the factorisation of the same set as in the last hot
+  // start is reused. Returns false (and leaves a cold start) otherwise.
+  bool hot_start(const QpProblem& p, const ActiveSet& warm) {
+    const Eigen::Index n = p.g.size(), m = p.A.rows();
+    std::vector<Constraint> rows;
+    for (std::size_t k = 0; k < warm.rows.size() && k < warm.sides.size(); ++k) {
+      const int row = warm.rows[k];
+      if (row < 0 || row >= m) continue;
+      const int side = warm.sides[k] >= 0 ? 1 : -1;
+      const double b = side > 0 ? p.lower(row) : -p.upper(row);
+      if (!std::isfinite(b)) continue;
+      rows.push_back({row, side});
+    }
+    if (rows.empty() || static_cast<Eigen::Index>(rows.size()) >= n) return false;
+    const bool same = rows.size() == hot_rows_.size() &&
+                      std::equal(rows.begin(), rows.end(), hot_rows_.begin(),
+                                 [](const Constraint& a, const Constraint& b) {
+                                   return a.row == b.row && a.side == b.side;
+                                 });
+    if (same && hot_id_ == cached_id_ && cached_id_ != 0) {
+      J_ = hot_J_;
+      R_ = hot_R_;
+      active_ = hot_rows_;
+    } else {
+      for (const Constraint& c : rows) {
+        if (is_active_[static_cast<std::size_t>(c.row)]) continue;
+        np_ = static_cast<double>(c.side) * p.A.row(c.row).transpose();
+        d_.noalias() = J_.transpose() * np_;
+        const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+        // Skip a row dependent on those already in (its trailing part vanishes).
+        if (d_.tail(n - q).norm() <= 1e-10 * std::max(1.0, np_.norm())) continue;
+        add_to_factorisation(d_, n);
+        active_.push_back(c);
+        is_active_[static_cast<std::size_t>(c.row)] = 1;
+      }
+      hot_rows_ = active_;
+      hot_J_ = J_;
+      hot_R_ = R_;
+      hot_id_ = cached_id_;
+    }
+    const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+    Eigen::VectorXd r(q);
+    for (Eigen::Index j = 0; j < q; ++j) {
+      const Constraint& c = active_[static_cast<std::size_t>(j)];
+      const double b = c.side > 0 ? p.lower(c.row) : -p.upper(c.row);
+      r(j) = b - c.side * p.A.row(c.row).dot(x_);
+    }
+    const auto Rq = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
+    const Eigen::VectorXd w = Rq.transpose().solve(r);  // R⁻ᵀ r
+    const Eigen::VectorXd uq = Rq.solve(w);             // (RᵀR)⁻¹ r
+    if (!uq.allFinite() || uq.minCoeff() < 0.0) {
+      // Not dual feasible: back to the unconstrained start.
+      J_ = J0_;
+      R_.setZero();
+      for (const Constraint& c : active_) is_active_[static_cast<std::size_t>(c.row)] = 0;
+      active_.clear();
+      return false;
+    }
+    x_.noalias() += J_.leftCols(q) * w;  // J₁ R u = J₁ R⁻ᵀ r
+    for (auto& c : active_) is_active_[static_cast<std::size_t>(c.row)] = 1;
+    u_.assign(uq.data(), uq.data() + q);
     return true;
   }
 
@@ -114,13 +195,7 @@ class GoldfarbIdnani final : public QpSolver {
     auto tolerance = [&](int row, double b) {
       return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
     };
-    preferred_.clear();
-    if (warm) {
-      for (std::size_t k = 0; k < warm->rows.size() && k < warm->sides.size(); ++k) {
-        if (warm->rows[k] >= 0 && warm->rows[k] < m)
-          preferred_.push_back({warm->rows[k], warm->sides[k] >= 0 ? 1 : -1});
-      }
-    }
+    if (warm) hot_start(p, *warm);
     // Removes active constraint k, restoring R upper triangular by rotations applied to J.
     auto drop = [&](std::size_t k) {
       const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
@@ -149,28 +224,27 @@ class GoldfarbIdnani final : public QpSolver {
     };
 
     int iterations = 0;
+    double primal = 0.0;  // the final scan's largest violation
     while (true) {
-      // Step 1: the most violated constraint (a warm-start row first, if violated).
+      // Step 1: the most violated constraint.
       if (m > 0) ax_.noalias() = p.A * x_;
       Constraint pick{-1, 0};
       double worst = 0.0;
-      auto consider = [&](int row, int side) {
-        if (is_active_[static_cast<std::size_t>(row)]) return;
-        const double b = side > 0 ? p.lower(row) : -p.upper(row);
-        if (!std::isfinite(b)) return;
-        const double slack = side * ax_(row) - b;
-        if (slack >= -tolerance(row, b)) return;
-        const double scaled = slack / std::max(1.0, row_norms_(row));
-        if (scaled < worst) {
-          worst = scaled;
-          pick = {row, side};
-        }
-      };
-      for (const auto& c : preferred_) consider(c.row, c.side);
-      if (pick.row < 0) {
-        for (Eigen::Index i = 0; i < m; ++i) {
-          consider(static_cast<int>(i), 1);
-          consider(static_cast<int>(i), -1);
+      primal = 0.0;
+      for (Eigen::Index i = 0; i < m; ++i) {
+        const double lo = p.lower(i), hi = p.upper(i), a = ax_(i);
+        primal = std::max({primal, lo - a, a - hi});
+        if (is_active_[static_cast<std::size_t>(i)]) continue;
+        for (int side = 1; side >= -1; side -= 2) {
+          const double b = side > 0 ? lo : -hi;
+          if (!std::isfinite(b)) continue;
+          const double slack = side * a - b;
+          if (slack >= -tolerance(static_cast<int>(i), b)) continue;
+          const double scaled = slack / std::max(1.0, row_norms_(i));
+          if (scaled < worst) {
+            worst = scaled;
+            pick = {static_cast<int>(i), side};
+          }
         }
       }
       if (pick.row < 0) break;  // primal feasible: optimal
@@ -212,15 +286,7 @@ class GoldfarbIdnani final : public QpSolver {
         for (Eigen::Index j = 0; j < q; ++j) u_[static_cast<std::size_t>(j)] -= t * r_(j);
         u_new += t;
         if (t2 <= t1) {
-          // Add the constraint: rotate d(q:) to a multiple of e_q, apply to J's columns.
-          for (Eigen::Index i = n - 1; i > q; --i) {
-            double c, s;
-            givens(d_(i - 1), d_(i), c, s);
-            d_(i - 1) = c * d_(i - 1) + s * d_(i);
-            d_(i) = 0.0;
-            rotate_columns(J_, i - 1, i, c, s);
-          }
-          R_.col(q).head(q + 1) = d_.head(q + 1);
+          add_to_factorisation(d_, n);
           active_.push_back(pick);
           u_.push_back(u_new);
           is_active_[static_cast<std::size_t>(pick.row)] = 1;
@@ -239,7 +305,15 @@ class GoldfarbIdnani final : public QpSolver {
       res.active.rows.push_back(active_[k].row);
       res.active.sides.push_back(active_[k].side);
     }
-    res.objective = 0.5 * x_.dot(p.H * x_) + p.g.dot(x_);
+    // Residuals: primal from the final scan; dual ||H x + g − Aᵀ y||∞ over the active rows.
+    z_.noalias() = p.H * x_;
+    res.objective = 0.5 * x_.dot(z_) + p.g.dot(x_);
+    z_ += p.g;
+    for (std::size_t k = 0; k < active_.size(); ++k)
+      z_ -= (active_[k].side * u_[k]) * p.A.row(active_[k].row).transpose();
+    res.primal_residual = std::max(0.0, primal);
+    res.dual_residual = n > 0 ? z_.cwiseAbs().maxCoeff() : 0.0;
+    residuals_known_ = true;
   }
 
   // Factorisation cache (valid while cached_id_ matches a problem's structure_id).
@@ -251,7 +325,12 @@ class GoldfarbIdnani final : public QpSolver {
   // Workspace (reused between solves: no allocation once sized).
   Eigen::MatrixXd J_, R_;
   Eigen::VectorXd x_, d_, z_, np_, r_, ax_;
-  std::vector<Constraint> active_, preferred_;
+  std::vector<Constraint> active_;
+  bool residuals_known_ = false;
+  // The last hot start's active set and factorisation (reused when the set repeats).
+  std::vector<Constraint> hot_rows_;
+  Eigen::MatrixXd hot_J_, hot_R_;
+  std::uint64_t hot_id_ = 0;
   std::vector<double> u_;
   std::vector<char> is_active_;
 };

@@ -5,19 +5,16 @@
 
 #include "ffr/version.hpp"
 #include "io/atomic_write.hpp"
+#include "io/csv.hpp"
 
 namespace ffr::sim {
+using io::append_number;
 namespace {
 
 io::Json optional_number(const std::optional<double>& v) {
   return v ? io::Json(*v) : io::Json(nullptr);
 }
 
-void append_number(std::string& out, double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.10g", v);
-  out += buf;
-}
 
 }  // namespace
 
