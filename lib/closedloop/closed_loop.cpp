@@ -35,10 +35,9 @@ struct Disturbance {
   std::vector<Piecewise> parts;
   std::vector<double> change_times;
   std::vector<std::pair<double, int>> detectable_events;  ///< (time, region): steps and levels
-  Eigen::VectorXd at(double t, int N) const {
-    Eigen::VectorXd d = Eigen::VectorXd::Zero(N);
+  void at(double t, Eigen::VectorXd& d) const {  // no allocation: d is sized by the caller
+    d.setZero();
     for (const auto& p : parts) d(p.region) += p.at(t);
-    return d;
   }
 };
 
@@ -456,16 +455,18 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
   for (Eigen::Index i = 0; i < ns; ++i) {
     const double now = t[static_cast<std::size_t>(i)];
     // 1. The disturbance in force from now on.
-    dp = dist.at(now + tol, N);
-    // 2. The oracle detector: on each detected event, ΔP̂ of its region := f ΔP, f seeded.
-    while (next_event < dist.detectable_events.size() &&
-           dist.detectable_events[next_event].first <= now + tol) {
-      const int reg = dist.detectable_events[next_event].second;
-      if (use_mpc && c.reinitialize_on_event) {
+    dist.at(now + tol, dp);
+    // 2. Event detection. Oracle: on each event, ΔP̂ of its region := f ΔP, f seeded. RoCoF:
+    // a measured |dΔf_i/dt| above the threshold (outside the hold-off after the last
+    // detection) sets ΔP̂_i := 2 H_i dΔf_i/dt, the swing equation at the instant of a step.
+    if (use_mpc && c.reinitialize_on_event && c.detector == sim::Detector::kOracle) {
+      while (next_event < dist.detectable_events.size() &&
+             dist.detectable_events[next_event].first <= now + tol) {
+        const int reg = dist.detectable_events[next_event].second;
         const double f = reinit_rng.uniform(c.reinit_fraction_min, c.reinit_fraction_max);
         X(np + nz - N + reg) = f * dp(reg);
+        ++next_event;
       }
-      ++next_event;
     }
     // 3. SCADA instants: an MPC solve or an AGC dispatch.
     while (next_scada < scada.size() && scada[next_scada] <= now + tol) {
@@ -486,6 +487,19 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
         u = plan[static_cast<std::size_t>(std::clamp<long>(step_index, 0, Om - 1))];
       }
       ++next_move;
+    }
+    // RoCoF-jump detector: a load step makes dΔf_i/dt jump by ΔP_step / 2H_i while every
+    // other term of the swing equation is continuous, except the IBR input, whose change is
+    // known: ΔP_step ≈ 2 H_i [Δf_i'(t+) − Δf_i'(t−)] − λ_i Δu_i. Steps above the threshold are
+    // added to the estimate of their region.
+    if (use_mpc && c.reinitialize_on_event && c.detector == sim::Detector::kRocof) {
+      for (int j = 0; j < N; ++j) {
+        const auto& reg = m.regions[static_cast<std::size_t>(j)];
+        const int fs = reg.frequency_state;
+        const double jump = Bdp.row(fs).dot(dp - dp_prev) + Bup.row(fs).dot(u - u_prev);
+        const double step_est = 2.0 * reg.inertia_h_s * jump - reg.ibr_share * (u(j) - u_prev(j));
+        if (std::abs(step_est) >= c.detector_threshold_pu) X(np + nz - N + j) += step_est;
+      }
     }
     // 5. Record (the outputs are formed from the stored states after the loop).
     Xs.row(i) = X.transpose();

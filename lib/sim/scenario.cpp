@@ -148,9 +148,13 @@ void load_control(const JsonView& root, const std::string& path, Scenario& s) {
     if (r->json().is_boolean()) {
       k.reinitialize_on_event = r->json().get<bool>();
     } else {
-      r->expect_object({"detector", "fraction", "seed"});
+      r->expect_object({"detector", "fraction", "seed", "threshold_pu"});
       k.reinitialize_on_event = true;
-      r->choice_or("detector", "oracle", {"oracle"});
+      k.detector = r->choice_or("detector", "oracle", {"oracle", "rocof"}) == "rocof"
+                       ? Detector::kRocof
+                       : Detector::kOracle;
+      k.detector_threshold_pu = r->number_or("threshold_pu", k.detector_threshold_pu,
+                                             Range::open_closed(0.0, 1.0), "pu");
       if (auto f = r->find("fraction")) {
         if (!f->json().is_array() || f->size() != 2) f->fail("[min, max] fractions in (0, 2]");
         k.reinit_fraction_min = f->element(0).as_number(Range::open_closed(0.0, 2.0), "");

@@ -67,6 +67,7 @@ struct GridSet {
 
 enum class Secondary { kNone, kMpc, kPiAgc };
 enum class Propagator { kZeroOrderHold, kCvode };
+enum class Detector { kOracle, kRocof };
 
 /// The closed-loop part of a scenario (docs/scenario.md §5); absent: the open-loop run.
 struct ControlSpec {
@@ -82,7 +83,9 @@ struct ControlSpec {
   /// ΔP̂(0) per region (region name -> pu), the rest 0.
   std::vector<std::pair<std::string, double>> initial_disturbance;
   std::string initial_disturbance_pointer;
-  bool reinitialize_on_event = false;  ///< the seeded oracle detector
+  bool reinitialize_on_event = false;
+  Detector detector = Detector::kOracle;  ///< oracle (seeded fraction) or the RoCoF jump
+  double detector_threshold_pu = 0.005;     ///< smallest step the RoCoF detector acts on
   double reinit_fraction_min = 0.8, reinit_fraction_max = 0.9;
   std::uint64_t reinit_seed = 1;
   Propagator propagator = Propagator::kZeroOrderHold;

@@ -287,3 +287,47 @@ TEST_CASE("the same seed gives the same files, byte for byte", "[closedloop][rep
   CHECK(strip_time(read(dir + "/run-a/mpc_log.csv")) == strip_time(read(dir + "/run-b/mpc_log.csv")));
   CHECK(read(dir + "/run-a/timeseries.csv").size() > 1000);
 }
+
+TEST_CASE("event detectors re-initialise the disturbance estimate", "[closedloop][observer]") {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 8.0);
+  in.scenario.events.clear();
+  sim::StepEvent w, e;
+  w.region = "Western";
+  w.region_index = 3;
+  w.magnitude_pu = -0.02;
+  e.region = "Eastern";
+  e.region_index = 1;
+  e.time_s = 3.0;
+  e.magnitude_pu = -0.025;
+  in.scenario.events = {w, e};
+  in.scenario.control.first_instant_s = 2.0;
+  in.scenario.control.reinitialize_on_event = true;
+  auto row_at = [](const closedloop::RunResult& r, double t) {
+    return std::lower_bound(r.t_s.begin(), r.t_s.end(), t - 1e-9) - r.t_s.begin();
+  };
+  SECTION("the seeded oracle: a fraction in [0.8, 0.9] of the true step") {
+    in.scenario.control.detector = sim::Detector::kOracle;
+    const closedloop::RunResult r = closedloop::run(in);
+    const double fw = r.dp_hat(0, 3) / -0.02, fe = r.dp_hat(row_at(r, 3.0), 1) / -0.025;
+    CHECK(fw >= 0.8);
+    CHECK(fw <= 0.9);
+    CHECK(fe >= 0.8);
+    CHECK(fe <= 0.9);
+    // Another seed, another fraction.
+    in.scenario.control.reinit_seed = 99;
+    CHECK(closedloop::run(in).dp_hat(0, 3) != r.dp_hat(0, 3));
+  }
+  SECTION("the RoCoF jump: 2 H_i times the jump of dΔf_i/dt is the step") {
+    in.scenario.control.detector = sim::Detector::kRocof;
+    const closedloop::RunResult r = closedloop::run(in);
+    CHECK(r.dp_hat(0, 3) == Approx(-0.02).epsilon(1e-12));
+    const Eigen::Index k = row_at(r, 3.0);
+    // The observer moves the estimate by less than 1e-4 pu within one 0.01 s sample.
+    CHECK(r.dp_hat(k, 1) - r.dp_hat(k - 1, 1) == Approx(-0.025).margin(1e-4));
+    // The MPC's own setpoint moves are not taken for load steps.
+    for (Eigen::Index j = 1; j < r.dp_hat.rows(); ++j) {
+      if (j == k) continue;
+      CHECK(std::abs(r.dp_hat(j, 0) - r.dp_hat(j - 1, 0)) < 1e-3);
+    }
+  }
+}
