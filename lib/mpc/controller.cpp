@@ -58,8 +58,7 @@ Json qp_result_json(const TestSolve& t) {
               {"objective", r.objective},
               {"primal_residual", r.primal_residual},
               {"dual_residual", r.dual_residual},
-              {"active_constraints", r.active.rows.size()},
-              {"solve_time_s", r.solve_time_s}};
+              {"active_constraints", r.active.rows.size()}};  // no time: the file is reproducible
 }
 
 std::vector<std::string> names_of(const JsonView& v, std::size_t size) {

@@ -3,6 +3,7 @@
 // model with the disturbance known, the observer's convergence, the metrics on signals with
 // known answers, and byte-for-byte reproducibility.
 #include <catch2/catch.hpp>
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -35,13 +36,24 @@ struct Ksa {
   std::string dir;
 };
 
+// Removes this process's scratch folder at exit.
+struct ScratchDir {
+  std::string path;
+  ~ScratchDir() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove_all(path, ec);
+  }
+};
+
 const Ksa& ksa() {
+  static ScratchDir scratch;
   static const Ksa k = [] {
     Ksa a;
     const model::Grid g = test::load_config("ksa-2030.json");
     a.model = model::build_model(g);
-    a.dir = (fs::temp_directory_path() / "ffr-closedloop-test").string();
+    a.dir = (fs::temp_directory_path() / ("ffr-closedloop-test-" + std::to_string(::getpid()))).string();
     fs::create_directories(a.dir);
+    scratch.path = a.dir;
     const std::string red = a.dir + "/reduced.json", prim = a.dir + "/primary.json";
     io::write_file_atomic(red, reduce::reduced_to_json(reduce::reduce_model(g, {})).dump());
     primary::DesignSettings s;

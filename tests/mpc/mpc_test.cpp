@@ -1,6 +1,7 @@
 // The MPC groundwork: artifact readers, the two prediction models against the continuous closed
 // loop, the condensed prediction against step-by-step simulation, and the KSA QP solved to KKT.
 #include <catch2/catch.hpp>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -24,11 +25,22 @@ struct Artifacts {
   mpc::PrimaryArtifact primary;
 };
 
+// Removes this process's scratch folder at exit.
+struct ScratchDir {
+  std::string path;
+  ~ScratchDir() {
+    std::error_code ec;
+    if (!path.empty()) std::filesystem::remove_all(path, ec);
+  }
+};
+ScratchDir g_scratch;
+
 const Artifacts& ksa_artifacts() {
   static const Artifacts a = [] {
     const model::Grid g = test::load_config("ksa-2030.json");
-    const auto dir = std::filesystem::temp_directory_path() / "ffr-mpc-test";
+    const auto dir = std::filesystem::temp_directory_path() / ("ffr-mpc-test-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
+    g_scratch.path = dir.string();
     const std::string red = (dir / "reduced.json").string(), prim = (dir / "primary.json").string();
     io::write_file_atomic(red, reduce::reduced_to_json(reduce::reduce_model(g, {})).dump());
     primary::DesignSettings s;
@@ -241,7 +253,7 @@ TEST_CASE("controller.json: design, write, load round-trips every frozen number"
       std::string(FFR_SOURCE_DIR) + "/configs/mpc/ksa-2030.json", a.reduced.region_names);
   CHECK(cfg.mpc.q_diag == std::vector<double>{15, 15, 75, 15});
   const mpc::ControllerDesign d = mpc::design_controller(a.reduced, a.primary, cfg);
-  const auto path = std::filesystem::temp_directory_path() / "ffr-mpc-test" / "controller.json";
+  const auto path = std::filesystem::temp_directory_path() / ("ffr-mpc-test-" + std::to_string(::getpid())) / "controller.json";
   io::write_file_atomic(path.string(), mpc::controller_to_json(d).dump(1));
   const mpc::Controller c = mpc::load_controller(path.string());
   const mpc::Controller& o = d.controller;
