@@ -32,8 +32,9 @@ ffr_library(ffr_qp SOURCES qp/qp.cpp qp/goldfarb_idnani.cpp qp/ipopt_qp.cpp
   DEPS ffr_io Eigen3::Eigen PkgConfig::IPOPT)
 ffr_library(ffr_mpc SOURCES mpc/artifacts.cpp mpc/prediction.cpp mpc/condensed_qp.cpp mpc/lifted_qp.cpp mpc/mpc_settings.cpp mpc/controller.cpp DEPS ffr_primary ffr_qp ffr_observer)
 ffr_library(ffr_closedloop SOURCES closedloop/closed_loop.cpp closedloop/run_output.cpp DEPS ffr_mpc ffr_sim ffr_model)
+ffr_library(ffr_study SOURCES study/study.cpp DEPS ffr_closedloop)
 ffr_library(ffr_observer SOURCES observer/kalman_bucy.cpp DEPS ffr_lti)
 ffr_library(ffr_reduce SOURCES reduce/reduction.cpp reduce/reduction_io.cpp DEPS ffr_lti ffr_model)
 
 add_library(ffr_lib INTERFACE)
-target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim ffr_lti ffr_reduce ffr_primary ffr_observer ffr_qp ffr_mpc ffr_closedloop)
+target_link_libraries(ffr_lib INTERFACE ffr_io ffr_model ffr_sim ffr_lti ffr_reduce ffr_primary ffr_observer ffr_qp ffr_mpc ffr_closedloop ffr_study)

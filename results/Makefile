@@ -13,13 +13,13 @@ OUT     ?= ksa
 GRID_2030 := $(CONFIGS)/ksa-2030.json
 GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
 
-.PHONY: all headline fig2 fig5 fig6 table2 table3 table4 figs clean
+.PHONY: all headline fig2 fig5 fig6 table2 table3 table4 figs studies monte-carlo clean
 .DELETE_ON_ERROR:
 
 all: headline
 
 headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)/controller.md \
-          $(OUT)/table4.md figs
+          $(OUT)/table4.md figs studies
 	@echo
 	@echo "================ ffr: KSA headline results ================"
 	@cat $(OUT)/table2.md
@@ -33,6 +33,10 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/controller.md
 	@echo
 	@cat $(OUT)/table4.md
+	@echo
+	@cat $(OUT)/damping-sweep/summary.md
+	@echo
+	@cat $(OUT)/monte-carlo/summary.md
 	@echo "Figures and CSV in results/$(OUT)/"
 
 table2: $(OUT)/table2.md
@@ -158,3 +162,21 @@ $(OUT)/fig11.png: $(OUT)/runs/s7-multi-area/metrics.json $(FIG)
 $(OUT)/fig12.png: $(OUT)/runs/s8-pseudorandom/metrics.json $(FIG)
 	$(PYTHON) $(FIG) --run $(<D) --out $@ --regions Southern \
 	  --title "Fig. 12: Southern, multilevel pseudorandom load steps with noise"
+
+# Studies (docs/study.md): the damping sweep and the Monte Carlo contingency study. MC_N sets
+# the number of Monte Carlo cases (default: the study file's 200), e.g. make monte-carlo MC_N=1000.
+STUDIES := $(CONFIGS)/studies
+MC_N ?=
+studies: $(OUT)/damping-sweep/summary.md $(OUT)/monte-carlo/summary.md $(OUT)/damping-sweep.png $(OUT)/monte-carlo.png
+monte-carlo: $(OUT)/monte-carlo/summary.md $(OUT)/monte-carlo.png
+$(OUT)/damping-sweep/summary.md: $(STUDIES)/damping-sweep.json $(SCEN)/s4-central.json $(CL_ARTIFACTS) $(FFR)
+	$(FFR) study run $< -q -o $(@D)
+$(OUT)/monte-carlo.json: $(STUDIES)/monte-carlo.json
+	@if [ -n "$(MC_N)" ]; then sed 's|"count": [0-9]*|"count": $(MC_N)|; s|"\.\./scenarios/|"$(abspath $(SCEN))/|g' $< > $@.tmp; \
+	else sed 's|"\.\./scenarios/|"$(abspath $(SCEN))/|g' $< > $@.tmp; fi; mv $@.tmp $@
+$(OUT)/monte-carlo/summary.md: $(OUT)/monte-carlo.json $(SCEN)/s4-central.json $(SCEN)/s4-central-pi-agc.json $(SCEN)/s4-central-primary-only.json $(CL_ARTIFACTS) $(FFR)
+	$(FFR) study run $< -q -o $(@D)
+$(OUT)/damping-sweep.png: $(OUT)/damping-sweep/summary.md plot/study_plots.py
+	$(PYTHON) plot/study_plots.py $(OUT)/damping-sweep --out $@ --title "Damping sweep (scenario 6)"
+$(OUT)/monte-carlo.png: $(OUT)/monte-carlo/summary.md plot/study_plots.py
+	$(PYTHON) plot/study_plots.py $(OUT)/monte-carlo --out $@ --title "Monte Carlo contingencies"

@@ -116,6 +116,8 @@ foreach(scenario ${FFR_CONFIG_SCENARIOS})
                    -o ${CMAKE_BINARY_DIR}/cli-run-${stem})
   set_tests_properties(cli.simulate.${stem} PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 endforeach()
+add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
+set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # Usage errors: exit code 2 and a one-line message.
 add_test(NAME cli.usage.missing-grid
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>

@@ -10,5 +10,6 @@ void register_design_controller(CLI::App& app);
 void register_design_primary(CLI::App& app);
 void register_reduce_model(CLI::App& app);
 void register_simulate(CLI::App& app);
+void register_study(CLI::App& app);
 
 }  // namespace ffr::tools

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   ffr::tools::register_design_controller(app);
   ffr::tools::register_reduce_model(app);
   ffr::tools::register_simulate(app);
+  ffr::tools::register_study(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

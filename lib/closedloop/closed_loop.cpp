@@ -153,10 +153,20 @@ std::string list_names(const std::vector<std::string>& v) {
 }  // namespace
 
 RunInputs load_run(const std::string& scenario_path) {
+  return load_run(sim::load_scenario(scenario_path), nullptr);
+}
+
+RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
   RunInputs in;
-  in.scenario = sim::load_scenario(scenario_path);
+  in.scenario = std::move(scenario);
   sim::Scenario& s = in.scenario;
-  const std::string grid_hash = io::file_hash(s.grid_path);
+  std::string grid_hash;
+  if (cache && cache->file_hash.find(s.grid_path) != cache->file_hash.end()) {
+    grid_hash = cache->file_hash.find(s.grid_path)->second;
+  } else {
+    grid_hash = io::file_hash(s.grid_path);
+    if (cache) cache->file_hash[s.grid_path] = grid_hash;
+  }
   const model::Grid grid = model::parse_grid(sim::patched_grid_document(s), s.grid_path);
   in.model = model::build_model(grid);
   in.model.grid_hash = grid_hash;  // the file's: artifacts are checked against the unpatched grid
@@ -166,7 +176,14 @@ RunInputs load_run(const std::string& scenario_path) {
   const sim::ControlSpec& c = s.control;
   if (!c.present) return in;
   if (c.primary) {
-    in.primary = mpc::load_primary(c.primary_path);
+    if (cache) {
+      auto it = cache->primary.find(c.primary_path);
+      if (it == cache->primary.end())
+        it = cache->primary.emplace(c.primary_path, mpc::load_primary(c.primary_path)).first;
+      in.primary = it->second;
+    } else {
+      in.primary = mpc::load_primary(c.primary_path);
+    }
     if (in.primary->grid_hash != grid_hash) {
       throw InputError(c.primary_path + ": /source/grid_hash_fnv1a64: got \"" +
                        in.primary->grid_hash + "\"; expected \"" + grid_hash + "\", the hash of " +
@@ -179,7 +196,15 @@ RunInputs load_run(const std::string& scenario_path) {
     }
   }
   if (!c.controller_path.empty()) {
-    in.controller = mpc::load_controller(c.controller_path);
+    if (cache) {
+      auto it = cache->controller.find(c.controller_path);
+      if (it == cache->controller.end())
+        it = cache->controller.emplace(c.controller_path, mpc::load_controller(c.controller_path))
+                 .first;
+      in.controller = it->second;
+    } else {
+      in.controller = mpc::load_controller(c.controller_path);
+    }
     const mpc::Controller& k = *in.controller;
     if (k.grid_hash != grid_hash) {
       throw InputError(c.controller_path + ": /source/grid_hash_fnv1a64: got \"" + k.grid_hash +

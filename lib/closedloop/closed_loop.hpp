@@ -16,6 +16,7 @@
 /// default) or by CVODE (the reference; each checked against the other in the tests).
 #include <Eigen/Dense>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +40,17 @@ struct RunInputs {
 /// Loads the scenario's grid, primary.json and controller.json and checks that they belong
 /// together (InputError naming the files and what to re-run otherwise).
 RunInputs load_run(const std::string& scenario_path);
+
+/// Loaded artifacts kept by path, so that a study loads each primary.json, controller.json and
+/// grid once however many cases name them (not thread-safe: fill it before sharing).
+struct ArtifactCache {
+  std::map<std::string, mpc::PrimaryArtifact> primary;
+  std::map<std::string, mpc::Controller> controller;
+  std::map<std::string, std::string> file_hash;
+};
+
+/// load_run for a scenario already loaded (e.g. edited by a study), using `cache` if given.
+RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache);
 
 struct SolveRecord {
   double t_s = 0.0;

@@ -73,7 +73,10 @@ RunSummary summarise(const RunInputs& in, const RunResult& r) {
       out.control_effort_squared += 0.5 * w * (ya * ya + yb * yb);
     }
   }
-  // Violations at the samples (1e-9 relative slack for round-off at an active limit).
+  // Violations at the samples. A hard limit the QP holds active is met to the solver's
+  // feasibility tolerance (1e-9 by default), so excesses up to 10x that are not violations.
+  const double qp_tol =
+      10.0 * (in.controller ? in.controller->qp_settings.feasibility_tolerance : 1e-9);
   for (Eigen::Index k = 0; k < ns; ++k) {
     const double t = r.t_s[static_cast<std::size_t>(k)];
     for (int i = 0; i < N; ++i) {
@@ -82,11 +85,11 @@ RunSummary summarise(const RunInputs& in, const RunResult& r) {
       worst(out.scheduled, reg.ibr_share * std::abs(mu) - limits.scheduled_band_pu * (1 + 1e-9),
             t, reg.name);
       worst(out.headroom,
-            std::max(-limits.p_star - mu, mu - (1.0 - limits.p_star)) - 1e-9, t, reg.name);
+            std::max(-limits.p_star - mu, mu - (1.0 - limits.p_star)) - qp_tol, t, reg.name);
       if (k > 0) {
         worst(out.slew,
               std::abs(r.u_secondary(k, i) - r.u_secondary(k - 1, i)) -
-                  limits.slew_pu_per_step * (1 + 1e-9),
+                  limits.slew_pu_per_step - qp_tol,
               t, reg.name);
       }
       worst(out.ufls, m.ufls_deviation_hz - m.f0_hz * r.df(k, i), t, reg.name);

@@ -228,7 +228,14 @@ io::Json patched_grid_document(const Scenario& s) {
 }
 
 Scenario load_scenario(const std::string& path) {
-  io::Json doc = io::parse_json_file(path);
+  std::string hash;
+  const io::Json doc = io::parse_json_file(path, hash);
+  Scenario s = load_scenario_document(doc, path);
+  s.source_hash = hash;
+  return s;
+}
+
+Scenario load_scenario_document(const io::Json& doc, const std::string& path) {
   JsonView root(doc, path);
   const std::string schema = "\"ffr.scenario/1\"";
   if (root.string("schema", schema) != "ffr.scenario/1") root.at("schema", schema).fail(schema);
@@ -237,7 +244,7 @@ Scenario load_scenario(const std::string& path) {
                       "output"});
   Scenario s;
   s.source_file = path;
-  s.source_hash = io::file_hash(path);
+  s.source_hash = io::fnv1a64_hex(doc.dump());
   s.name = root.string("name", "a string");
   root.string_or("description", "", "a string");
   {

@@ -111,6 +111,9 @@ struct Scenario {
 /// Loads and validates a scenario file (event regions are checked against the grid by
 /// resolve_events). Throws InputError naming file, pointer, value and expectation.
 Scenario load_scenario(const std::string& path);
+/// The same from a document (a study's edited copy of a scenario): relative paths resolve
+/// against `path`'s folder and messages name `path`; the hash is that of the document's text.
+Scenario load_scenario_document(const io::Json& doc, const std::string& path);
 
 /// Reads a profile's CSV (header t_s,dp_pu; increasing times; |dp| <= 1).
 void read_profile_csv(ProfileSpec& profile);

@@ -1,0 +1,604 @@
+#include "study/study.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "closedloop/run_output.hpp"
+#include "io/atomic_write.hpp"
+#include "io/csv.hpp"
+#include "io/errors.hpp"
+#include "io/hash.hpp"
+#include "io/random.hpp"
+#include "model/grid.hpp"
+
+namespace ffr::study {
+namespace {
+
+using io::Json;
+using io::JsonView;
+using io::Range;
+namespace fs = std::filesystem;
+
+std::string resolve(const JsonView& v, const std::string& study_path, const std::string& what) {
+  fs::path p(v.as_string(what));
+  if (p.is_relative()) p = fs::path(study_path).parent_path() / p;
+  const std::string out = p.lexically_normal().string();
+  std::error_code ec;
+  if (!fs::is_regular_file(out, ec)) v.fail(what + " (resolved to " + out + ", which does not exist)");
+  return out;
+}
+
+std::pair<double, double> range_pair(const JsonView& v, Range r, const std::string& unit) {
+  if (!v.json().is_array() || v.size() != 2) v.fail("[min, max] (" + unit + ")");
+  const double lo = v.element(0).as_number(r, unit), hi = v.element(1).as_number(r, unit);
+  if (lo > hi) v.fail("[min, max] with min <= max");
+  return {lo, hi};
+}
+
+std::string number_text(double v) {
+  std::string s;
+  io::append_number(s, v);
+  return s;
+}
+
+std::string value_text(const Json& v) {
+  if (v.is_number()) return number_text(v.get<double>());
+  if (v.is_string()) return v.get<std::string>();
+  std::string s = v.dump();
+  std::replace(s.begin(), s.end(), ',', ';');
+  return s;
+}
+
+}  // namespace
+
+Study load_study(const std::string& path) {
+  Study st;
+  const Json doc = io::parse_json_file(path, st.hash);
+  JsonView root(doc, path);
+  const std::string schema = "\"ffr.study/1\"";
+  if (root.string("schema", schema) != "ffr.study/1") root.at("schema", schema).fail(schema);
+  root.expect_object({"schema", "name", "description", "variants", "sweep", "monte_carlo", "seed",
+                      "shard_size"});
+  st.file = path;
+  st.name = root.string("name", "a string");
+  root.string_or("description", "", "a string");
+  const JsonView vars = root.at("variants", "an array of {name, scenario}");
+  vars.expect_array(1, "a non-empty array of {name, scenario}");
+  for (std::size_t i = 0; i < vars.size(); ++i) {
+    const JsonView v = vars.element(i);
+    v.expect_object({"name", "scenario"});
+    Variant var;
+    var.name = v.string("name", "a variant name");
+    if (var.name.empty() || var.name.find_first_of(",\n\"") != std::string::npos)
+      v.at("name", "").fail("a name without commas, quotes or newlines");
+    for (const auto& other : st.variants)
+      if (other.name == var.name) v.at("name", "").fail("a name not used by another variant");
+    var.scenario_path = resolve(v.at("scenario", "a scenario file"), path, "an ffr.scenario/1 file");
+    var.scenario = io::parse_json_file(var.scenario_path);
+    st.variants.push_back(std::move(var));
+  }
+  st.seed = static_cast<std::uint64_t>(root.integer_or("seed", 1, 0, 9007199254740991LL));
+  st.shard_size = static_cast<int>(root.integer_or("shard_size", 10, 1, 1000000));
+  const bool has_sweep = root.has("sweep"), has_mc = root.has("monte_carlo");
+  if (has_sweep == has_mc) root.fail_message("needs exactly one of \"sweep\" and \"monte_carlo\"");
+  // The grid of the first variant, for the region names.
+  {
+    const sim::Scenario base = sim::load_scenario(st.variants[0].scenario_path);
+    const model::Grid g = model::load_grid(base.grid_path);
+    for (const auto& r : g.regions) st.region_names.push_back(r.name);
+  }
+  if (has_sweep) {
+    st.kind = Study::Kind::kSweep;
+    const JsonView sw = root.at("sweep", "an object");
+    sw.expect_object({"axes"});
+    const JsonView axes = sw.at("axes", "an array of axes");
+    axes.expect_array(1, "a non-empty array of axes");
+    std::size_t product = 1;
+    for (std::size_t i = 0; i < axes.size(); ++i) {
+      const JsonView a = axes.element(i);
+      a.expect_object({"name", "grid", "scenario", "values"});
+      Axis ax;
+      ax.name = a.string("name", "an axis name");
+      for (const char* where : {"grid", "scenario"}) {
+        if (auto t = a.find(where)) {
+          t->expect_array(1, "an array of JSON pointers");
+          for (std::size_t k = 0; k < t->size(); ++k) {
+            const std::string ptr = t->element(k).as_string("a JSON pointer");
+            if (ptr.empty() || ptr[0] != '/') t->element(k).fail("a JSON pointer starting with /");
+            if (std::string(where) == "scenario" &&
+                !st.variants[0].scenario.contains(Json::json_pointer(ptr)))
+              t->element(k).fail("a field of " + st.variants[0].scenario_path);
+            ax.targets.emplace_back(where, ptr);
+          }
+        }
+      }
+      if (ax.targets.empty()) a.fail_message("needs \"grid\" or \"scenario\" targets");
+      const JsonView vals = a.at("values", "an array of values");
+      vals.expect_array(1, "a non-empty array of values");
+      for (std::size_t k = 0; k < vals.size(); ++k) ax.values.push_back(vals.element(k).json());
+      product *= ax.values.size();
+      if (product > 1000000) vals.fail("axes whose product has at most 1e6 cases");
+      st.axes.push_back(std::move(ax));
+    }
+  } else {
+    st.kind = Study::Kind::kMonteCarlo;
+    const JsonView mc = root.at("monte_carlo", "an object");
+    mc.expect_object({"count", "regions", "magnitude_pu", "time_s", "second_event", "reinitialize"});
+    st.count = static_cast<int>(mc.integer_or("count", 0, 1, 10000000));
+    if (!mc.has("count")) mc.at("count", "an integer").fail("an integer in [1, 1e7]");
+    if (auto r = mc.find("regions")) {
+      r->expect_array(1, "a non-empty array of region names");
+      for (std::size_t k = 0; k < r->size(); ++k) {
+        const std::string name = r->element(k).as_string("a region name");
+        if (std::find(st.region_names.begin(), st.region_names.end(), name) == st.region_names.end())
+          r->element(k).fail("a region of the grid");
+        st.monte_carlo.regions.push_back(name);
+      }
+    }
+    MonteCarlo& m = st.monte_carlo;
+    if (auto v = mc.find("magnitude_pu"))
+      std::tie(m.magnitude_min_pu, m.magnitude_max_pu) = range_pair(*v, Range::closed(0.0, 1.0), "pu");
+    if (auto v = mc.find("time_s"))
+      std::tie(m.time_min_s, m.time_max_s) = range_pair(*v, Range::closed(0.0, 1e6), "s");
+    if (auto se = mc.find("second_event")) {
+      se->expect_object({"probability", "delay_s"});
+      m.second_event_probability =
+          se->number_or("probability", 0.0, Range::closed(0.0, 1.0), "");
+      if (auto d = se->find("delay_s"))
+        std::tie(m.second_delay_min_s, m.second_delay_max_s) =
+            range_pair(*d, Range::closed(0.0, 1e6), "s");
+    }
+    m.reinitialize = mc.boolean_or("reinitialize", true);
+  }
+  return st;
+}
+
+std::vector<Case> plan(const Study& st) {
+  std::vector<Case> cases;
+  if (st.kind == Study::Kind::kSweep) {
+    std::size_t n = 1;
+    for (const auto& a : st.axes) n *= a.values.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      Case c;
+      c.index = static_cast<int>(i);
+      c.seed = io::derive_seed(st.seed, i);
+      std::size_t rest = i;
+      Json grid_set = Json::array();
+      // The last axis varies fastest.
+      std::vector<std::size_t> pick(st.axes.size());
+      for (std::size_t k = st.axes.size(); k-- > 0;) {
+        pick[k] = rest % st.axes[k].values.size();
+        rest /= st.axes[k].values.size();
+      }
+      for (std::size_t k = 0; k < st.axes.size(); ++k) {
+        const Axis& a = st.axes[k];
+        const Json& v = a.values[pick[k]];
+        c.labels.push_back(a.name);
+        c.values.push_back(value_text(v));
+        for (const auto& [where, ptr] : a.targets) {
+          if (where == "grid")
+            grid_set.push_back({{"pointer", ptr}, {"value", v}});
+          else
+            c.scenario_edits.emplace_back(ptr, v);
+        }
+      }
+      if (!grid_set.empty()) c.scenario_edits.emplace_back("/grid_set", grid_set);
+      cases.push_back(std::move(c));
+    }
+    return cases;
+  }
+  const MonteCarlo& m = st.monte_carlo;
+  const std::vector<std::string>& regions = m.regions.empty() ? st.region_names : m.regions;
+  for (int i = 0; i < st.count; ++i) {
+    Case c;
+    c.index = i;
+    c.seed = io::derive_seed(st.seed, static_cast<std::uint64_t>(i));
+    io::SplitMix64 rng(c.seed);
+    auto draw_event = [&](double t_lo, double t_hi) {
+      const std::size_t r = std::min(regions.size() - 1,
+                                     static_cast<std::size_t>(rng.uniform() * static_cast<double>(regions.size())));
+      const double t = rng.uniform(t_lo, t_hi);
+      const double mag = rng.uniform(m.magnitude_min_pu, m.magnitude_max_pu);
+      return Json{{"region", regions[r]}, {"time_s", t}, {"magnitude_pu", -mag}};
+    };
+    Json events = Json::array();
+    events.push_back(draw_event(m.time_min_s, m.time_max_s));
+    const bool second = rng.uniform() < m.second_event_probability;
+    const double t1 = events[0]["time_s"].get<double>();
+    if (second) events.push_back(draw_event(t1 + m.second_delay_min_s, t1 + m.second_delay_max_s));
+    for (int k = 0; k < 2; ++k) {
+      const std::string p = "event" + std::to_string(k + 1) + "_";
+      c.labels.insert(c.labels.end(), {p + "region", p + "time_s", p + "pu"});
+      if (k < static_cast<int>(events.size())) {
+        c.values.push_back(events[static_cast<std::size_t>(k)]["region"].get<std::string>());
+        c.values.push_back(number_text(events[static_cast<std::size_t>(k)]["time_s"].get<double>()));
+        c.values.push_back(number_text(events[static_cast<std::size_t>(k)]["magnitude_pu"].get<double>()));
+      } else {
+        c.values.insert(c.values.end(), {"", "", ""});
+      }
+    }
+    c.scenario_edits.emplace_back("/events", events);
+    c.scenario_edits.emplace_back("/control/initial_disturbance_pu", Json::object());
+    if (m.reinitialize) {
+      c.scenario_edits.emplace_back(
+          "/control/reinitialize_on_event",
+          Json{{"detector", "oracle"}, {"seed", static_cast<std::int64_t>(c.seed >> 11)}});
+    }
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+int num_shards(const Study& st, std::size_t n) {
+  return static_cast<int>((n + static_cast<std::size_t>(st.shard_size) - 1) /
+                          static_cast<std::size_t>(st.shard_size));
+}
+
+namespace {
+
+CaseRow row_of(const closedloop::RunInputs& in, const closedloop::RunSummary& s) {
+  CaseRow row;
+  const auto& regions = s.metrics.regions;
+  std::size_t w = 0;
+  for (std::size_t i = 1; i < regions.size(); ++i)
+    if (regions[i].nadir_hz < regions[w].nadir_hz) w = i;
+  row.worst_region = regions[w].name;
+  row.worst_nadir_hz = regions[w].nadir_hz;
+  for (const auto& r : regions) row.max_rocof_hz_per_s = std::max(row.max_rocof_hz_per_s, r.max_rocof_hz_per_s);
+  row.settling_time_s = regions[w].settling_time_s ? *regions[w].settling_time_s : -1.0;
+  row.effort = s.control_effort;
+  row.effort_squared = s.control_effort_squared;
+  row.above_ufls = !s.ufls.has_value();
+  row.scheduled = s.scheduled.has_value();
+  row.headroom = s.headroom.has_value();
+  row.slew = s.slew.has_value();
+  row.tie = s.tie.has_value();
+  row.failed_qp_solves = s.failed_qp_solves;
+  (void)in;
+  return row;
+}
+
+}  // namespace
+
+std::vector<CaseRow> run_cases(const Study& st, const std::vector<Case>& cases, std::size_t first,
+                               std::size_t last, int threads) {
+  last = std::min(last, cases.size());
+  // Load every variant's artifacts once, before the workers share the cache.
+  closedloop::ArtifactCache cache;
+  for (const auto& v : st.variants)
+    (void)closedloop::load_run(sim::load_scenario_document(v.scenario, v.scenario_path), &cache);
+  const std::size_t nv = st.variants.size();
+  std::vector<CaseRow> rows((last - first) * nv);
+  std::atomic<std::size_t> next{first};
+  std::mutex error_mutex;
+  std::string error;
+  bool input_error = false;
+  auto worker = [&] {
+    while (true) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= last) return;
+      for (std::size_t v = 0; v < nv; ++v) {
+        try {
+          Json doc = st.variants[v].scenario;
+          for (const auto& [ptr, value] : cases[i].scenario_edits) {
+            const Json::json_pointer jp(ptr);
+            if (ptr.rfind("/control/", 0) == 0 && !doc.contains("control")) continue;
+            doc[jp] = value;
+          }
+          const closedloop::RunInputs in = closedloop::load_run(
+              sim::load_scenario_document(doc, st.variants[v].scenario_path), &cache);
+          const closedloop::RunResult r = closedloop::run(in);
+          CaseRow row = row_of(in, closedloop::summarise(in, r));
+          row.case_index = cases[i].index;
+          row.variant = st.variants[v].name;
+          row.values = cases[i].values;
+          rows[(i - first) * nv + v] = std::move(row);
+        } catch (const std::exception& e) {
+          const std::lock_guard<std::mutex> lock(error_mutex);
+          if (error.empty()) {
+            error = "case " + std::to_string(cases[i].index) + ", variant " + st.variants[v].name +
+                    ": " + e.what();
+            input_error = dynamic_cast<const InputError*>(&e) != nullptr;
+          }
+          next = last;
+          return;
+        }
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < std::max(1, threads); ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (!error.empty()) {
+    if (input_error) throw InputError(st.file + ": " + error);
+    throw NumericalError(st.file + ": " + error);
+  }
+  return rows;
+}
+
+std::string rows_csv_header(const Study& st, const std::vector<Case>& cases) {
+  std::string h = "case,variant";
+  if (!cases.empty())
+    for (const auto& l : cases[0].labels) h += "," + l;
+  else if (st.kind == Study::Kind::kSweep)
+    for (const auto& a : st.axes) h += "," + a.name;
+  h += ",worst_region,worst_nadir_hz,max_rocof_hz_per_s,settling_time_s,effort,effort_squared,"
+       "above_ufls,scheduled_power,headroom,slew,tie_line,failed_qp_solves";
+  return h;
+}
+
+std::string rows_csv(const std::vector<CaseRow>& rows) {
+  std::string out;
+  for (const auto& r : rows) {
+    out += std::to_string(r.case_index) + "," + r.variant;
+    for (const auto& v : r.values) out += "," + v;
+    out += "," + r.worst_region + ",";
+    io::append_number(out, r.worst_nadir_hz);
+    out += ",";
+    io::append_number(out, r.max_rocof_hz_per_s);
+    out += ",";
+    if (r.settling_time_s >= 0) io::append_number(out, r.settling_time_s);
+    out += ",";
+    io::append_number(out, r.effort);
+    out += ",";
+    io::append_number(out, r.effort_squared);
+    out += std::string(",") + (r.above_ufls ? "1" : "0") + "," + (r.scheduled ? "1" : "0") + "," +
+           (r.headroom ? "1" : "0") + "," + (r.slew ? "1" : "0") + "," + (r.tie ? "1" : "0") + "," +
+           std::to_string(r.failed_qp_solves) + "\n";
+  }
+  return out;
+}
+
+std::vector<CaseRow> parse_rows_csv(const std::string& text, const std::string& origin,
+                                    std::string* header) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(origin + ": empty; expected a header line");
+  if (header) *header = line;
+  const std::size_t ncols = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+  const std::size_t nvalues = ncols - 14;
+  std::vector<CaseRow> rows;
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    std::vector<std::string> f;
+    std::string cell;
+    std::istringstream ls(line);
+    while (std::getline(ls, cell, ',')) f.push_back(cell);
+    if (!line.empty() && line.back() == ',') f.push_back("");
+    if (f.size() != ncols) {
+      throw InputError(origin + ": line " + std::to_string(line_no) + ": " +
+                       std::to_string(f.size()) + " fields; expected " + std::to_string(ncols));
+    }
+    try {
+      CaseRow r;
+      std::size_t k = 0;
+      r.case_index = std::stoi(f[k++]);
+      r.variant = f[k++];
+      for (std::size_t j = 0; j < nvalues; ++j) r.values.push_back(f[k++]);
+      r.worst_region = f[k++];
+      r.worst_nadir_hz = std::stod(f[k++]);
+      r.max_rocof_hz_per_s = std::stod(f[k++]);
+      r.settling_time_s = f[k].empty() ? -1.0 : std::stod(f[k]);
+      ++k;
+      r.effort = std::stod(f[k++]);
+      r.effort_squared = std::stod(f[k++]);
+      r.above_ufls = f[k++] == "1";
+      r.scheduled = f[k++] == "1";
+      r.headroom = f[k++] == "1";
+      r.slew = f[k++] == "1";
+      r.tie = f[k++] == "1";
+      r.failed_qp_solves = std::stoi(f[k++]);
+      rows.push_back(std::move(r));
+    } catch (const std::logic_error&) {
+      throw InputError(origin + ": line " + std::to_string(line_no) + ": not a result row");
+    }
+  }
+  return rows;
+}
+
+namespace {
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+}
+
+struct VariantSummary {
+  std::string name;
+  int n = 0, above = 0, settled = 0, scheduled = 0, headroom = 0, slew = 0, tie = 0, failed = 0;
+  std::vector<double> nadir, settling, effort;
+};
+
+std::vector<VariantSummary> by_variant(const Study& st, const std::vector<CaseRow>& rows) {
+  std::vector<VariantSummary> out;
+  for (const auto& v : st.variants) {
+    VariantSummary s;
+    s.name = v.name;
+    for (const auto& r : rows) {
+      if (r.variant != v.name) continue;
+      ++s.n;
+      s.above += r.above_ufls;
+      s.scheduled += r.scheduled;
+      s.headroom += r.headroom;
+      s.slew += r.slew;
+      s.tie += r.tie;
+      s.failed += r.failed_qp_solves;
+      s.nadir.push_back(r.worst_nadir_hz);
+      s.effort.push_back(r.effort);
+      if (r.settling_time_s >= 0) {
+        ++s.settled;
+        s.settling.push_back(r.settling_time_s);
+      }
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string summary_markdown(const Study& st, const std::vector<CaseRow>& rows) {
+  const auto sums = by_variant(st, rows);
+  std::string out = "### Study " + st.name + " (" +
+                    (st.kind == Study::Kind::kSweep ? "sweep" : "Monte Carlo") + ", " +
+                    std::to_string(sums.empty() ? 0 : sums[0].n) + " cases x " +
+                    std::to_string(st.variants.size()) + " variants)\n\n";
+  out += "| variant | cases | above UFLS | worst nadir p5 / median / p95 [Hz] | settling median / "
+         "p95 [s] (settled) | effort median | scheduled | headroom | slew | tie | failed QPs |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  char line[512];
+  for (const auto& s : sums) {
+    std::snprintf(line, sizeof line,
+                  "| %s | %d | %.1f %% | %.4f / %.4f / %.4f | %.2f / %.2f (%d) | %.4f | %d | %d | "
+                  "%d | %d | %d |\n",
+                  s.name.c_str(), s.n, s.n ? 100.0 * s.above / s.n : 0.0, quantile(s.nadir, 0.05),
+                  quantile(s.nadir, 0.5), quantile(s.nadir, 0.95), quantile(s.settling, 0.5),
+                  quantile(s.settling, 0.95), s.settled, quantile(s.effort, 0.5), s.scheduled,
+                  s.headroom, s.slew, s.tie, s.failed);
+    out += line;
+  }
+  if (st.kind == Study::Kind::kSweep) {
+    out += "\nPer case (worst region):\n\n| case |";
+    for (const auto& a : st.axes) out += " " + a.name + " |";
+    out += " variant | worst region | nadir [Hz] | settling [s] | effort |\n|---|";
+    for (std::size_t k = 0; k < st.axes.size(); ++k) out += "---|";
+    out += "---|---|---|---|---|\n";
+    for (const auto& r : rows) {
+      out += "| " + std::to_string(r.case_index) + " |";
+      for (const auto& v : r.values) out += " " + v + " |";
+      std::snprintf(line, sizeof line, " %s | %s | %.4f | %s | %.4f |\n", r.variant.c_str(),
+                    r.worst_region.c_str(), r.worst_nadir_hz,
+                    r.settling_time_s >= 0 ? number_text(r.settling_time_s).c_str() : "NA",
+                    r.effort);
+      out += line;
+    }
+    for (const auto& s : sums) {
+      if (s.nadir.empty()) continue;
+      const double lo = *std::min_element(s.nadir.begin(), s.nadir.end());
+      const double hi = *std::max_element(s.nadir.begin(), s.nadir.end());
+      std::snprintf(line, sizeof line,
+                    "\n%s: worst nadir from %.4f to %.4f Hz over the sweep, a spread of %.2f %% "
+                    "of the deepest.\n",
+                    s.name.c_str(), lo, hi, 100.0 * (hi - lo) / std::abs(lo));
+      out += line;
+    }
+  }
+  return out;
+}
+
+Json summary_json(const Study& st, const std::vector<CaseRow>& rows) {
+  Json vars = Json::array();
+  auto q = [](const std::vector<double>& v, double p) {
+    const double x = quantile(v, p);
+    return std::isfinite(x) ? Json(x) : Json(nullptr);
+  };
+  for (const auto& s : by_variant(st, rows)) {
+    vars.push_back({{"name", s.name},
+                    {"cases", s.n},
+                    {"share_above_ufls", s.n ? static_cast<double>(s.above) / s.n : 0.0},
+                    {"worst_nadir_hz", {{"p5", q(s.nadir, 0.05)}, {"median", q(s.nadir, 0.5)}, {"p95", q(s.nadir, 0.95)}}},
+                    {"settling_time_s", {{"settled", s.settled}, {"median", q(s.settling, 0.5)}, {"p95", q(s.settling, 0.95)}}},
+                    {"effort", {{"median", q(s.effort, 0.5)}, {"p95", q(s.effort, 0.95)}}},
+                    {"violations", {{"scheduled_power", s.scheduled}, {"headroom", s.headroom}, {"slew", s.slew}, {"tie_line", s.tie}}},
+                    {"failed_qp_solves", s.failed}});
+  }
+  return Json{{"schema", "ffr.study-summary/1"},
+              {"study", {{"name", st.name}, {"file", st.file}, {"hash_fnv1a64", st.hash}}},
+              {"kind", st.kind == Study::Kind::kSweep ? "sweep" : "monte_carlo"},
+              {"seed", st.seed},
+              {"variants", vars}};
+}
+
+namespace {
+
+std::string shard_path(const std::string& dir, int k) {
+  char name[64];
+  std::snprintf(name, sizeof name, "/shards/shard-%05d.csv", k);
+  return dir + name;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+void run_local(const Study& st, const std::string& dir, int threads, bool quiet) {
+  const std::vector<Case> cases = plan(st);
+  io::ensure_directory(dir);
+  io::ensure_directory(dir + "/shards");
+  io::write_file_atomic(dir + "/plan.json",
+                        Json{{"schema", "ffr.study-plan/1"},
+                             {"study_file", fs::absolute(st.file).lexically_normal().string()},
+                             {"study_hash_fnv1a64", st.hash},
+                             {"cases", cases.size()},
+                             {"variants", st.variants.size()},
+                             {"shard_size", st.shard_size},
+                             {"shards", num_shards(st, cases.size())}}
+                                .dump(1) +
+                            "\n");
+  const std::string header = rows_csv_header(st, cases);
+  const int shards = num_shards(st, cases.size());
+  for (int k = 0; k < shards; ++k) {
+    const std::size_t a = static_cast<std::size_t>(k) * static_cast<std::size_t>(st.shard_size);
+    const std::size_t b = std::min(cases.size(), a + static_cast<std::size_t>(st.shard_size));
+    const auto rows = run_cases(st, cases, a, b, threads);
+    io::write_file_atomic(shard_path(dir, k), header + "\n" + rows_csv(rows));
+    if (!quiet)
+      std::fprintf(stderr, "study %s: shard %d/%d (cases %zu-%zu) done\n", st.name.c_str(), k + 1,
+                   shards, a, b - 1);
+  }
+  collect(st, dir);
+}
+
+void collect(const Study& st, const std::string& dir) {
+  const std::vector<Case> cases = plan(st);
+  const int shards = num_shards(st, cases.size());
+  const std::string header = rows_csv_header(st, cases);
+  std::vector<CaseRow> rows;
+  std::vector<std::string> missing;
+  for (int k = 0; k < shards; ++k) {
+    const std::string path = shard_path(dir, k);
+    const std::size_t a = static_cast<std::size_t>(k) * static_cast<std::size_t>(st.shard_size);
+    const std::size_t b = std::min(cases.size(), a + static_cast<std::size_t>(st.shard_size));
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+      missing.push_back("shard " + std::to_string(k) + " (cases " + std::to_string(a) + "-" +
+                        std::to_string(b - 1) + ")");
+      continue;
+    }
+    std::string got;
+    auto part = parse_rows_csv(read_file(path), path, &got);
+    if (got != header) throw InputError(path + ": header does not match the study's plan (re-run the shard)");
+    if (part.size() != (b - a) * st.variants.size()) {
+      throw InputError(path + ": " + std::to_string(part.size()) + " rows; expected " +
+                       std::to_string((b - a) * st.variants.size()) + " (re-run the shard)");
+    }
+    rows.insert(rows.end(), part.begin(), part.end());
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
+    throw InputError(dir + ": the study is incomplete: " + std::to_string(missing.size()) + " of " +
+                     std::to_string(shards) + " shards missing: " + list +
+                     "; no summary written (run or resubmit them, then collect)");
+  }
+  io::write_file_atomic(dir + "/cases.csv", header + "\n" + rows_csv(rows));
+  io::write_file_atomic(dir + "/summary.md", summary_markdown(st, rows));
+  io::write_file_atomic(dir + "/summary.json", summary_json(st, rows).dump(1) + "\n");
+}
+
+}  // namespace ffr::study

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# study_test.sh FFR WORK: the study commands on the fixture's copy of configs/ (WORK, made by
+# ksa_artifacts.sh): a planned Monte Carlo study is deterministic, a shard rerun alone gives the
+# same bytes, collect refuses an incomplete study, and a sweep case equals the scenario it edits.
+set -u
+ffr=$1; work=$2
+out=$work/study-test; rm -rf "$out"; mkdir -p "$out"
+fail() { echo "FAIL: $*"; exit 1; }
+sed 's|"count": [0-9]*|"count": 8|; s|"shard_size": [0-9]*|"shard_size": 4|' \
+  "$work/configs/studies/monte-carlo.json" > "$work/configs/studies/mc-small.json"
+study=$work/configs/studies/mc-small.json
+
+"$ffr" study plan "$study" > "$out/plan1.txt" || fail "plan"
+"$ffr" study plan "$study" > "$out/plan2.txt" || fail "plan again"
+grep -q "8 cases x 3 variants = 24 runs, 2 shards of 4 cases" "$out/plan1.txt" || fail "plan size: $(head -1 "$out/plan1.txt")"
+cmp -s "$out/plan1.txt" "$out/plan2.txt" || fail "plan not deterministic"
+
+"$ffr" study run "$study" -q -j 2 -o "$out/local" || fail "local run"
+[ "$(wc -l < "$out/local/cases.csv")" -eq 25 ] || fail "cases.csv should have 24 rows and a header"
+"$ffr" study run-shard "$study" --shard 1 -q -o "$out/alone" || fail "run-shard"
+cmp "$out/local/shards/shard-00001.csv" "$out/alone/shards/shard-00001.csv" || fail "shard 1 rerun alone differs"
+
+# An incomplete study: only shard 0. collect must refuse and write no summary.
+mkdir -p "$out/partial/shards"
+cp "$out/local/plan.json" "$out/partial/"
+cp "$out/local/shards/shard-00000.csv" "$out/partial/shards/"
+msg=$("$ffr" study collect "$out/partial" 2>&1); rc=$?
+[ $rc -eq 2 ] || fail "collect on an incomplete study: exit $rc, expected 2"
+echo "$msg" | grep -q "incomplete: 1 of 2 shards missing: shard 1 (cases 4-7)" || fail "collect message: $msg"
+[ ! -e "$out/partial/summary.md" ] || fail "a partial summary was written"
+cp "$out/local/shards/shard-00001.csv" "$out/partial/shards/"
+"$ffr" study collect "$out/partial" -q || fail "collect after completing"
+cmp "$out/local/cases.csv" "$out/partial/cases.csv" || fail "collected cases differ from the local run"
+cmp "$out/local/summary.json" "$out/partial/summary.json" || fail "collected summary differs"
+
+# A sweep case equals the scenario it edits: D = 0.6 against s6-damping-0.6.
+"$ffr" study run "$work/configs/studies/damping-sweep.json" -q -o "$out/sweep" || fail "sweep"
+"$ffr" simulate "$work/configs/scenarios/s6-damping-0.6.json" -q -o "$out/s6" || fail "s6"
+want=$(/usr/bin/python3 -c "import json;print(repr(json.load(open('$out/s6/metrics.json'))['regions'][0]['nadir_hz']))")
+got=$(awk -F, 'NR==2 {print $5}' "$out/sweep/cases.csv")
+/usr/bin/python3 -c "import sys; a,b=float('$want'),float('$got'); sys.exit(0 if abs(a-b)<=1e-9*abs(a) else 1)" \
+  || fail "sweep D=0.6 nadir $got, scenario s6-damping-0.6 $want"
+echo "study tests passed"
