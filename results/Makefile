@@ -35,8 +35,6 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/table4.md
 	@echo
 	@cat $(OUT)/damping-sweep/summary.md
-	@echo
-	@cat $(OUT)/monte-carlo/summary.md
 	@echo "Figures and CSV in results/$(OUT)/"
 
 table2: $(OUT)/table2.md
@@ -114,13 +112,13 @@ MPC_NO_PRIMARY_SETTINGS := $(CONFIGS)/mpc/ksa-2030-no-primary.json
 # The closed-loop runs use the UFLS-constrained primary design (docs/closed_loop.md).
 $(OUT)/controller-ufls.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_SETTINGS) $(FFR)
 	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
-	  --mpc $(MPC_SETTINGS) -q -o $@
+	  --mpc $(MPC_SETTINGS) -q --no-reference-solve -o $@
 $(OUT)/controller-ufls-wide.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_WIDE_SETTINGS) $(FFR)
 	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
-	  --mpc $(MPC_WIDE_SETTINGS) -q -o $@
+	  --mpc $(MPC_WIDE_SETTINGS) -q --no-reference-solve -o $@
 $(OUT)/controller-no-primary.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_NO_PRIMARY_SETTINGS) $(FFR)
 	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
-	  --mpc $(MPC_NO_PRIMARY_SETTINGS) -q -o $@
+	  --mpc $(MPC_NO_PRIMARY_SETTINGS) -q --no-reference-solve -o $@
 
 # Closed loop (paper Sec. VI): scenarios 4-8 and the baselines, each run in $(OUT)/runs/NAME.
 SCEN := $(CONFIGS)/scenarios
@@ -163,11 +161,12 @@ $(OUT)/fig12.png: $(OUT)/runs/s8-pseudorandom/metrics.json $(FIG)
 	$(PYTHON) $(FIG) --run $(<D) --out $@ --regions Southern \
 	  --title "Fig. 12: Southern, multilevel pseudorandom load steps with noise"
 
-# Studies (docs/study.md): the damping sweep and the Monte Carlo contingency study. MC_N sets
-# the number of Monte Carlo cases (default: the study file's 200), e.g. make monte-carlo MC_N=1000.
+# Studies (docs/study.md): the damping sweep (in the main job) and the Monte Carlo contingency
+# study (`make -C results monte-carlo`, 600 closed-loop runs: not a paper result, so not in the
+# main job). MC_N sets the number of cases (default: the study file's 200), e.g. MC_N=1000.
 STUDIES := $(CONFIGS)/studies
 MC_N ?=
-studies: $(OUT)/damping-sweep/summary.md $(OUT)/monte-carlo/summary.md $(OUT)/damping-sweep.png $(OUT)/monte-carlo.png
+studies: $(OUT)/damping-sweep/summary.md $(OUT)/damping-sweep.png
 monte-carlo: $(OUT)/monte-carlo/summary.md $(OUT)/monte-carlo.png
 $(OUT)/damping-sweep/summary.md: $(STUDIES)/damping-sweep.json $(SCEN)/s4-central.json $(CL_ARTIFACTS) $(FFR)
 	$(FFR) study run $< -q -o $(@D)
@@ -180,3 +179,10 @@ $(OUT)/damping-sweep.png: $(OUT)/damping-sweep/summary.md plot/study_plots.py
 	$(PYTHON) plot/study_plots.py $(OUT)/damping-sweep --out $@ --title "Damping sweep (scenario 6)"
 $(OUT)/monte-carlo.png: $(OUT)/monte-carlo/summary.md plot/study_plots.py
 	$(PYTHON) plot/study_plots.py $(OUT)/monte-carlo --out $@ --title "Monte Carlo contingencies"
+
+# Scaling study (not part of the main job: about a minute and a half): synthetic ring grids of
+# 4-100 regions through the whole pipeline and one 60 s closed-loop run each.
+.PHONY: scaling
+SCALING_N ?= 4,8,16,32,64,100
+scaling: $(FFR) scaling.py
+	$(PYTHON) scaling.py --ffr $(FFR) --out $(OUT)/scaling --regions $(SCALING_N)

@@ -13,6 +13,7 @@ namespace {
 struct DesignControllerOptions {
   std::string reduced, primary, mpc, output;
   bool quiet = false;
+  bool no_reference = false;
 };
 
 void run(const DesignControllerOptions& o) {
@@ -20,7 +21,7 @@ void run(const DesignControllerOptions& o) {
   const mpc::PrimaryArtifact primary = mpc::load_primary(o.primary);
   mpc::check_same_grid(reduced, primary);
   const mpc::MpcConfig config = mpc::load_mpc_config(o.mpc, reduced.region_names);
-  const mpc::ControllerDesign design = mpc::design_controller(reduced, primary, config);
+  const mpc::ControllerDesign design = mpc::design_controller(reduced, primary, config, !o.no_reference);
   io::write_file_atomic(o.output, mpc::controller_to_json(design).dump(1) + "\n");
   if (!o.quiet) {
     std::printf("Controller for grid %s (%s, %s, %s)\n", reduced.grid_name.c_str(),
@@ -44,6 +45,8 @@ void register_design_controller(CLI::App& app) {
   sub->add_option("--mpc", opts->mpc, "MPC and observer settings (ffr.mpc/1 JSON)")->required();
   sub->add_option("-o,--output", opts->output, "controller to write (ffr.controller/1 JSON)")
       ->required();
+  sub->add_flag("--no-reference-solve", opts->no_reference,
+                "skip the test solve with the Ipopt reference (about 1 s on KSA)");
   sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
   sub->callback([opts] { run(*opts); });
 }

@@ -6,6 +6,7 @@
 namespace ffr::tools {
 
 void register_build_model(CLI::App& app);
+void register_make_grid(CLI::App& app);
 void register_design_controller(CLI::App& app);
 void register_design_primary(CLI::App& app);
 void register_reduce_model(CLI::App& app);

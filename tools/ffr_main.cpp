@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("ffr ") + ffr::kVersion);
   app.require_subcommand(1);
   ffr::tools::register_build_model(app);
+  ffr::tools::register_make_grid(app);
   ffr::tools::register_design_primary(app);
   ffr::tools::register_design_controller(app);
   ffr::tools::register_reduce_model(app);

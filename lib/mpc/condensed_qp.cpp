@@ -69,10 +69,29 @@ void CondensedQp::compute_structure_id() {
   if (structure_id == 0) structure_id = 1;
 }
 
+QpSize condensed_size(const MpcSettings& s, int N, int L) {
+  const long long Om = s.horizon_steps, nr = s.rocof_window_steps;
+  QpSize q;
+  q.variables = N * Om + 3LL * N + L;
+  q.constraints = 2 * Om * N + 2 * (Om - nr + 1) * N + 2 * Om * L + 4 * Om * N + 3LL * N + L;
+  return q;
+}
+
 CondensedQp condense(const PredictionModel& pm, const MpcSettings& s,
                      const std::vector<double>& lambda, double f0) {
   s.Validate();
   const Eigen::Index N = pm.Gamma_u.cols(), L = pm.C_t.rows(), nx = pm.Phi.rows();
+  const QpSize size = condensed_size(s, static_cast<int>(N), static_cast<int>(L));
+  if (static_cast<double>(size.variables) * static_cast<double>(size.constraints) >
+      kMaxDenseQpEntries) {
+    throw InputError(
+        "MPC: the dense condensed QP for " + std::to_string(N) + " regions and " +
+        std::to_string(L) + " tie-lines would have " + std::to_string(size.variables) +
+        " variables x " + std::to_string(size.constraints) + " rows (" +
+        format_number(size.dense_bytes() / 1e9) +
+        " GB for its constraint matrix); expected at most " + format_number(kMaxDenseQpEntries) +
+        " entries (shorten horizon_steps, or split the grid into areas each with its own MPC)");
+  }
   const int Om = s.horizon_steps;
   if (static_cast<Eigen::Index>(s.q_diag.size()) != N ||
       static_cast<Eigen::Index>(s.r_diag.size()) != N ||

@@ -73,6 +73,18 @@ struct CondensedQp {
   void compute_structure_id();
 };
 
+/// The condensed QP's size for N regions and L tie-lines: variables N Ω + 3N + L, rows.
+struct QpSize {
+  long long variables = 0, constraints = 0;
+  double dense_bytes() const { return 8.0 * static_cast<double>(variables) * static_cast<double>(constraints); }
+};
+QpSize condensed_size(const MpcSettings& settings, int num_regions, int num_tie_lines);
+
+/// The largest constraint matrix condense() builds (8 bytes per entry): 2.5e7 entries, 200 MB.
+inline constexpr double kMaxDenseQpEntries = 2.5e7;
+
+/// Throws InputError if the dense QP would exceed kMaxDenseQpEntries (naming its size and what
+/// would fix it), so that a large grid fails at once rather than running out of memory.
 CondensedQp condense(const PredictionModel& model, const MpcSettings& settings,
                      const std::vector<double>& ibr_share, double f0_hz);
 

@@ -72,7 +72,7 @@ std::vector<std::string> names_of(const JsonView& v, std::size_t size) {
 }  // namespace
 
 ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArtifact& prim_in,
-                                   const MpcConfig& cfg) {
+                                   const MpcConfig& cfg, bool reference_solve) {
   check_same_grid(red, prim_in);
   const MpcSettings& s = cfg.mpc;
   s.Validate();
@@ -82,6 +82,17 @@ ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArti
   if (!s.primary_in_prediction)
     for (auto& t : prim_used.theta) t = primary::PrimaryParameters{};
   const PrimaryArtifact& prim = prim_used;
+  {
+    // Fail at once, before the observer design, if the dense QP cannot be built.
+    const QpSize size = condensed_size(s, static_cast<int>(N), red.num_tie_lines());
+    if (static_cast<double>(size.variables) * static_cast<double>(size.constraints) >
+        kMaxDenseQpEntries)
+      (void)condense(PredictionModel{PrimaryEmbedding::kExact, s.dt_s, Eigen::MatrixXd::Zero(1, 1),
+                                     Eigen::MatrixXd::Zero(1, N), Eigen::MatrixXd::Zero(1, N),
+                                     Eigen::MatrixXd::Zero(N, 1), Eigen::MatrixXd::Zero(red.num_tie_lines(), 1),
+                                     Eigen::MatrixXd::Zero(N, 1), 1},
+                     s, red.ibr_share, red.f0_hz);
+  }
   ControllerDesign d;
   Controller& c = d.controller;
   c.grid_name = red.grid_name;
@@ -142,11 +153,24 @@ ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArti
   const qp::QpProblem problem = c.qp.instantiate(d.test_parameter);
   auto gi = qp::make_goldfarb_idnani_solver();
   d.test_solves.push_back({gi->name(), gi->solve(problem, cfg.qp)});
-  const LiftedQp lifted = lift(c.prediction, s, red.ibr_share, red.f0_hz, d.test_parameter);
-  auto ip = qp::make_ipopt_qp_solver();
-  TestSolve ipopt{ip->name() + " (lifted QP)", ip->solve(lifted.problem, cfg.qp)};
-  ipopt.result.objective -= lifted.free_response_cost;  // the condensed objective
-  d.test_solves.push_back(ipopt);
+  // The Ipopt reference on the lifted QP, when its (dense-stored) matrices stay moderate: the
+  // lifted form has Ω n_ξ more variables and rows, and is only a check.
+  const double lifted_entries =
+      static_cast<double>(c.qp.num_constraints() + s.horizon_steps * (nxi + N)) *
+      static_cast<double>(c.qp.num_variables() + s.horizon_steps * (nxi + N));
+  if (!reference_solve) {
+    d.skipped_reference = "Ipopt reference skipped (--no-reference-solve)";
+  } else if (lifted_entries <= kMaxDenseQpEntries) {
+    const LiftedQp lifted = lift(c.prediction, s, red.ibr_share, red.f0_hz, d.test_parameter);
+    auto ip = qp::make_ipopt_qp_solver();
+    TestSolve ipopt{ip->name() + " (lifted QP)", ip->solve(lifted.problem, cfg.qp)};
+    ipopt.result.objective -= lifted.free_response_cost;  // the condensed objective
+    d.test_solves.push_back(ipopt);
+  } else {
+    d.skipped_reference = "Ipopt reference skipped: the lifted QP would have " +
+                          format_number(lifted_entries) + " dense entries (limit " +
+                          format_number(kMaxDenseQpEntries) + ")";
+  }
   for (const TestSolve& t : d.test_solves) {
     if (t.result.status != qp::QpStatus::kSolved) {
       throw NumericalError("design-controller: the test solve with " + t.backend + " ended " +
@@ -477,6 +501,7 @@ std::string format_controller_report(const ControllerDesign& d) {
                 c.qp.num_parameters());
   out += line;
   out += "Test solve (" + d.test_parameter_description + "):\n";
+  if (!d.skipped_reference.empty()) out += "  " + d.skipped_reference + "\n";
   for (const auto& t : d.test_solves) {
     std::snprintf(line, sizeof line,
                   "  %-22s %-8s %4d iterations  objective %.10g  primal %.1e  dual %.1e  "

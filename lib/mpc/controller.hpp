@@ -65,6 +65,7 @@ struct ControllerDesign {
   std::vector<TestSolve> test_solves;
   Eigen::VectorXd test_parameter;
   std::string test_parameter_description;
+  std::string skipped_reference;  ///< why the Ipopt test solve was skipped (large grids), or empty
 };
 
 /// Throws InputError, naming both files and what to re-run, if the artifacts were made for
@@ -75,7 +76,7 @@ void check_same_grid(const ReducedArtifact& reduced, const PrimaryArtifact& prim
 /// grid, other regions), NumericalError if the observer cannot be designed (undetectable pair,
 /// no stabilising Riccati solution) or a test solve fails.
 ControllerDesign design_controller(const ReducedArtifact& reduced, const PrimaryArtifact& primary,
-                                   const MpcConfig& config);
+                                   const MpcConfig& config, bool reference_solve = true);
 
 io::Json controller_to_json(const ControllerDesign& design);
 /// Reads controller.json; every complaint names the file, the JSON pointer, the value and what

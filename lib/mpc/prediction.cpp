@@ -117,18 +117,22 @@ double prediction_error_hz(const ReducedArtifact& red, const PrimaryArtifact& pr
   for (Eigen::Index i = 0; i < N; ++i) {
     Eigen::VectorXd dp = Eigen::VectorXd::Zero(N);
     dp(i) = magnitude_pu;
-    // Continuous reference at t = k Δt: [x(t); 1] = expm([[A, B_d dP], [0, 0]] t) [0; 1].
+    // Continuous reference at t = k Δt: [x(t); 1] = expm([[A, B_d dP], [0, 0]] t) [0; 1],
+    // taken as powers of expm(. Δt) (the semigroup property: one exponential, not one per k).
     const Eigen::Index n = c.A.rows();
     Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
     aug.topLeftCorner(n, n) = c.A;
     aug.topRightCorner(n, 1) = c.B_d * dp;
+    const Eigen::MatrixXd step = (aug * pm.dt_s).exp();
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(n + 1);
+    z(n) = 1.0;
     Eigen::VectorXd xi = Eigen::VectorXd::Zero(pm.Phi.rows());
     for (int k = 0; k <= steps; ++k) {
-      const Eigen::VectorXd x = (aug * (k * pm.dt_s)).exp().topRightCorner(n, 1);
-      const Eigen::VectorXd f_true = c.C_f * x;
+      const Eigen::VectorXd f_true = c.C_f * z.head(n);
       const Eigen::VectorXd f_pred = pm.C_f * xi;
       worst = std::max(worst, red.f0_hz * (f_true - f_pred).cwiseAbs().maxCoeff());
       xi = pm.Phi * xi + pm.Gamma_d * dp;
+      z = step * z;
     }
   }
   return worst;

@@ -10,8 +10,8 @@ out=$work/results/ksa; cfg=$work/configs
 "$ffr" reduce-model "$cfg/ksa-2030.json" -q -o "$out/reduced.json"
 "$ffr" design-primary "$cfg/ksa-2030.json" --settings "$cfg/primary/ksa-2030.json" -q -o "$out/primary.json"
 "$ffr" design-primary "$cfg/ksa-2030.json" --settings "$cfg/primary/ksa-2030-ufls.json" -q -o "$out/primary-ufls.json"
-dc() { "$ffr" design-controller --reduced "$out/reduced.json" --primary "$out/$1" --mpc "$cfg/mpc/$2" -q -o "$out/$3"; }
+dc() { "$ffr" design-controller --reduced "$out/reduced.json" --primary "$out/$1" --mpc "$cfg/mpc/$2" -q -o "$out/$3" ${4:-}; }
 dc primary.json ksa-2030.json controller.json
-dc primary-ufls.json ksa-2030.json controller-ufls.json
-dc primary-ufls.json ksa-2030-wide-band.json controller-ufls-wide.json
-dc primary-ufls.json ksa-2030-no-primary.json controller-no-primary.json
+dc primary-ufls.json ksa-2030.json controller-ufls.json --no-reference-solve
+dc primary-ufls.json ksa-2030-wide-band.json controller-ufls-wide.json --no-reference-solve
+dc primary-ufls.json ksa-2030-no-primary.json controller-no-primary.json --no-reference-solve
