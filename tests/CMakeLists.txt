@@ -76,8 +76,8 @@ foreach(case ${FFR_MALFORMED_MPC})
 endforeach()
 # A primary design made for another grid is refused, naming both files and what to re-run.
 add_test(NAME cli.design-controller.other-grid
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error_regex.sh $<TARGET_FILE:ffr>
-                 "^error: .*chain3.primary.json: /source/grid_hash_fnv1a64: got \"[0-9a-f]+\" \\(grid \"chain3-hydro\"\\); expected \"[0-9a-f]+\", the grid .*ok.reduced.json was reduced from \\(re-run design-primary or reduce-model on the same grid\\)$"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                 "re:^error: .*chain3.primary.json: /source/grid_hash_fnv1a64: got \"[0-9a-f]+\" \\(grid \"chain3-hydro\"\\); expected \"[0-9a-f]+\", the grid .*ok.reduced.json was reduced from \\(re-run design-primary or reduce-model on the same grid\\)$"
                  design-controller --reduced ${FFR_MALFORMED_OUT}/ok.reduced.json
                  --primary ${FFR_MALFORMED_OUT}/chain3.primary.json
                  --mpc ${PROJECT_SOURCE_DIR}/configs/mpc/ksa-2030.json -q

@@ -66,23 +66,32 @@ PrimaryArtifact load_primary(const std::string& path) {
   PrimaryArtifact a;
   const io::Json doc = open_artifact(path, "ffr.primary/1", a);
   JsonView root(doc, path);
-  JsonView c = root.at("converter", "an object");
-  a.converter.t_d_s = c.number("t_d_s", Range::open_closed(0.0, 1e4), "s");
-  a.converter.t_c_s = c.number("t_c_s", Range::open_closed(0.0, 1e4), "s");
-  a.converter.r_d_pu = c.number("r_d_pu", Range::positive(), "pu");
+  a.converter = read_converter(root.at("converter", "an object"));
   JsonView regions = root.at("regions", "an array");
   regions.expect_array(1, "a non-empty array of regions");
   for (std::size_t i = 0; i < regions.size(); ++i) {
     JsonView r = regions.element(i);
     a.region_names.push_back(r.string("name", "a name"));
-    primary::PrimaryParameters p;
-    p.h_c = r.number("h_c", Range::closed(0.0, 1e4), "s");
-    p.d_c = r.number("d_c", Range::closed(0.0, 1e4), "pu");
-    p.kbar_d = r.number("kbar_d", Range::closed(0.0, 1e4), "pu");
-    p.gamma = r.number("gamma", Range::closed(0.0, 1.0), "");
-    a.theta.push_back(p);
+    a.theta.push_back(read_theta(r));
   }
   return a;
+}
+
+primary::ConverterSettings read_converter(const JsonView& c) {
+  primary::ConverterSettings out;
+  out.t_d_s = c.number("t_d_s", Range::open_closed(0.0, 1e4), "s");
+  out.t_c_s = c.number("t_c_s", Range::open_closed(0.0, 1e4), "s");
+  out.r_d_pu = c.number("r_d_pu", Range::positive(), "pu");
+  return out;
+}
+
+primary::PrimaryParameters read_theta(const JsonView& r) {
+  primary::PrimaryParameters p;
+  p.h_c = r.number("h_c", Range::closed(0.0, 1e4), "s");
+  p.d_c = r.number("d_c", Range::closed(0.0, 1e4), "pu");
+  p.kbar_d = r.number("kbar_d", Range::closed(0.0, 1e4), "pu");
+  p.gamma = r.number("gamma", Range::closed(0.0, 1.0), "");
+  return p;
 }
 
 }  // namespace ffr::mpc

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "io/json_reader.hpp"
 #include "primary/primary_controller.hpp"
 
 namespace ffr::mpc {
@@ -30,6 +31,10 @@ struct PrimaryArtifact : Provenance {
   std::vector<std::string> region_names;
   std::vector<primary::PrimaryParameters> theta;
 };
+
+/// The converter constants and one region's θ as primary.json and controller.json hold them.
+primary::ConverterSettings read_converter(const io::JsonView& converter);
+primary::PrimaryParameters read_theta(const io::JsonView& region);
 
 ReducedArtifact load_reduced(const std::string& path);
 PrimaryArtifact load_primary(const std::string& path);

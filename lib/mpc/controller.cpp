@@ -376,10 +376,7 @@ Controller load_controller(const std::string& path) {
 
   // Primary filters.
   const JsonView pr = root.at("primary", "an object");
-  const JsonView cv = pr.at("converter", "an object");
-  c.converter.t_d_s = cv.number("t_d_s", Range::open_closed(0.0, 1e4), "s");
-  c.converter.t_c_s = cv.number("t_c_s", Range::open_closed(0.0, 1e4), "s");
-  c.converter.r_d_pu = cv.number("r_d_pu", Range::positive(), "pu");
+  c.converter = read_converter(pr.at("converter", "an object"));
   const JsonView th = pr.at("regions", "an array");
   if (!th.json().is_array() || static_cast<Eigen::Index>(th.size()) != N)
     th.fail("an array of " + std::to_string(N) + " regions");
@@ -387,12 +384,7 @@ Controller load_controller(const std::string& path) {
     const JsonView r = th.element(i);
     if (r.string("name", "a name") != c.region_names[i])
       r.at("name", "").fail("\"" + c.region_names[i] + "\" (the regions' order)");
-    primary::PrimaryParameters p;
-    p.h_c = r.number("h_c", Range::closed(0.0, 1e4), "s");
-    p.d_c = r.number("d_c", Range::closed(0.0, 1e4), "pu");
-    p.kbar_d = r.number("kbar_d", Range::closed(0.0, 1e4), "pu");
-    p.gamma = r.number("gamma", Range::closed(0.0, 1.0), "");
-    c.theta.push_back(p);
+    c.theta.push_back(read_theta(r));
   }
 
   // Prediction.

@@ -9,30 +9,13 @@ Reads OUTDIR/timeseries.csv, OUTDIR/metrics.json and, when present, OUTDIR/mpc_l
 output folder of `ffr simulate`).
 """
 import argparse
-import csv
-import json
-import os
 
 import atomic  # noqa: E402  (results/plot/atomic.py)
+import runs  # noqa: E402  (results/plot/runs.py)
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-
-
-def read_run(folder):
-    with open(os.path.join(folder, "timeseries.csv"), newline="") as f:
-        rows = list(csv.reader(f))
-    header, data = rows[0], [[float(x) for x in r] for r in rows[1:]]
-    cols = {name: [r[i] for r in data] for i, name in enumerate(header)}
-    with open(os.path.join(folder, "metrics.json")) as f:
-        metrics = json.load(f)
-    instants = []
-    log = os.path.join(folder, "mpc_log.csv")
-    if os.path.exists(log):
-        with open(log, newline="") as f:
-            instants = [float(r["t_s"]) for r in csv.DictReader(f)]
-    return cols, metrics, instants
 
 
 def main():
@@ -44,7 +27,7 @@ def main():
     ap.add_argument("--signals", default="both", choices=["frequency", "power", "both"])
     ap.add_argument("--tmax", type=float, default=0.0)
     args = ap.parse_args()
-    cols, metrics, instants = read_run(args.run)
+    cols, metrics, instants = runs.read_run(args.run)
     regions = [r["name"] for r in metrics["regions"]]
     if args.regions:
         regions = [r for r in regions if r in args.regions.split(",")]

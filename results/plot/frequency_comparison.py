@@ -10,25 +10,15 @@ PREFIX.md (nadir, its time, RoCoF and the UFLS verdict per run and region); prin
 """
 import argparse
 import csv
-import json
 import os
 import sys
 
 import atomic  # noqa: E402  (results/plot/atomic.py)
+import runs as runs_mod  # noqa: E402  (results/plot/runs.py)
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-
-
-def read_run(folder):
-    with open(os.path.join(folder, "timeseries.csv"), newline="") as f:
-        rows = list(csv.reader(f))
-    header, data = rows[0], [[float(x) for x in r] for r in rows[1:]]
-    columns = {name: [r[i] for r in data] for i, name in enumerate(header)}
-    with open(os.path.join(folder, "metrics.json")) as f:
-        metrics = json.load(f)
-    return columns, metrics
 
 
 def main():
@@ -42,7 +32,7 @@ def main():
         if "=" not in spec:
             sys.exit(f"error: --run {spec!r}: expected LABEL=OUTDIR")
         label, folder = spec.split("=", 1)
-        runs.append((label, *read_run(folder)))
+        runs.append((label, *runs_mod.read_run(folder)[:2]))
 
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=120)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# expect_error.sh FFR EXPECTED_FILE ARGS...: runs FFR ARGS..., requires exit code 2, the first
-# line of stderr equal to the first line of EXPECTED_FILE, nothing on stdout and no output
-# folder or file left behind (the -o target, when given, must not exist afterwards).
+# expect_error.sh FFR EXPECTED ARGS...: runs FFR ARGS..., requires exit code 2, the first line
+# of stderr equal to the first line of the file EXPECTED (or, when EXPECTED is "re:REGEX",
+# matching the extended regular expression REGEX: for messages with build paths), nothing on
+# stdout and no output folder or file left behind (the -o target must not exist afterwards).
 set -u
 ffr=$1; expected_file=$2; shift 2
 out_target=""
@@ -12,10 +13,16 @@ done
 [ -n "$out_target" ] && rm -rf "$out_target"
 stdout=$("$ffr" "$@" 2>/tmp/ffr_expect_err.$$); rc=$?
 first=$(head -n 1 /tmp/ffr_expect_err.$$); rm -f /tmp/ffr_expect_err.$$
-want=$(head -n 1 "$expected_file")
 status=0
 if [ "$rc" -ne 2 ]; then echo "exit code $rc, expected 2"; status=1; fi
-if [ "$first" != "$want" ]; then printf 'stderr: %s\nwanted: %s\n' "$first" "$want"; status=1; fi
+case $expected_file in
+  re:*) regex=${expected_file#re:}
+        if ! printf '%s\n' "$first" | grep -Eq -- "$regex"; then
+          printf 'stderr: %s\nwanted: /%s/\n' "$first" "$regex"; status=1
+        fi ;;
+  *) want=$(head -n 1 "$expected_file")
+     if [ "$first" != "$want" ]; then printf 'stderr: %s\nwanted: %s\n' "$first" "$want"; status=1; fi ;;
+esac
 if [ -n "$stdout" ]; then echo "unexpected stdout: $stdout"; status=1; fi
 if [ -n "$out_target" ] && [ -e "$out_target" ]; then echo "output $out_target was left behind"; status=1; fi
 exit $status
