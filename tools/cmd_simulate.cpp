@@ -99,8 +99,9 @@ void register_simulate(CLI::App& app) {
   auto opts = std::make_shared<SimulateOptions>();
   CLI::App* sub = app.add_subcommand(
       "simulate",
-      "Run an ffr.scenario/1 file against the full-order plant (CVODE) and write "
-      "timeseries.csv and metrics.json into OUTDIR.");
+      "Run an ffr.scenario/1 file against the full-order plant: open loop (CVODE), or with a "
+      "control block in closed loop (primary, observer, MPC or PI-AGC); write timeseries.csv, "
+      "metrics.json and, with an MPC, mpc_log.csv into OUTDIR.");
   sub->add_option("SCENARIO", opts->scenario, "scenario (ffr.scenario/1 JSON)")->required();
   sub->add_option("-o,--output", opts->output_dir, "output folder (created if missing)")
       ->required();

@@ -11,8 +11,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "ffr: design, freeze and test two-layer fast frequency regulation (droop/VSM primary,\n"
       "MPC secondary) for multi-area grids with inverter-based resources.\n"
-      "Pipeline: build-model | design-primary | reduce-model | simulate (open loop); the\n"
-      "observer/MPC design and the closed loop are not implemented yet.",
+      "Pipeline: build-model | design-primary | reduce-model | design-controller | simulate;\n"
+      "studies (sweeps, Monte Carlo) with `ffr study`, synthetic grids with `ffr make-grid`.",
       "ffr"};
   app.set_version_flag("--version", std::string("ffr ") + ffr::kVersion);
   app.require_subcommand(1);

@@ -479,28 +479,45 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
 
   for (Eigen::Index i = 0; i < ns; ++i) {
     const double now = t[static_cast<std::size_t>(i)];
+    bool state_jumped = false;  // a detector moved the estimate: CVODE must restart
     // 1. The disturbance in force from now on.
     dist.at(now + tol, dp);
-    // 2. Event detection. Oracle: on each event, ΔP̂ of its region := f ΔP, f seeded. RoCoF:
-    // a measured |dΔf_i/dt| above the threshold (outside the hold-off after the last
-    // detection) sets ΔP̂_i := 2 H_i dΔf_i/dt, the swing equation at the instant of a step.
+    // 2. Event detection. Oracle: on each event, ΔP̂ of its region := f ΔP, f seeded.
     if (use_mpc && c.reinitialize_on_event && c.detector == sim::Detector::kOracle) {
       while (next_event < dist.detectable_events.size() &&
              dist.detectable_events[next_event].first <= now + tol) {
         const int reg = dist.detectable_events[next_event].second;
         const double f = reinit_rng.uniform(c.reinit_fraction_min, c.reinit_fraction_max);
         X(np + nz - N + reg) = f * dp(reg);
+        state_jumped = true;
         ++next_event;
+      }
+    }
+    // RoCoF-jump detector: a load step makes dΔf_i/dt jump by ΔP_step / 2H_i while every
+    // other term of the swing equation is continuous, except the IBR input, whose change is
+    // known and cancels: ΔP_step ≈ 2 H_i [Δf_i'(t+) − Δf_i'(t−)] − λ_i Δu_i. It runs before the
+    // SCADA instant of the same sample, so a solve at the instant of a step already sees it.
+    if (use_mpc && c.reinitialize_on_event && c.detector == sim::Detector::kRocof) {
+      for (int j = 0; j < N; ++j) {
+        const auto& reg = m.regions[static_cast<std::size_t>(j)];
+        const double step_est =
+            2.0 * reg.inertia_h_s * Bdp.row(reg.frequency_state).dot(dp - dp_prev);
+        if (std::abs(step_est) >= c.detector_threshold_pu) {
+          X(np + nz - N + j) += step_est;
+          state_jumped = true;
+        }
       }
     }
     // 3. SCADA instants: an MPC solve or an AGC dispatch.
     while (next_scada < scada.size() && scada[next_scada] <= now + tol) {
       if (use_mpc) solve_mpc(now);
       if (use_agc) {
+        // Dispatch, clipped so that the total injection μ = u_prim + u stays in the headroom.
+        const Eigen::VectorXd u_prim = Cnu * X.head(np);
         for (int j = 0; j < N; ++j) {
           const double cmd = -c.agc_integral_gain * X(np + nz + j) /
                              std::max(lambda[static_cast<std::size_t>(j)], 1e-9);
-          u(j) = std::clamp(cmd, -limits.p_star, 1.0 - limits.p_star);
+          u(j) = std::clamp(cmd, -limits.p_star - u_prim(j), 1.0 - limits.p_star - u_prim(j));
         }
       }
       ++next_scada;
@@ -512,19 +529,6 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
         u = plan[static_cast<std::size_t>(std::clamp<long>(step_index, 0, Om - 1))];
       }
       ++next_move;
-    }
-    // RoCoF-jump detector: a load step makes dΔf_i/dt jump by ΔP_step / 2H_i while every
-    // other term of the swing equation is continuous, except the IBR input, whose change is
-    // known: ΔP_step ≈ 2 H_i [Δf_i'(t+) − Δf_i'(t−)] − λ_i Δu_i. Steps above the threshold are
-    // added to the estimate of their region.
-    if (use_mpc && c.reinitialize_on_event && c.detector == sim::Detector::kRocof) {
-      for (int j = 0; j < N; ++j) {
-        const auto& reg = m.regions[static_cast<std::size_t>(j)];
-        const int fs = reg.frequency_state;
-        const double jump = Bdp.row(fs).dot(dp - dp_prev) + Bup.row(fs).dot(u - u_prev);
-        const double step_est = 2.0 * reg.inertia_h_s * jump - reg.ibr_share * (u(j) - u_prev(j));
-        if (std::abs(step_est) >= c.detector_threshold_pu) X(np + nz - N + j) += step_est;
-      }
     }
     // 5. Record (the outputs are formed from the stored states after the loop).
     Xs.row(i) = X.transpose();
@@ -538,7 +542,7 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
     // 6. Propagate to the next sample with the forcing constant.
     const double next = t[static_cast<std::size_t>(i + 1)];
     if (cvode) {
-      if (cvode_fresh || dp != dp_prev || u != u_prev) {
+      if (cvode_fresh || state_jumped || dp != dp_prev || u != u_prev) {
         cvode->reset(now, X, Bd * dp + Bu * u, s.duration_s);
         cvode_fresh = false;
       }
