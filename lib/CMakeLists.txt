@@ -32,7 +32,7 @@ ffr_library(ffr_qp SOURCES qp/qp.cpp qp/goldfarb_idnani.cpp qp/ipopt_qp.cpp
   DEPS ffr_io Eigen3::Eigen PkgConfig::IPOPT)
 ffr_library(ffr_mpc SOURCES mpc/artifacts.cpp mpc/prediction.cpp mpc/condensed_qp.cpp mpc/lifted_qp.cpp mpc/mpc_settings.cpp mpc/controller.cpp DEPS ffr_primary ffr_qp ffr_observer)
 ffr_library(ffr_closedloop SOURCES closedloop/closed_loop.cpp closedloop/run_output.cpp DEPS ffr_mpc ffr_sim ffr_model)
-ffr_library(ffr_study SOURCES study/study.cpp DEPS ffr_closedloop)
+ffr_library(ffr_study SOURCES study/study.cpp study/backend.cpp DEPS ffr_closedloop)
 ffr_library(ffr_observer SOURCES observer/kalman_bucy.cpp DEPS ffr_lti)
 ffr_library(ffr_reduce SOURCES reduce/reduction.cpp reduce/reduction_io.cpp DEPS ffr_lti ffr_model)
 

@@ -12,6 +12,7 @@ packages=(
   libnlopt-dev coinor-libipopt-dev  # primary design: NLopt (SLSQP) and Ipopt
   catch2               # unit tests (Catch2 2.x)
   python3-matplotlib python3-numpy  # figures in results/
+  slurm-wlm munge      # studies as Slurm job arrays; the single-node test cluster (scripts/slurm-local.sh)
 )
 missing=()
 for p in "${packages[@]}"; do

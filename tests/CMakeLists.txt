@@ -118,6 +118,12 @@ foreach(scenario ${FFR_CONFIG_SCENARIOS})
 endforeach()
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
+# Studies on a real single-node Slurm cluster, started and stopped by the test itself
+# (scripts/slurm-local.sh; needs root and slurm-wlm + munge); exit 77 = skipped, reason printed.
+add_test(NAME cli.study.slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_test.sh $<TARGET_FILE:ffr>
+         ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
+set_tests_properties(cli.study.slurm PROPERTIES FIXTURES_REQUIRED ksa_artifacts SKIP_RETURN_CODE 77
+                     TIMEOUT 900)
 # Usage errors: exit code 2 and a one-line message.
 add_test(NAME cli.usage.missing-grid
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>

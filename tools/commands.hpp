@@ -13,4 +13,7 @@ void register_reduce_model(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_study(CLI::App& app);
 
+/// The exit code of a command that succeeded but reports a state (ffr study status): 0 unless set.
+int& exit_status();
+
 }  // namespace ffr::tools

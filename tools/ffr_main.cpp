@@ -47,5 +47,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: internal: %s\n", e.what());
     return 1;
   }
-  return 0;
+  return ffr::tools::exit_status();
+}
+
+int& ffr::tools::exit_status() {
+  static int code = 0;
+  return code;
 }

@@ -91,10 +91,6 @@ std::vector<CaseRow> parse_rows_csv(const std::string& text, const std::string& 
 std::string summary_markdown(const Study& study, const std::vector<CaseRow>& rows);
 io::Json summary_json(const Study& study, const std::vector<CaseRow>& rows);
 
-/// The local backend: plans, runs every shard on this machine's cores (shard files written
-/// atomically into out_dir/shards), and collects. Prints progress on stderr unless quiet.
-void run_local(const Study& study, const std::string& out_dir, int threads, bool quiet);
-
 /// Merges out_dir/shards/*.csv into out_dir/cases.csv, summary.md and summary.json. Throws
 /// InputError naming the missing cases if a shard is missing: a partial summary is never written.
 void collect(const Study& study, const std::string& out_dir);

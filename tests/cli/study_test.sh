@@ -33,6 +33,33 @@ cp "$out/local/shards/shard-00001.csv" "$out/partial/shards/"
 cmp "$out/local/cases.csv" "$out/partial/cases.csv" || fail "collected cases differ from the local run"
 cmp "$out/local/summary.json" "$out/partial/summary.json" || fail "collected summary differs"
 
+# The local backend behind submit/status/resubmit: the same bytes as run; a lost shard is
+# reported missing with its cases, resubmit reruns only it; submit refuses a used folder.
+"$ffr" study submit "$study" -q -j 2 -o "$out/submit" || fail "submit --backend local"
+cmp "$out/local/summary.json" "$out/submit/summary.json" || fail "submit and run summaries differ"
+"$ffr" study status "$out/submit" > "$out/status.txt"; rc=$?
+[ $rc -eq 0 ] || fail "status of a complete study: exit $rc"
+grep -q "2 shards: 2 done, 0 pending or running, 0 failed or missing" "$out/status.txt" || fail "status: $(head -1 "$out/status.txt")"
+rm "$out/submit/shards/shard-00000.csv" "$out/submit/summary.json"
+"$ffr" study status "$out/submit" > "$out/status.txt"; rc=$?
+[ $rc -eq 4 ] || fail "status with a shard missing: exit $rc, expected 4"
+grep -q "shard 0 (cases 0-3): missing" "$out/status.txt" || fail "status should report shard 0 missing: $(cat "$out/status.txt")"
+"$ffr" study resubmit "$out/submit" -q || fail "local resubmit"
+cmp "$out/local/summary.json" "$out/submit/summary.json" || fail "resubmitted summary differs"
+msg=$("$ffr" study submit "$study" -q -o "$out/submit" 2>&1); rc=$?
+[ $rc -eq 2 ] || fail "submit into a used folder: exit $rc, expected 2"
+echo "$msg" | grep -q "already holds a submitted study" || fail "submit into a used folder: $msg"
+# An input changed after submission: refused, naming the file.
+cp -r "$out/submit" "$out/stale"
+/usr/bin/python3 - "$out/stale/plan.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1])); p["inputs"][0]["hash_fnv1a64"] = "0000000000000000"
+json.dump(p, open(sys.argv[1], "w"), indent=1)
+PY
+msg=$("$ffr" study collect "$out/stale" 2>&1); rc=$?
+[ $rc -eq 2 ] || fail "collect with a changed input: exit $rc, expected 2"
+echo "$msg" | grep -q "/inputs/0/hash_fnv1a64: .* changed since the study was submitted" || fail "changed input: $msg"
+
 # A sweep case equals the scenario it edits: D = 0.6 against s6-damping-0.6.
 "$ffr" study run "$work/configs/studies/damping-sweep.json" -q -o "$out/sweep" || fail "sweep"
 "$ffr" simulate "$work/configs/scenarios/s6-damping-0.6.json" -q -o "$out/s6" || fail "s6"

@@ -1,0 +1,532 @@
+#include "study/backend.hpp"
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "io/atomic_write.hpp"
+#include "io/errors.hpp"
+#include "io/hash.hpp"
+#include "io/json_reader.hpp"
+#include "sim/scenario.hpp"
+
+namespace ffr::study {
+namespace {
+
+using io::Json;
+using io::JsonView;
+namespace fs = std::filesystem;
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool is_file(const std::string& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
+}
+
+std::string absolute(const std::string& path) { return fs::absolute(path).lexically_normal().string(); }
+
+/// The files every case of the study reads, each once: the variants' scenarios, grids,
+/// primary and controller artifacts and profiles, with their hashes now.
+std::vector<std::pair<std::string, std::string>> input_hashes(const Study& st) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::set<std::string> seen;
+  auto add = [&](const std::string& path) {
+    if (path.empty()) return;
+    const std::string p = absolute(path);
+    if (seen.insert(p).second) out.emplace_back(p, io::file_hash(p));
+  };
+  closedloop::ArtifactCache cache;
+  for (const auto& v : st.variants) {
+    add(v.scenario_path);
+    const sim::Scenario sc = sim::load_scenario_document(v.scenario, v.scenario_path);
+    add(sc.grid_path);
+    add(sc.control.primary_path);
+    add(sc.control.controller_path);
+    // Loading the run checks now, before anything is queued, that the artifacts exist, parse
+    // and belong together.
+    (void)closedloop::load_run(sc, &cache);
+  }
+  return out;
+}
+
+/// Runs argv (no shell) and returns its exit status with stdout and stderr merged.
+int run_program(const std::vector<std::string>& argv, std::string* output) {
+  std::string cmd;
+  for (const auto& a : argv) cmd += (cmd.empty() ? "" : " ") + shell_quote(a);
+  cmd += " 2>&1";
+  std::FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) throw RuntimeError("could not run " + argv[0]);
+  char buf[4096];
+  std::size_t n;
+  output->clear();
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) output->append(buf, n);
+  const int rc = ::pclose(p);
+  if (rc == -1) return -1;
+  if (WIFEXITED(rc)) return WEXITSTATUS(rc);
+  return 128 + (WIFSIGNALED(rc) ? WTERMSIG(rc) : 0);
+}
+
+std::string first_line(const std::string& s) {
+  std::string line = s.substr(0, s.find('\n'));
+  while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+  return line;
+}
+
+std::string last_line(const std::string& s) {
+  std::string t = s;
+  while (!t.empty() && (t.back() == '\n' || t.back() == '\r' || t.back() == ' ')) t.pop_back();
+  const auto k = t.rfind('\n');
+  return k == std::string::npos ? t : t.substr(k + 1);
+}
+
+std::string range_list(const std::vector<int>& shards) {
+  // "0-3" or "1,3,5-7": sbatch --array syntax.
+  std::string out;
+  for (std::size_t i = 0; i < shards.size();) {
+    std::size_t j = i;
+    while (j + 1 < shards.size() && shards[j + 1] == shards[j] + 1) ++j;
+    if (!out.empty()) out += ",";
+    out += std::to_string(shards[i]);
+    if (j > i) out += "-" + std::to_string(shards[j]);
+    i = j + 1;
+  }
+  return out;
+}
+
+void write_plan(const Study& st, const std::string& dir, const SubmitOptions& o,
+                const std::vector<std::pair<std::string, std::string>>& inputs, std::size_t cases) {
+  Json in = Json::array();
+  for (const auto& [path, hash] : inputs) in.push_back({{"file", path}, {"hash_fnv1a64", hash}});
+  Json plan{{"schema", "ffr.study-plan/1"},
+            {"study_file", absolute(st.file)},
+            {"study_hash_fnv1a64", st.hash},
+            {"cases", cases},
+            {"variants", st.variants.size()},
+            {"shard_size", st.shard_size},
+            {"shards", num_shards(st, cases)},
+            {"backend", o.backend},
+            {"inputs", in}};
+  if (o.backend == "slurm") {
+    plan["slurm"] = {{"partition", o.slurm.partition},
+                     {"time", o.slurm.time_limit},
+                     {"cpus_per_task", o.slurm.cpus_per_task},
+                     {"ffr", o.slurm.ffr_executable}};
+  }
+  io::write_file_atomic(dir + "/plan.json", plan.dump(1) + "\n");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Local backend: this machine's threads, one shard after another.
+
+class LocalBackend final : public Backend {
+ public:
+  explicit LocalBackend(int threads) : threads_(std::max(1, threads)) {}
+  void submit(const StudyFolder& f, const std::vector<int>& shards, bool quiet) override {
+    std::size_t done = 0;
+    for (int k : shards) {
+      run_shard(f, k, threads_);
+      ++done;
+      if (!quiet)
+        std::fprintf(stderr, "study %s: shard %d (cases %zu-%zu) done, %zu of %zu\n",
+                     f.study.name.c_str(), k, f.first_case(k), f.end_case(k) - 1, done,
+                     shards.size());
+    }
+  }
+  std::map<int, ShardStatus> query(const StudyFolder&) override { return {}; }
+
+ private:
+  int threads_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Slurm backend: a job array of shards, submitted with sbatch, queried with squeue and sacct.
+
+std::string sbatch_script_path(const StudyFolder& f) { return f.dir + "/slurm/study.sbatch"; }
+std::string jobs_path(const StudyFolder& f) { return f.dir + "/slurm/jobs.json"; }
+
+std::string sbatch_script(const StudyFolder& f) {
+  const std::string logs = f.dir + "/slurm/logs";
+  std::string s;
+  s += "#!/bin/bash\n";
+  s += "# Written by ffr study submit: one array task per shard of study '" + f.study.name + "'\n";
+  s += "# (" + std::to_string(f.cases.size()) + " cases in " + std::to_string(f.shards) +
+       " shards of " + std::to_string(f.study.shard_size) +
+       "). The array index is the shard; ffr study resubmit passes --array itself.\n";
+  s += "#SBATCH --job-name=ffr-" + f.study.name + "\n";
+  s += "#SBATCH --output=" + logs + "/shard-%a.job-%A.out\n";
+  s += "#SBATCH --array=0-" + std::to_string(f.shards - 1) + "\n";
+  s += "#SBATCH --ntasks=1\n";
+  s += "#SBATCH --cpus-per-task=" + std::to_string(f.slurm.cpus_per_task) + "\n";
+  if (!f.slurm.time_limit.empty()) s += "#SBATCH --time=" + f.slurm.time_limit + "\n";
+  if (!f.slurm.partition.empty()) s += "#SBATCH --partition=" + f.slurm.partition + "\n";
+  s += "exec " + shell_quote(f.slurm.ffr_executable) + " study run-shard --shard \"$SLURM_ARRAY_TASK_ID\" -j " +
+       std::to_string(f.slurm.cpus_per_task) + " -o " + shell_quote(f.dir) + "\n";
+  return s;
+}
+
+Json read_jobs(const StudyFolder& f) {
+  if (!is_file(jobs_path(f))) return Json::array();
+  Json j = io::parse_json_file(jobs_path(f));
+  if (!j.is_array()) throw InputError(jobs_path(f) + ": expected an array of submissions");
+  return j;
+}
+
+ShardState slurm_state(const std::string& s) {
+  if (s == "PENDING" || s == "CONFIGURING" || s == "REQUEUED" || s == "RESIZING" ||
+      s == "SUSPENDED" || s == "REQUEUE_HOLD" || s == "REQUEUE_FED")
+    return ShardState::kPending;
+  if (s == "RUNNING" || s == "COMPLETING" || s == "STAGE_OUT" || s == "SIGNALING")
+    return ShardState::kRunning;
+  if (s == "CANCELLED" || s == "PREEMPTED" || s == "REVOKED") return ShardState::kCancelled;
+  if (s == "TIMEOUT" || s == "DEADLINE") return ShardState::kTimeout;
+  if (s == "COMPLETED") return ShardState::kDone;
+  return ShardState::kFailed;  // FAILED, NODE_FAIL, OUT_OF_MEMORY, BOOT_FAIL, ...
+}
+
+/// Parses "12_3" or "12_[0-2,5]" (an unexpanded pending array) into array indices.
+std::vector<int> array_indices(const std::string& id, const std::string& job) {
+  std::vector<int> out;
+  if (id.rfind(job + "_", 0) != 0) return out;
+  std::string rest = id.substr(job.size() + 1);
+  if (!rest.empty() && rest.front() == '[') {
+    rest = rest.substr(1, rest.find_first_of("]%") - 1);
+  }
+  std::stringstream ss(rest);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    try {
+      const auto dash = part.find('-');
+      const int a = std::stoi(part.substr(0, dash));
+      const int b = dash == std::string::npos ? a : std::stoi(part.substr(dash + 1));
+      for (int k = a; k <= b; ++k) out.push_back(k);
+    } catch (const std::exception&) {
+      return {};
+    }
+  }
+  return out;
+}
+
+class SlurmBackend final : public Backend {
+ public:
+  void submit(const StudyFolder& f, const std::vector<int>& shards, bool quiet) override {
+    io::ensure_directory(f.dir + "/slurm");
+    io::ensure_directory(f.dir + "/slurm/logs");
+    if (!is_file(sbatch_script_path(f))) io::write_file_atomic(sbatch_script_path(f), sbatch_script(f));
+    const std::string array = range_list(shards);
+    std::string out;
+    const int rc = run_program({"sbatch", "--parsable", "--array=" + array, sbatch_script_path(f)}, &out);
+    if (rc != 0) {
+      throw RuntimeError("sbatch " + sbatch_script_path(f) + " --array=" + array + " failed (exit " +
+                         std::to_string(rc) + "): " +
+                         (out.empty() ? std::string("no output") : first_line(out)) +
+                         (rc == 127 ? " (is sbatch on PATH? this must run where Slurm is; or use --backend local)" : ""));
+    }
+    std::string job = first_line(last_line(out));
+    job = job.substr(0, job.find(';'));
+    if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos)
+      throw RuntimeError("sbatch --parsable printed '" + first_line(out) + "'; expected a job id");
+    Json jobs = read_jobs(f);
+    jobs.push_back({{"job_id", job}, {"shards", shards}, {"array", array}});
+    io::write_file_atomic(jobs_path(f), jobs.dump(1) + "\n");
+    if (!quiet)
+      std::fprintf(stderr, "study %s: submitted Slurm job %s, array %s (%zu shard%s)\n",
+                   f.study.name.c_str(), job.c_str(), array.c_str(), shards.size(),
+                   shards.size() == 1 ? "" : "s");
+  }
+
+  std::map<int, ShardStatus> query(const StudyFolder& f) override {
+    std::map<int, ShardStatus> out;
+    const Json jobs = read_jobs(f);
+    // Later submissions override earlier ones for the shards they contain.
+    for (const auto& sub : jobs) {
+      const std::string job = sub.value("job_id", "");
+      if (job.empty()) continue;
+      std::map<int, ShardStatus> seen;
+      auto record = [&](const std::string& id, const std::string& state_text, const std::string& reason) {
+        std::string state = state_text.substr(0, state_text.find(' '));  // "CANCELLED by 0"
+        for (int k : array_indices(id, job)) {
+          ShardStatus s;
+          s.shard = k;
+          s.job = job + "_" + std::to_string(k);
+          s.state = slurm_state(state);
+          s.detail = state + (reason.empty() || reason == "None" ? "" : " (" + reason + ")");
+          seen[k] = s;
+        }
+      };
+      std::string text;
+      // Accounting first (it keeps finished tasks); it is off on many small clusters.
+      if (run_program({"sacct", "-n", "-P", "-X", "-j", job, "-o", "JobID,State,ExitCode"}, &text) == 0) {
+        std::stringstream ss(text);
+        std::string line;
+        while (std::getline(ss, line)) {
+          std::stringstream ls(line);
+          std::string id, state, code;
+          std::getline(ls, id, '|');
+          std::getline(ls, state, '|');
+          std::getline(ls, code, '|');
+          if (!state.empty()) record(id, state, code == "0:0" || code.empty() ? "" : "exit " + code);
+        }
+      }
+      // The controller's view: live tasks, and finished ones until MinJobAge.
+      if (run_program({"squeue", "-h", "-r", "-t", "all", "-j", job, "-o", "%i|%T|%r"}, &text) == 0) {
+        std::stringstream ss(text);
+        std::string line;
+        while (std::getline(ss, line)) {
+          std::stringstream ls(line);
+          std::string id, state, reason;
+          std::getline(ls, id, '|');
+          std::getline(ls, state, '|');
+          std::getline(ls, reason, '|');
+          if (!state.empty()) record(id, state, reason);
+        }
+      }
+      for (const auto& [k, s] : seen) out[k] = s;
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+std::size_t StudyFolder::first_case(int shard) const {
+  return std::min(cases.size(), static_cast<std::size_t>(shard) * static_cast<std::size_t>(study.shard_size));
+}
+std::size_t StudyFolder::end_case(int shard) const {
+  return std::min(cases.size(), first_case(shard) + static_cast<std::size_t>(study.shard_size));
+}
+std::string StudyFolder::shard_file(int shard) const {
+  char name[64];
+  std::snprintf(name, sizeof name, "/shards/shard-%05d.csv", shard);
+  return dir + name;
+}
+std::string StudyFolder::error_file(int shard) const {
+  char name[64];
+  std::snprintf(name, sizeof name, "/shards/shard-%05d.error", shard);
+  return dir + name;
+}
+
+std::string shell_quote(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+@%") ==
+                        std::string::npos)
+    return s;
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+const char* shard_state_name(ShardState s) {
+  switch (s) {
+    case ShardState::kDone: return "done";
+    case ShardState::kPending: return "pending";
+    case ShardState::kRunning: return "running";
+    case ShardState::kFailed: return "FAILED";
+    case ShardState::kCancelled: return "CANCELLED";
+    case ShardState::kTimeout: return "TIMEOUT";
+    case ShardState::kMissing: return "missing";
+  }
+  return "?";
+}
+
+std::unique_ptr<Backend> make_backend(const std::string& name, int threads) {
+  if (name == "local") return std::make_unique<LocalBackend>(threads);
+  if (name == "slurm") return std::make_unique<SlurmBackend>();
+  throw InputError("--backend: got '" + name + "'; expected local or slurm");
+}
+
+StudyFolder open_study_folder(const std::string& dir_in) {
+  const std::string dir = dir_in.size() > 1 && dir_in.back() == '/' ? dir_in.substr(0, dir_in.size() - 1) : dir_in;
+  const std::string plan_path = dir + "/plan.json";
+  if (!is_file(plan_path))
+    throw InputError(dir + ": no plan.json: not a study folder (make one with ffr study submit STUDY -o " + dir + ")");
+  const Json plan_doc = io::parse_json_file(plan_path);
+  const JsonView root(plan_doc, plan_path);
+  StudyFolder f;
+  f.dir = dir;
+  const std::string file = root.string("study_file", "the study file");
+  f.study = load_study(file);
+  if (f.study.hash != root.string("study_hash_fnv1a64", "a hash")) {
+    throw InputError(plan_path + ": /study_hash_fnv1a64: " + file +
+                     " changed since the study was submitted; its shards would not match: submit it again into a new folder");
+  }
+  f.study.shard_size = static_cast<int>(root.integer_or("shard_size", f.study.shard_size, 1, 1000000));
+  f.backend = root.choice_or("backend", "local", {"local", "slurm"});
+  if (const auto in = root.find("inputs")) {
+    in->expect_array();
+    for (std::size_t i = 0; i < in->size(); ++i) {
+      const JsonView e = in->element(i);
+      const std::string path = e.string("file", "a file");
+      const std::string want = e.string("hash_fnv1a64", "a hash");
+      if (!is_file(path))
+        throw InputError(plan_path + ": " + e.pointer() + "/file: " + path +
+                         " is gone since the study was submitted; restore it or submit the study again");
+      const std::string got = io::file_hash(path);
+      if (got != want)
+        throw InputError(plan_path + ": " + e.pointer() + "/hash_fnv1a64: " + path + " changed since the study was submitted (" +
+                         want + ", now " + got + "); its shards would not match: submit the study again into a new folder");
+    }
+  }
+  if (const auto s = root.find("slurm")) {
+    f.slurm.partition = s->string_or("partition", "", "a partition name");
+    f.slurm.time_limit = s->string_or("time", "", "an sbatch time limit");
+    f.slurm.cpus_per_task = static_cast<int>(s->integer_or("cpus_per_task", 1, 1, 1024));
+    f.slurm.ffr_executable = s->string("ffr", "the ffr executable");
+  }
+  f.cases = plan(f.study);
+  f.shards = num_shards(f.study, f.cases.size());
+  return f;
+}
+
+StudyFolder submit(const std::string& study_path, const std::string& dir, const SubmitOptions& o,
+                   bool overwrite) {
+  Study st = load_study(study_path);
+  if (o.shard_size > 0) st.shard_size = o.shard_size;
+  auto backend = make_backend(o.backend, o.threads);
+  if (!overwrite && is_file(dir + "/plan.json")) {
+    throw InputError(dir + ": already holds a submitted study (plan.json): use ffr study status, resubmit or collect " +
+                     dir + ", or submit into a new folder");
+  }
+  if (o.backend == "slurm" && o.slurm.ffr_executable.empty())
+    throw InputError("the Slurm backend needs the path of the ffr executable");
+  const auto inputs = input_hashes(st);
+  const std::vector<Case> cases = plan(st);
+  io::ensure_directory(dir);
+  io::ensure_directory(dir + "/shards");
+  // A folder resubmitted over (study run) starts clean: no shard of an earlier plan survives.
+  for (const auto& entry : fs::directory_iterator(dir + "/shards")) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("shard-", 0) == 0) fs::remove(entry.path());
+  }
+  write_plan(st, dir, o, inputs, cases.size());
+  StudyFolder f = open_study_folder(dir);
+  f.slurm = o.slurm;
+  std::vector<int> all(static_cast<std::size_t>(f.shards));
+  for (int k = 0; k < f.shards; ++k) all[static_cast<std::size_t>(k)] = k;
+  if (o.dry_run) {
+    if (o.backend == "slurm") {
+      io::ensure_directory(f.dir + "/slurm");
+      io::ensure_directory(f.dir + "/slurm/logs");
+      io::write_file_atomic(sbatch_script_path(f), sbatch_script(f));
+    }
+    return f;
+  }
+  backend->submit(f, all, o.quiet);
+  if (o.backend == "local") collect(f.study, f.dir);
+  return f;
+}
+
+void run_shard(const StudyFolder& f, int shard, int threads) {
+  if (shard < 0 || shard >= f.shards) {
+    throw InputError("--shard: got " + std::to_string(shard) + "; expected a shard in [0, " +
+                     std::to_string(f.shards - 1) + "] of " + f.dir);
+  }
+  const std::size_t a = f.first_case(shard), b = f.end_case(shard);
+  try {
+    const auto rows = run_cases(f.study, f.cases, a, b, threads);
+    io::ensure_directory(f.dir + "/shards");
+    io::write_file_atomic(f.shard_file(shard), rows_csv_header(f.study, f.cases) + "\n" + rows_csv(rows));
+    std::error_code ec;
+    fs::remove(f.error_file(shard), ec);
+  } catch (const std::exception& e) {
+    io::ensure_directory(f.dir + "/shards");
+    io::write_file_atomic(f.error_file(shard), std::string(e.what()) + "\n");
+    throw;
+  }
+}
+
+std::vector<ShardStatus> status(const StudyFolder& f) {
+  auto sched = make_backend(f.backend, 1)->query(f);
+  std::vector<ShardStatus> out;
+  for (int k = 0; k < f.shards; ++k) {
+    ShardStatus s;
+    s.shard = k;
+    const auto q = sched.find(k);
+    if (q != sched.end()) s.job = q->second.job;
+    if (is_file(f.shard_file(k))) {
+      s.state = ShardState::kDone;
+      s.detail = fs::relative(f.shard_file(k), f.dir).string();
+    } else if (q != sched.end() &&
+               (q->second.state == ShardState::kPending || q->second.state == ShardState::kRunning)) {
+      s.state = q->second.state;
+      s.detail = q->second.detail;
+    } else if (is_file(f.error_file(k))) {
+      s.state = ShardState::kFailed;
+      s.detail = first_line(read_text(f.error_file(k)));
+    } else if (q != sched.end()) {
+      s.state = q->second.state == ShardState::kDone ? ShardState::kFailed : q->second.state;
+      s.detail = q->second.state == ShardState::kDone
+                     ? "the task ended without writing its shard file"
+                     : q->second.detail;
+      // The task's log usually says why (e.g. Slurm's "CANCELLED AT ..." line).
+      const std::string log = f.dir + "/slurm/logs/shard-" + std::to_string(k) + ".job-" +
+                              q->second.job.substr(0, q->second.job.find('_')) + ".out";
+      if (is_file(log)) {
+        const std::string tail = last_line(read_text(log));
+        if (!tail.empty()) s.detail += ": " + tail;
+      }
+    } else {
+      s.state = ShardState::kMissing;
+      s.detail = "no shard file and no task known to the scheduler";
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::string format_status(const StudyFolder& f, const std::vector<ShardStatus>& shards) {
+  std::size_t done = 0, live = 0;
+  std::vector<std::string> missing_cases;
+  std::string body;
+  for (const auto& s : shards) {
+    char head[160];
+    std::snprintf(head, sizeof head, "  shard %d (cases %zu-%zu): %s", s.shard, f.first_case(s.shard),
+                  f.end_case(s.shard) - 1, shard_state_name(s.state));
+    body += head;
+    if (!s.job.empty()) body += " [job " + s.job + "]";
+    if (!s.detail.empty()) body += ": " + s.detail;
+    body += "\n";
+    if (s.state == ShardState::kDone) ++done;
+    else if (s.state == ShardState::kPending || s.state == ShardState::kRunning) ++live;
+    else missing_cases.push_back(std::to_string(f.first_case(s.shard)) + "-" + std::to_string(f.end_case(s.shard) - 1));
+  }
+  std::string out = "Study " + f.study.name + " in " + f.dir + " (" + f.backend + "): " +
+                    std::to_string(f.cases.size()) + " cases x " + std::to_string(f.study.variants.size()) +
+                    " variants in " + std::to_string(f.shards) + " shards: " + std::to_string(done) +
+                    " done, " + std::to_string(live) + " pending or running, " +
+                    std::to_string(missing_cases.size()) + " failed or missing\n" + body;
+  if (!missing_cases.empty()) {
+    std::string list;
+    for (const auto& m : missing_cases) list += (list.empty() ? "" : ", ") + m;
+    out += "cases without results: " + list + "; rerun them with: ffr study resubmit " + f.dir + "\n";
+  } else if (live == 0) {
+    out += "complete: merge with: ffr study collect " + f.dir + "\n";
+  }
+  return out;
+}
+
+std::vector<int> resubmit(const StudyFolder& f, int threads, bool quiet) {
+  std::vector<int> todo;
+  for (const auto& s : status(f))
+    if (s.state != ShardState::kDone && s.state != ShardState::kPending && s.state != ShardState::kRunning)
+      todo.push_back(s.shard);
+  if (todo.empty()) return todo;
+  for (int k : todo) {
+    std::error_code ec;
+    fs::remove(f.error_file(k), ec);
+  }
+  make_backend(f.backend, threads)->submit(f, todo, quiet);
+  if (f.backend == "local") collect(f.study, f.dir);
+  return todo;
+}
+
+}  // namespace ffr::study

@@ -1,0 +1,105 @@
+#pragma once
+/// @file backend.hpp
+/// Where a study's shards run (docs/study.md, "Backends"). A study folder holds plan.json,
+/// written once when the study is submitted: the study file and its hash, the shard size, the
+/// hash of every input the cases read (variant scenarios, grid, primary.json, controller.json,
+/// made once before submission and shared by every task) and the backend's settings. The
+/// shards write shards/shard-NNNNN.csv atomically (or shards/shard-NNNNN.error with the failing
+/// case and its message); collect merges them into the same summary files whichever backend
+/// ran them.
+///
+/// Backends: "local" runs the shards on this machine's threads at once; "slurm" writes an sbatch
+/// script for a job array (one array task per shard) and submits it with `sbatch --parsable`,
+/// recording the job ids in slurm/jobs.json; status then asks squeue and sacct. ffr has no
+/// scheduler of its own.
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "study/study.hpp"
+
+namespace ffr::study {
+
+struct SlurmOptions {
+  std::string partition;       ///< empty: the cluster's default partition
+  std::string time_limit;      ///< sbatch --time (e.g. "10:00"); empty: the partition's default
+  int cpus_per_task = 1;       ///< also the worker threads of each task
+  std::string ffr_executable;  ///< absolute path of the ffr the tasks run (a shared filesystem)
+};
+
+struct SubmitOptions {
+  std::string backend = "local";  ///< local | slurm
+  int threads = 1;                ///< local backend: worker threads
+  int shard_size = 0;             ///< 0: the study file's
+  SlurmOptions slurm;
+  bool dry_run = false;  ///< slurm: write the script and plan, do not call sbatch
+  bool quiet = false;
+};
+
+/// An opened study folder: the study as planned (the shard size of plan.json), its cases, and
+/// the backend recorded at submission.
+struct StudyFolder {
+  std::string dir;
+  std::string backend;
+  Study study;
+  std::vector<Case> cases;
+  int shards = 0;
+  SlurmOptions slurm;
+
+  std::size_t first_case(int shard) const;
+  std::size_t end_case(int shard) const;  ///< one past the last case of the shard
+  std::string shard_file(int shard) const;
+  std::string error_file(int shard) const;
+};
+
+/// Opens DIR/plan.json and checks that the study file and every recorded input still have
+/// the hashes they had at submission (InputError naming the file and what to do otherwise).
+StudyFolder open_study_folder(const std::string& dir);
+
+enum class ShardState { kDone, kPending, kRunning, kFailed, kCancelled, kTimeout, kMissing };
+const char* shard_state_name(ShardState s);
+
+struct ShardStatus {
+  int shard = 0;
+  ShardState state = ShardState::kMissing;
+  std::string job;     ///< the scheduler's id of the task (e.g. "12_3"); empty if none
+  std::string detail;  ///< the output file, the error, or the scheduler's reason
+};
+
+/// One backend. query() returns what the scheduler knows of each shard (by shard index);
+/// the shard files are read by status(), not by the backend.
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual void submit(const StudyFolder& folder, const std::vector<int>& shards, bool quiet) = 0;
+  virtual std::map<int, ShardStatus> query(const StudyFolder& folder) = 0;
+};
+
+/// "local" (threads: worker threads) or "slurm". InputError for any other name.
+std::unique_ptr<Backend> make_backend(const std::string& name, int threads);
+
+/// Plans STUDY into the new folder DIR (refused if DIR already holds a plan, unless
+/// `overwrite`), checks that every variant's artifacts load, writes plan.json and submits every
+/// shard. The local backend then collects; the Slurm backend returns once sbatch accepted the
+/// array.
+StudyFolder submit(const std::string& study_path, const std::string& dir, const SubmitOptions& o,
+                   bool overwrite);
+
+/// Runs one shard in-process: writes its shard file atomically, or on failure its .error file
+/// (the failing case, variant and message) and rethrows.
+void run_shard(const StudyFolder& folder, int shard, int threads);
+
+/// Every shard's state: done if its file exists; otherwise what the backend says (pending,
+/// running, cancelled, timed out, failed), the shard's .error file, or missing.
+std::vector<ShardStatus> status(const StudyFolder& folder);
+std::string format_status(const StudyFolder& folder, const std::vector<ShardStatus>& shards);
+
+/// Resubmits the shards that are failed, cancelled, timed out or missing (not those pending or
+/// running); returns them (empty: nothing to do). The local backend runs them and collects.
+std::vector<int> resubmit(const StudyFolder& folder, int threads, bool quiet);
+
+/// Quotes `s` for a POSIX shell (single quotes).
+std::string shell_quote(const std::string& s);
+
+}  // namespace ffr::study
