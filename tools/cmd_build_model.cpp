@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
 #include "model/model_io.hpp"
@@ -20,7 +21,7 @@ struct BuildModelOptions {
 void run(const BuildModelOptions& o) {
   model::Grid grid = model::load_grid(o.grid);
   model::Model m = model::build_model(grid);
-  if (!o.output.empty()) io::write_file_atomic(o.output, model::model_to_json(m).dump(1) + "\n");
+  if (!o.output.empty()) io::write_json_atomic(o.output, model::model_to_json(m));
   if (!o.quiet) {
     std::printf("Grid %s (%s): region summary, H_i = sum S_m H_m / S_T\n", grid.name.c_str(),
                 o.grid.c_str());

@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "mpc/controller.hpp"
 
 namespace ffr::tools {
@@ -22,7 +23,7 @@ void run(const DesignControllerOptions& o) {
   mpc::check_same_grid(reduced, primary);
   const mpc::MpcConfig config = mpc::load_mpc_config(o.mpc, reduced.region_names);
   const mpc::ControllerDesign design = mpc::design_controller(reduced, primary, config, !o.no_reference);
-  io::write_file_atomic(o.output, mpc::controller_to_json(design).dump(1) + "\n");
+  io::write_json_atomic(o.output, mpc::controller_to_json(design));
   if (!o.quiet) {
     std::printf("Controller for grid %s (%s, %s, %s)\n", reduced.grid_name.c_str(),
                 o.reduced.c_str(), o.primary.c_str(), o.mpc.c_str());

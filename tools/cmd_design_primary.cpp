@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "model/grid.hpp"
 #include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
@@ -48,8 +49,10 @@ void run(const DesignPrimaryOptions& o) {
   const primary::PrimaryDesign d = primary::design_primary(grid, s, progress);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!o.responses.empty())
-    io::write_file_atomic(o.responses, primary::isolated_responses_csv(grid, d));
-  io::write_file_atomic(o.output, primary::primary_to_json(d).dump(1) + "\n");
+    io::write_file_atomic(o.responses, io::checked_table_text(o.responses, [&] {
+      return primary::isolated_responses_csv(grid, d);
+    }));
+  io::write_json_atomic(o.output, primary::primary_to_json(d));
   if (!o.quiet) {
     std::printf("Grid %s: primary design, %d starts per region, %s%s, %.2f s\n", grid.name.c_str(),
                 s.starts, s.backend == primary::Backend::kNlopt ? "NLopt SLSQP" : "Ipopt",

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "io/json_reader.hpp"
 #include "io/random.hpp"
 #include "model/grid.hpp"
@@ -93,7 +94,7 @@ io::Json make_grid(const MakeGridOptions& o) {
 void run(const MakeGridOptions& o) {
   const io::Json g = make_grid(o);
   (void)model::parse_grid(g, o.output);  // validated like any grid before it is written
-  io::write_file_atomic(o.output, g.dump(1) + "\n");
+  io::write_json_atomic(o.output, g);
   if (!o.quiet) {
     std::printf("wrote %s: %d regions, %zu tie-lines (%s), seed %lld\n", o.output.c_str(),
                 o.regions, g["tie_lines"].size(), o.topology.c_str(), o.seed);

@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "model/grid.hpp"
 #include "reduce/reduction.hpp"
 #include "reduce/reduction_io.hpp"
@@ -41,11 +42,13 @@ void run(const ReduceModelOptions& o) {
   if (!o.responses_dir.empty()) {
     io::ensure_directory(o.responses_dir);
     for (const auto& r : rm.regions) {
-      io::write_file_atomic(o.responses_dir + "/step_" + r.name + ".csv",
-                            reduce::step_responses_csv(r, options, grid.f0_hz));
+      const std::string path = o.responses_dir + "/step_" + r.name + ".csv";
+      io::write_file_atomic(path, io::checked_table_text(path, [&] {
+                              return reduce::step_responses_csv(r, options, grid.f0_hz);
+                            }));
     }
   }
-  io::write_file_atomic(o.output, reduce::reduced_to_json(rm).dump(1) + "\n");
+  io::write_json_atomic(o.output, reduce::reduced_to_json(rm));
   if (!o.quiet) {
     std::printf("Grid %s: per-region minimal realisation (tolerance %g) and balanced truncation\n",
                 grid.name.c_str(), options.minimal.tolerance);

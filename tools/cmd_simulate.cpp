@@ -6,6 +6,7 @@
 #include "closedloop/closed_loop.hpp"
 #include "closedloop/run_output.hpp"
 #include "commands.hpp"
+#include "io/json_writer.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
 #include "sim/open_loop.hpp"
@@ -77,7 +78,9 @@ void run(const SimulateOptions& o) {
   sim::OpenLoopResult result = sim::simulate_open_loop(
       m, scenario, [&progress](double t, double t_end) { progress(t, t_end); });
   sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
-  sim::write_run_outputs(o.output_dir, sim::timeseries_csv(m, result.series),
+  sim::write_run_outputs(o.output_dir,
+                         io::checked_table_text(o.output_dir + "/timeseries.csv",
+                                                [&] { return sim::timeseries_csv(m, result.series); }),
                          sim::metrics_to_json(m, scenario, metrics, result.stats));
   if (!o.quiet) {
     std::size_t rows = 0;

@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "io/errors.hpp"
 #include "io/json_reader.hpp"
 #include "study/study.hpp"
@@ -77,7 +78,10 @@ void run_shard_cmd(const StudyOptions& o) {
   io::ensure_directory(o.dir + "/shards");
   char name[64];
   std::snprintf(name, sizeof name, "/shards/shard-%05d.csv", o.shard);
-  io::write_file_atomic(o.dir + name, study::rows_csv_header(st, cases) + "\n" + study::rows_csv(rows));
+  io::write_file_atomic(o.dir + name, study::rows_csv_header(st, cases) + "\n" +
+                                         io::checked_table_text(o.dir + name, [&] {
+                                           return study::rows_csv(rows);
+                                         }));
   if (!o.quiet) std::printf("wrote %s%s (cases %zu-%zu)\n", o.dir.c_str(), name, a, b - 1);
 }
 

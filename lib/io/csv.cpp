@@ -1,11 +1,19 @@
 #include "io/csv.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
+
+#include "io/errors.hpp"
 
 namespace ffr::io {
 
 void append_number(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    throw NumericalError("got " + format_number(v) +
+                         " in a table; refusing to write a non-finite number (a numerical "
+                         "failure upstream produced it)");
+  }
   char b[32];
   const auto r = std::to_chars(b, b + sizeof(b), v, std::chars_format::general, 10);
   out.append(b, r.ptr);

@@ -8,7 +8,8 @@
 namespace ffr::io {
 
 /// Appends v as printf's "%.10g" would write it (std::to_chars: the same text, several times
-/// faster, no locale).
+/// faster, no locale). Throws NumericalError if v is not finite: no output table holds "nan" or
+/// "inf" (the writers prefix the message with the file, io::checked_table_text).
 void append_number(std::string& out, double v);
 
 /// @param header   the full header line without the newline (first column: the time)

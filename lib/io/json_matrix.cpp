@@ -121,6 +121,10 @@ Json matrix_to_packed_json(const Eigen::MatrixXd& m) {
     for (Eigen::Index j = 0; j < m.cols(); ++j) {
       char* b = bytes.data() + 8 * (i * m.cols() + j);
       const double v = m(i, j);
+      if (std::isnan(v)) {  // ±infinity is a bound (QP rows); NaN is a failure upstream
+        throw NumericalError("a packed matrix has NaN at row " + std::to_string(i) + ", column " +
+                             std::to_string(j) + "; refusing to write it");
+      }
       std::memcpy(b, &v, 8);
       if (!le) std::reverse(b, b + 8);
     }

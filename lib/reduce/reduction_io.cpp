@@ -1,5 +1,6 @@
 #include "reduce/reduction_io.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 #include "ffr/version.hpp"
@@ -113,7 +114,9 @@ io::Json reduced_to_json(const ReducedModel& m) {
                        {"error_bound", r.error_bound},
                        {"error_bound_by_order", r.error_bound_by_order},
                        {"error_hinf", r.error_hinf},
-                       {"error_peak_rad_s", r.error_peak_rad_s},
+                       {"error_peak_rad_s",  // null: the error peaks at infinite frequency
+                        std::isfinite(r.error_peak_rad_s) ? io::Json(r.error_peak_rad_s)
+                                                          : io::Json(nullptr)},
                        {"step_rmse", r.step_rmse_hz},
                        {"step_rmse_by_order", r.step_rmse_by_order_hz},
                        {"dc_gain_full", r.dc_gain_full},

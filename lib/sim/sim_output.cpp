@@ -5,6 +5,7 @@
 
 #include "ffr/version.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "io/csv.hpp"
 
 namespace ffr::sim {
@@ -159,10 +160,12 @@ std::string format_metrics_table(const model::Model& model, const RunMetrics& rm
 
 void write_run_outputs(const std::string& out_dir, const std::string& csv,
                        const io::Json& metrics) {
+  // Both texts checked before the folder is made: a refused number leaves nothing behind.
+  const std::string metrics_text = io::checked_json_text(out_dir + "/metrics.json", metrics, 2);
   io::ensure_directory(out_dir);
   // metrics.json last: a folder with metrics.json holds a complete run.
   io::write_file_atomic(out_dir + "/timeseries.csv", csv);
-  io::write_file_atomic(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  io::write_file_atomic(out_dir + "/metrics.json", metrics_text);
 }
 
 }  // namespace ffr::sim

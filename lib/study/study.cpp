@@ -12,6 +12,7 @@
 
 #include "closedloop/run_output.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "io/csv.hpp"
 #include "io/errors.hpp"
 #include "io/hash.hpp"
@@ -540,23 +541,23 @@ void run_local(const Study& st, const std::string& dir, int threads, bool quiet)
   const std::vector<Case> cases = plan(st);
   io::ensure_directory(dir);
   io::ensure_directory(dir + "/shards");
-  io::write_file_atomic(dir + "/plan.json",
+  io::write_json_atomic(dir + "/plan.json",
                         Json{{"schema", "ffr.study-plan/1"},
                              {"study_file", fs::absolute(st.file).lexically_normal().string()},
                              {"study_hash_fnv1a64", st.hash},
                              {"cases", cases.size()},
                              {"variants", st.variants.size()},
                              {"shard_size", st.shard_size},
-                             {"shards", num_shards(st, cases.size())}}
-                                .dump(1) +
-                            "\n");
+                             {"shards", num_shards(st, cases.size())}});
   const std::string header = rows_csv_header(st, cases);
   const int shards = num_shards(st, cases.size());
   for (int k = 0; k < shards; ++k) {
     const std::size_t a = static_cast<std::size_t>(k) * static_cast<std::size_t>(st.shard_size);
     const std::size_t b = std::min(cases.size(), a + static_cast<std::size_t>(st.shard_size));
     const auto rows = run_cases(st, cases, a, b, threads);
-    io::write_file_atomic(shard_path(dir, k), header + "\n" + rows_csv(rows));
+    io::write_file_atomic(shard_path(dir, k),
+                          header + "\n" + io::checked_table_text(shard_path(dir, k),
+                                                                 [&] { return rows_csv(rows); }));
     if (!quiet)
       std::fprintf(stderr, "study %s: shard %d/%d (cases %zu-%zu) done\n", st.name.c_str(), k + 1,
                    shards, a, b - 1);
@@ -596,9 +597,11 @@ void collect(const Study& st, const std::string& dir) {
                      std::to_string(shards) + " shards missing: " + list +
                      "; no summary written (run or resubmit them, then collect)");
   }
-  io::write_file_atomic(dir + "/cases.csv", header + "\n" + rows_csv(rows));
+  io::write_file_atomic(dir + "/cases.csv",
+                        header + "\n" + io::checked_table_text(dir + "/cases.csv",
+                                                               [&] { return rows_csv(rows); }));
   io::write_file_atomic(dir + "/summary.md", summary_markdown(st, rows));
-  io::write_file_atomic(dir + "/summary.json", summary_json(st, rows).dump(1) + "\n");
+  io::write_json_atomic(dir + "/summary.json", summary_json(st, rows));
 }
 
 }  // namespace ffr::study

@@ -1,0 +1,81 @@
+// The writers refuse non-finite numbers: JSON artifacts (with the JSON pointer), CSV tables
+// (with the file, via checked_table_text) and packed matrices (NaN; infinity is a QP bound).
+// Oracles: the exact messages, and the file system (nothing written).
+#include "io/json_writer.hpp"
+
+#include <catch2/catch.hpp>
+#include <unistd.h>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "io/csv.hpp"
+#include "io/json_matrix.hpp"
+
+using namespace ffr;
+using namespace ffr::io;
+
+namespace {
+const double kNan = std::numeric_limits<double>::quiet_NaN();
+const double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+TEST_CASE("a JSON document with a non-finite number is refused with its pointer",
+          "[io][writer]") {
+  Json doc = {{"a", {{"b", Json::array({1.0, 2.0, kNan})}}}, {"c/d", -kInf}};
+  CHECK(first_non_finite(doc) == std::optional<std::string>("/a/b/2"));
+  REQUIRE_THROWS_WITH(checked_json_text("out/x.json", doc, 1),
+                      "out/x.json: /a/b/2: got NaN; refusing to write a non-finite number (a "
+                      "numerical failure upstream produced it; nothing was written)");
+  doc["a"]["b"][2] = 3.0;
+  // RFC 6901 escaping of "/" in a key.
+  REQUIRE_THROWS_WITH(checked_json_text("x.json", doc, 1),
+                      Catch::StartsWith("x.json: /c~1d: got -Infinity; refusing"));
+  doc["c/d"] = 0.5;
+  CHECK_FALSE(first_non_finite(doc).has_value());
+  CHECK(checked_json_text("x.json", doc, -1) == doc.dump() + "\n");
+}
+
+TEST_CASE("write_json_atomic writes nothing when it refuses", "[io][writer]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("ffr-writer-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "m.json").string();
+  REQUIRE_THROWS_AS(write_json_atomic(path, Json{{"nadir_hz", kNan}}), NumericalError);
+  CHECK_FALSE(fs::exists(path));
+  CHECK(fs::is_empty(dir));  // no temporary file left either
+  write_json_atomic(path, Json{{"nadir_hz", 59.5}});
+  CHECK(fs::exists(path));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a CSV number that is not finite is refused, the file named by the writer",
+          "[io][writer]") {
+  std::string out;
+  append_number(out, 0.25);
+  CHECK(out == "0.25");
+  REQUIRE_THROWS_WITH(append_number(out, kNan),
+                      "got NaN in a table; refusing to write a non-finite number (a numerical "
+                      "failure upstream produced it)");
+  REQUIRE_THROWS_AS(append_number(out, kInf), NumericalError);
+  CHECK(out == "0.25");  // nothing appended
+  REQUIRE_THROWS_WITH(
+      checked_table_text("run/timeseries.csv",
+                         [] { return uniform_columns_csv("t,x", 0.1, {{1.0, kNan}}); }),
+      Catch::StartsWith("run/timeseries.csv: got NaN in a table; refusing"));
+}
+
+TEST_CASE("packed matrices keep infinite bounds and refuse NaN", "[io][writer]") {
+  Eigen::MatrixXd m(2, 2);
+  m << 1.0, kInf, -kInf, 2.0;
+  CHECK_NOTHROW(matrix_to_packed_json(m));
+  m(1, 0) = kNan;
+  REQUIRE_THROWS_WITH(matrix_to_packed_json(m),
+                      "a packed matrix has NaN at row 1, column 0; refusing to write it");
+  // The array form goes through the document check, which refuses infinity too (row order).
+  REQUIRE_THROWS_WITH(checked_json_text("c.json", Json{{"A", matrix_to_json(m)}}, 1),
+                      Catch::StartsWith("c.json: /A/0/1: got Infinity"));
+  m(0, 1) = 0.0;
+  REQUIRE_THROWS_WITH(checked_json_text("c.json", Json{{"A", matrix_to_json(m)}}, 1),
+                      Catch::StartsWith("c.json: /A/1/0: got NaN"));
+}
