@@ -254,7 +254,7 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
   return in;
 }
 
-RunResult run(const RunInputs& in, const ProgressFn& progress) {
+RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* hooks) {
   const sim::Scenario& s = in.scenario;
   const sim::ControlSpec& c = s.control;
   const model::Model& m = in.model;
@@ -422,6 +422,25 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
     param.segment(nr_red, nxi - nr_red) = xi_primary;
     param.segment(nxi, N) = X.segment(np + nz - N, N);
     param.tail(N) = u;
+    if (hooks && hooks->corrupt_estimate) hooks->corrupt_estimate(now, param);
+    if (!param.allFinite()) {
+      // A non-finite estimate: no solve on it; the last applied plan is held.
+      Eigen::Index bad = 0;
+      while (std::isfinite(param(bad))) ++bad;
+      SolveRecord rec;
+      rec.t_s = now;
+      rec.status = qp::QpStatus::kNumericalError;
+      rec.applied = false;
+      rec.non_finite_estimate = true;
+      rec.message = "parameter entry " + std::to_string(bad) + " is " + format_number(param(bad));
+      rec.objective = std::nan("");
+      rec.primal_residual = rec.dual_residual = std::nan("");
+      rec.slacks = Eigen::VectorXd::Constant(k->qp.num_slacks, std::nan(""));
+      rec.parameter = param;
+      ++r.failed_solves;
+      r.solves.push_back(rec);
+      return;
+    }
     k->qp.update(param, problem);
     qp::QpResult res = solver->solve(problem, k->qp_settings, have_warm ? &warm : nullptr);
     SolveRecord rec;
@@ -447,6 +466,8 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
         plan[static_cast<std::size_t>(j)] = acc;
       }
       plan_start = now;
+      rec.plan.resize(N, Om);
+      for (int j = 0; j < Om; ++j) rec.plan.col(j) = plan[static_cast<std::size_t>(j)];
       warm = res.active;
       have_warm = true;
       if (r.first_prediction_t_s < 0) {
@@ -467,6 +488,23 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
       warm = k->qp.slack_bounds();
     }
     r.solves.push_back(rec);
+  };
+
+  // The name of entry j of X (for messages).
+  auto state_name = [&](Eigen::Index j) -> std::string {
+    std::string name;
+    if (j < n) {
+      name = m.state_names[static_cast<std::size_t>(j)];
+    } else if (j < np) {
+      const Eigen::Index q = j - n;
+      name = "primary." + m.regions[static_cast<std::size_t>(q / 2)].name +
+             (q % 2 == 0 ? ".z_d" : ".z_c");
+    } else if (j < np + nz) {
+      name = "observer." + k->observer_state_names[static_cast<std::size_t>(j - np)];
+    } else {
+      name = "agc." + m.regions[static_cast<std::size_t>(j - np - nz)].name + ".integral_ace";
+    }
+    return "X[" + std::to_string(j) + "] \"" + name + "\"";
   };
 
   ZohPropagator zoh(A, Bd, Bu);
@@ -535,18 +573,32 @@ RunResult run(const RunInputs& in, const ProgressFn& progress) {
     r.u_secondary.row(i) = u.transpose();
     r.dp.row(i) = dp.transpose();
     if (!X.allFinite()) {
-      throw NumericalError("simulate: the state is not finite at t = " + format_number(now) +
-                           " s (" + s.source_file + ")");
+      Eigen::Index bad = 0;
+      while (std::isfinite(X(bad))) ++bad;
+      throw NumericalError("simulate: the state " + state_name(bad) + " is " +
+                           format_number(X(bad)) + " at t = " + format_number(now) + " s (" +
+                           s.source_file +
+                           "); the run is stopped and nothing is written (an unstable loop: "
+                           "check the grid's parameters and the controller)");
     }
     if (i + 1 == ns) break;
     // 6. Propagate to the next sample with the forcing constant.
     const double next = t[static_cast<std::size_t>(i + 1)];
     if (cvode) {
-      if (cvode_fresh || state_jumped || dp != dp_prev || u != u_prev) {
-        cvode->reset(now, X, Bd * dp + Bu * u, s.duration_s);
-        cvode_fresh = false;
+      try {
+        if (cvode_fresh || state_jumped || dp != dp_prev || u != u_prev) {
+          cvode->reset(now, X, Bd * dp + Bu * u, s.duration_s);
+          cvode_fresh = false;
+        }
+        X = cvode->advance(next);
+      } catch (const NumericalError& e) {
+        const long j = cvode->failed_state();
+        throw NumericalError("simulate: " + std::string(e.what()) +
+                             (j >= 0 ? " = " + state_name(j) : std::string()) + " (" +
+                             s.source_file +
+                             "); the run is stopped and nothing is written (raise "
+                             "integrator.max_num_steps or check the loop's stability)");
       }
-      X = cvode->advance(next);
     } else {
       zoh.step(next - now, dp, u, X);
     }

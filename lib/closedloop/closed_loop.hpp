@@ -61,8 +61,11 @@ struct SolveRecord {
   Eigen::VectorXd slacks;             ///< ε_f (N), ε_r (N), ε_t (L), ε_u (N)
   std::vector<std::pair<std::string, int>> active;  ///< active rows per constraint kind
   bool applied = true;                ///< false: failed, the previous plan kept
+  /// The estimate (the QP parameter) was not finite: no solve, logged "non_finite_estimate".
+  bool non_finite_estimate = false;
   std::string message;
   Eigen::VectorXd parameter;          ///< p = [ξ_0; ΔP̂; u_{−1}] of this solve
+  Eigen::MatrixXd plan;               ///< N x Ω: the setpoints u_0..u_{Ω−1} (applied solves)
 };
 
 struct RunResult {
@@ -82,8 +85,20 @@ struct RunResult {
 
 using ProgressFn = std::function<void(double, double)>;
 
-/// Runs the scenario. Throws NumericalError if the propagation fails or a state turns
-/// non-finite; failed QP solves are recorded and counted, never fatal.
-RunResult run(const RunInputs& inputs, const ProgressFn& progress = {});
+/// Failure injection for the tests only (no command sets it): called at every MPC solve with
+/// the solve's time and its parameter p = [ξ_0; ΔP̂; u_{−1}] (the sampled estimate), which it
+/// may corrupt (e.g. a NaN), before the runner checks and solves.
+struct TestHooks {
+  std::function<void(double t_s, Eigen::VectorXd& parameter)> corrupt_estimate;
+};
+
+/// Runs the scenario. Failures:
+///  - a failed QP solve (infeasible, iteration limit, non-finite solution) or a non-finite
+///    estimate: the last applied plan is held, the solve is logged (applied = false) and
+///    counted (RunResult::failed_solves, metrics.json `failed_qp_solves`); never fatal;
+///  - a non-finite state of the loop (plant, observer, AGC) or a CVODE failure: NumericalError
+///    naming the time and the state, before anything is written.
+RunResult run(const RunInputs& inputs, const ProgressFn& progress = {},
+              const TestHooks* hooks = nullptr);
 
 }  // namespace ffr::closedloop

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "io/csv.hpp"
 
 namespace ffr::closedloop {
@@ -155,25 +156,29 @@ std::string mpc_log_csv(const RunInputs& in, const RunResult& r) {
   for (const auto& t : m.tie_lines) out += ",eps_tie_" + t.name;
   for (const auto& g : m.regions) out += ",eps_scheduled_" + g.name;
   out += ",active,primal_residual,dual_residual,solve_time_s\n";
+  // A failed solve (applied = 0) has no objective, slacks or residuals it can vouch for: the
+  // fields it cannot fill are empty, never "nan".
+  auto field = [&out](bool applied, double v) {
+    if (applied || std::isfinite(v)) append_number(out, v);
+  };
   for (const auto& s : r.solves) {
     append_number(out, s.t_s);
-    out += "," + qp::to_string(s.status) + (s.applied ? ",1," : ",0,");
+    out += "," + (s.non_finite_estimate ? std::string("non_finite_estimate")
+                                        : qp::to_string(s.status)) +
+           (s.applied ? ",1," : ",0,");
     out += std::to_string(s.iterations) + ",";
-    append_number(out, s.objective);
+    field(s.applied, s.objective);
     for (Eigen::Index j = 0; j < s.slacks.size(); ++j) {
       out += ",";
-      if (std::isfinite(s.slacks(j)))
-        append_number(out, s.slacks(j));
-      else
-        out += "";  // a failed solve has no slacks: an empty field
+      field(s.applied, s.slacks(j));
     }
     std::string active;
     for (const auto& [kind, count] : s.active)
       active += (active.empty() ? "" : " ") + kind + "=" + std::to_string(count);
     out += "," + (active.empty() ? std::string("none") : active) + ",";
-    append_number(out, s.primal_residual);
+    field(s.applied, s.primal_residual);
     out += ",";
-    append_number(out, s.dual_residual);
+    field(s.applied, s.dual_residual);
     out += ",";
     append_number(out, s.solve_time_s);
     out += "\n";
@@ -234,11 +239,20 @@ std::string format_run_table(const RunInputs& in, const RunSummary& s) {
 
 void write_closed_loop_outputs(const std::string& dir, const RunInputs& in, const RunResult& r,
                                const RunSummary& s) {
+  // Every text is formed and checked (no non-finite number) before the folder is made: a refused
+  // run leaves nothing behind.
+  const bool mpc = in.scenario.control.secondary == sim::Secondary::kMpc;
+  const std::string series =
+      io::checked_table_text(dir + "/timeseries.csv", [&] { return closed_loop_csv(in, r); });
+  const std::string log =
+      mpc ? io::checked_table_text(dir + "/mpc_log.csv", [&] { return mpc_log_csv(in, r); })
+          : std::string();
+  const std::string metrics =
+      io::checked_json_text(dir + "/metrics.json", closed_loop_metrics_json(in, r, s), 1);
   io::ensure_directory(dir);
-  io::write_file_atomic(dir + "/timeseries.csv", closed_loop_csv(in, r));
-  if (in.scenario.control.secondary == sim::Secondary::kMpc)
-    io::write_file_atomic(dir + "/mpc_log.csv", mpc_log_csv(in, r));
-  io::write_file_atomic(dir + "/metrics.json", closed_loop_metrics_json(in, r, s).dump(1) + "\n");
+  io::write_file_atomic(dir + "/timeseries.csv", series);
+  if (mpc) io::write_file_atomic(dir + "/mpc_log.csv", log);
+  io::write_file_atomic(dir + "/metrics.json", metrics);
 }
 
 }  // namespace ffr::closedloop

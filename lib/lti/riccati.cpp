@@ -1,6 +1,12 @@
 #include "lti/riccati.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <complex>
 #include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 
 #include "io/errors.hpp"
 #include "lti/slicot_internal.hpp"
@@ -19,6 +25,35 @@ CareSolution solve_continuous_care(const Eigen::MatrixXd& A, const Eigen::Matrix
   if ((R - R.transpose()).norm() > 1e-12 * R.norm() ||
       Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(R).eigenvalues().minCoeff() <= 0.0) {
     throw InputError("solve_continuous_care: R must be symmetric positive definite");
+  }
+  {
+    // A mode of A that B does not reach keeps its eigenvalue in A − G X for every X: if it is
+    // unstable or on the imaginary axis, there is no stabilising solution (Hautus test,
+    // sigma_min([A − λI, B]) relative to ||[A, B]||; 1e-10: far above the rounding of an exact
+    // zero, far below the margin of a reachable mode of the grid models).
+    const double scale = std::max(1e-300, std::sqrt(A.squaredNorm() + B.squaredNorm()));
+    const Eigen::VectorXcd lambda = Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues();
+    for (Eigen::Index i = 0; i < lambda.size(); ++i) {
+      if (lambda(i).real() < -1e-12 * scale) continue;
+      Eigen::MatrixXcd M(n, n + m);
+      M.leftCols(n) = A.cast<std::complex<double>>() -
+                      lambda(i) * Eigen::MatrixXcd::Identity(n, n);
+      M.rightCols(m) = B.cast<std::complex<double>>();
+      const double sigma = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues()(n - 1) / scale;
+      if (sigma <= 1e-10) {
+        const double re = std::abs(lambda(i).real()) <= 1e-12 * scale ? 0.0 : lambda(i).real();
+        throw NumericalError(
+            "solve_continuous_care: no stabilising solution: the mode at lambda = " +
+            format_number(re) +
+            (lambda(i).imag() != 0.0 ? (lambda(i).imag() > 0 ? " + " : " - ") +
+                                           format_number(std::abs(lambda(i).imag())) + "i"
+                                     : std::string()) +
+            " (real part >= 0) is not reached by B (sigma_min([A - lambda I, B]) = " +
+            format_number(sigma) +
+            " relative; expected > 1e-10): an unstable or undamped mode no input moves (for an "
+            "observer, one no output sees)");
+      }
+    }
   }
   Eigen::MatrixXd q = 0.5 * (Q + Q.transpose()), r = R, l = Eigen::MatrixXd::Zero(n, m);
   Eigen::MatrixXd x(n, n), s(2 * n + m, 2 * n + m), t(2 * n + m, 2 * n), u(2 * n, 2 * n);

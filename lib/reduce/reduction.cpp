@@ -101,8 +101,10 @@ RegionReduction reduce_region(const model::Model& region_model, const ReductionO
   const lti::MinimalRealization mr = lti::minimal_realization(r.full, o.minimal);
   if (mr.order_minimal == 0) {
     throw NumericalError("reduce-model: the minimal realisation of region \"" + r.name +
-                         "\" has no states (tolerance " + format_number(o.minimal.tolerance) +
-                         " too loose?)");
+                         "\" has no states (" + std::to_string(r.order_full) +
+                         " removed; tolerance " + format_number(o.minimal.tolerance) +
+                         " too loose? every rank decision with a reciprocal condition number "
+                         "below it drops the block; the default is 1e-8)");
   }
   r.minimal = mr.system;
   r.order_minimal = mr.order_minimal;

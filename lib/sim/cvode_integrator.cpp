@@ -6,6 +6,7 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <cmath>
 #include <cstring>
 
 #include "io/errors.hpp"
@@ -160,14 +161,40 @@ const Eigen::VectorXd& LinearCvode::advance(double t_out) {
     s.last_message.clear();
     int flag = CVode(s.mem, t_out, s.y, &t_reached, CV_NORMAL);
     if (flag < 0) {
+      // The component CVODE's error test weighs most (SUNDIALS' advice for locating a failure).
+      N_Vector ele = N_VClone(s.y), ewt = N_VClone(s.y);
+      failed_state_ = -1;
+      if (ele && ewt && CVodeGetEstLocalErrors(s.mem, ele) == CV_SUCCESS &&
+          CVodeGetErrWeights(s.mem, ewt) == CV_SUCCESS) {
+        const double* e = N_VGetArrayPointer(ele);
+        const double* w = N_VGetArrayPointer(ewt);
+        double worst = -1.0;
+        for (Eigen::Index i = 0; i < s.x.size(); ++i) {
+          const double v = std::abs(e[i] * w[i]);
+          if (!(v <= worst)) {  // NaN wins
+            worst = v;
+            failed_state_ = static_cast<long>(i);
+          }
+        }
+      }
+      if (ele) N_VDestroy(ele);
+      if (ewt) N_VDestroy(ewt);
       throw NumericalError("CVODE stopped at t = " + format_number(t_reached) + " s (target " +
                            format_number(t_out) + " s): " + CVodeGetReturnFlagName(flag) +
-                           (s.last_message.empty() ? "" : " (" + s.last_message + ")"));
+                           (s.last_message.empty() ? "" : " (" + s.last_message + ")") +
+                           (failed_state_ >= 0
+                                ? "; largest weighted local error in state " +
+                                      std::to_string(failed_state_)
+                                : std::string()));
     }
     t_ = t_reached;
     std::memcpy(s.x.data(), N_VGetArrayPointer(s.y), sizeof(double) * s.x.size());
     if (!s.x.allFinite()) {
-      throw NumericalError("CVODE: the state is not finite at t = " + format_number(t_) + " s");
+      failed_state_ = 0;
+      while (std::isfinite(s.x(failed_state_))) ++failed_state_;
+      throw NumericalError("CVODE: state " + std::to_string(failed_state_) + " is " +
+                           format_number(s.x(failed_state_)) + " at t = " + format_number(t_) +
+                           " s");
     }
   }
   return s.x;

@@ -39,9 +39,12 @@ class LinearCvode {
   /// Starts a new smooth segment at t0 from x0 with forcing b, ending no later than t_stop.
   void reset(double t0, const Eigen::VectorXd& x0, const Eigen::VectorXd& forcing, double t_stop);
   /// Advances to t_out (<= t_stop of the segment) and returns the state there. Throws
-  /// NumericalError with CVODE's flag name and message, and the time reached, if CVODE fails or
-  /// the state is not finite.
+  /// NumericalError with CVODE's flag name and message, the time reached and the state with the
+  /// largest weighted local error, if CVODE fails or the state is not finite.
   const Eigen::VectorXd& advance(double t_out);
+  /// After advance() threw: the index of the state it blamed (largest weighted local error
+  /// estimate, or the first non-finite entry), -1 if none.
+  long failed_state() const { return failed_state_; }
 
   double time() const { return t_; }
   IntegratorStats stats() const;
@@ -50,6 +53,7 @@ class LinearCvode {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   double t_ = 0.0;
+  long failed_state_ = -1;
 };
 
 }  // namespace ffr::sim

@@ -74,7 +74,21 @@ OpenLoopResult simulate_open_loop(const model::Model& model, const Scenario& sce
   bool first = true;
   for (Eigen::Index k = 0; k < ns; ++k) {
     const double tk = t[static_cast<std::size_t>(k)];
-    if (!first) x = cvode.advance(tk);
+    if (!first) {
+      try {
+        x = cvode.advance(tk);
+      } catch (const NumericalError& e) {
+        const long j = cvode.failed_state();
+        throw NumericalError(
+            "simulate: " + std::string(e.what()) +
+            (j >= 0 ? " = X[" + std::to_string(j) + "] \"" +
+                          model.state_names[static_cast<std::size_t>(j)] + "\""
+                    : std::string()) +
+            " (" + scenario.source_file +
+            "); the run is stopped and nothing is written (raise integrator.max_num_steps or "
+            "check the grid's stability)");
+      }
+    }
     bool changed = first;
     while (next_event < scenario.events.size() && scenario.events[next_event].time_s <= tk) {
       const StepEvent& e = scenario.events[next_event++];

@@ -4,6 +4,8 @@
 // known answers, and byte-for-byte reproducibility.
 #include <catch2/catch.hpp>
 #include <unistd.h>
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +14,7 @@
 #include "closedloop/closed_loop.hpp"
 #include "closedloop/run_output.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_reader.hpp"
 #include "model/model_builder.hpp"
 #include "mpc/controller.hpp"
 #include "primary/primary_design.hpp"
@@ -342,4 +345,209 @@ TEST_CASE("event detectors re-initialise the disturbance estimate", "[closedloop
       CHECK(std::abs(r.dp_hat(j, 0) - r.dp_hat(j - 1, 0)) < 1e-3);
     }
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Injected numerical failures (docs/hardening.md, "Numerical failures and cross-artifact
+// checks"): a failed solve or a non-finite estimate holds the last applied plan and is logged
+// and counted; a non-finite state or a CVODE failure stops the run before anything is written.
+
+namespace {
+
+// Every field of every CSV line and the text of metrics.json: no "nan" or "inf" anywhere.
+void check_no_non_finite_text(const std::string& dir) {
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string text = read(entry.path().string());
+    CAPTURE(entry.path().string());
+    if (entry.path().extension() == ".csv") {
+      std::istringstream lines(text);
+      std::string line;
+      while (std::getline(lines, line)) {
+        std::istringstream fields(line);
+        std::string f;
+        while (std::getline(fields, f, ',')) {
+          std::string lower;
+          for (char ch : f) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+          if (!lower.empty() && lower[0] == '-') lower.erase(0, 1);
+          CHECK(lower != "nan");
+          CHECK(lower != "inf");
+          CHECK(lower != "infinity");
+        }
+      }
+    } else {
+      CHECK(text.find("NaN") == std::string::npos);
+      CHECK(text.find("Infinity") == std::string::npos);
+    }
+  }
+}
+
+int count_lines_with(const std::string& text, const std::string& needle) {
+  int n = 0;
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) n += line.find(needle) != std::string::npos;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("a non-finite estimate holds the last applied plan and is logged and counted",
+          "[closedloop][failure]") {
+  // SCADA every h dt = 4 s from 1 s: solves at 1, 5, 9 and 13 s.
+  const closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 16.0);
+  const closedloop::RunResult clean = closedloop::run(in);
+  REQUIRE(clean.solves.size() >= 4);
+  REQUIRE(clean.failed_solves == 0);
+  const std::size_t bad = 2;
+  const double t_bad = clean.solves[bad].t_s, t_next = clean.solves[bad + 1].t_s;
+  const int N = in.model.num_regions();
+  closedloop::TestHooks hooks;
+  // The sampled estimate ΔP̂ of the first region is NaN at the third SCADA instant.
+  hooks.corrupt_estimate = [&](double t, Eigen::VectorXd& p) {
+    if (t == t_bad) p(p.size() - 2 * N) = std::nan("");
+  };
+  const closedloop::RunResult r = closedloop::run(in, {}, &hooks);
+  REQUIRE(r.solves.size() == clean.solves.size());
+  CHECK(r.failed_solves == 1);
+  CHECK(r.solves[bad].non_finite_estimate);
+  CHECK_FALSE(r.solves[bad].applied);
+  CHECK(r.solves[bad].message == "parameter entry " + std::to_string(r.solves[bad].parameter.size() - 2 * N) + " is NaN");
+  // Before the failure the runs are identical (the same arithmetic).
+  const Eigen::MatrixXd& pl = r.solves[bad - 1].plan;
+  const double t_plan = r.solves[bad - 1].t_s, dt = in.controller->settings.dt_s;
+  const int Om = in.controller->settings.horizon_steps;
+  REQUIRE(pl.cols() == Om);
+  double held_vs_clean = 0.0;
+  int checked = 0;
+  for (std::size_t i = 0; i < r.t_s.size(); ++i) {
+    const double t = r.t_s[i];
+    const Eigen::Index ii = static_cast<Eigen::Index>(i);
+    if (t < t_bad - 1e-9) {
+      REQUIRE(r.u_secondary.row(ii) == clean.u_secondary.row(ii));
+      continue;
+    }
+    if (t >= t_next - 1e-9) break;
+    // Between the failed instant and the next solve, each setpoint move takes the previous
+    // plan's entry for its instant: the plan is held, not reset and not extrapolated.
+    const double q = (t - in.scenario.control.first_instant_s) / dt;
+    if (std::abs(q - std::round(q)) > 1e-9) continue;
+    const long j = std::clamp<long>(std::lround((t - t_plan) / dt), 0, Om - 1);
+    CAPTURE(t, j);
+    CHECK((r.u_secondary.row(ii).transpose() - pl.col(j)).cwiseAbs().maxCoeff() == 0.0);
+    held_vs_clean = std::max(held_vs_clean,
+                             (r.u_secondary.row(ii) - clean.u_secondary.row(ii)).cwiseAbs().maxCoeff());
+    ++checked;
+  }
+  CHECK(checked >= 2);
+  CHECK(held_vs_clean > 0.0);  // the clean run applied the new plan there
+  CHECK(r.u_secondary.allFinite());
+  CHECK(r.dp_hat.allFinite());
+  // Written: logged as non_finite_estimate, counted in metrics.json, no NaN in any file.
+  const std::string dir = ksa().dir + "/run-non-finite-estimate";
+  closedloop::write_closed_loop_outputs(dir, in, r, closedloop::summarise(in, r));
+  const std::string log = read(dir + "/mpc_log.csv");
+  CHECK(count_lines_with(log, ",non_finite_estimate,0,") == 1);
+  CHECK(io::parse_json_file(dir + "/metrics.json")["failed_qp_solves"] == 1);
+  check_no_non_finite_text(dir);
+}
+
+TEST_CASE("a QP made infeasible at one instant is logged and counted, the plan held",
+          "[closedloop][failure]") {
+  const closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 8.0);
+  const int N = in.model.num_regions();
+  // u_{-1} = 5 pu in the first region: the hard headroom rows (-p* <= mu <= 1 - p*) cannot be
+  // met within the horizon when each move is limited to the slew rate (30 x 0.005 pu).
+  double t_bad = -1.0;
+  closedloop::TestHooks hooks;
+  hooks.corrupt_estimate = [&](double t, Eigen::VectorXd& p) {
+    if (t_bad < 0.0 && t > 3.0) t_bad = t;
+    if (t == t_bad) p(p.size() - N) = 5.0;
+  };
+  const closedloop::RunResult r = closedloop::run(in, {}, &hooks);
+  REQUIRE(t_bad > 0.0);
+  int failed = 0;
+  for (const auto& sr : r.solves) {
+    if (sr.t_s == t_bad) {
+      CHECK(sr.status == qp::QpStatus::kInfeasible);
+      CHECK_FALSE(sr.applied);
+      CHECK_FALSE(sr.non_finite_estimate);
+    }
+    failed += !sr.applied;
+  }
+  CHECK(failed == 1);
+  CHECK(r.failed_solves == 1);
+  CHECK(r.u_secondary.allFinite());
+}
+
+TEST_CASE("QP solves stopped by an iteration limit of 1 are logged and counted, never fatal",
+          "[closedloop][failure]") {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 8.0);
+  in.controller->qp_settings.max_iterations = 1;
+  const closedloop::RunResult r = closedloop::run(in);
+  int failed = 0;
+  bool any_applied = false;
+  for (const auto& s : r.solves) {
+    if (!s.applied) {
+      ++failed;
+      CHECK(s.status == qp::QpStatus::kMaxIterations);
+    }
+    any_applied = any_applied || s.applied;
+  }
+  REQUIRE(failed >= 1);
+  CHECK(r.failed_solves == failed);
+  // Until a solve is applied there is no plan to hold: the setpoint stays at its initial 0.
+  if (!any_applied) CHECK(r.u_secondary.cwiseAbs().maxCoeff() == 0.0);
+  const std::string dir = ksa().dir + "/run-iteration-limit";
+  closedloop::write_closed_loop_outputs(dir, in, r, closedloop::summarise(in, r));
+  CHECK(count_lines_with(read(dir + "/mpc_log.csv"), ",max_iterations,0,") == failed);
+  CHECK(io::parse_json_file(dir + "/metrics.json")["failed_qp_solves"] == failed);
+  check_no_non_finite_text(dir);
+}
+
+TEST_CASE("a plant that blows up stops the run, naming the time and the state",
+          "[closedloop][failure]") {
+  closedloop::RunInputs in = central_step(false, sim::Secondary::kNone, 30.0);
+  // Negative damping of 200 pu/s on Central's frequency: e^(200 t) overflows within 4 s.
+  const int fs0 = in.model.regions[0].frequency_state;
+  in.model.A(fs0, fs0) += 200.0;
+  const auto propagator = GENERATE(sim::Propagator::kZeroOrderHold, sim::Propagator::kCvode);
+  in.scenario.control.propagator = propagator;
+  CAPTURE(propagator == sim::Propagator::kCvode);
+  if (propagator == sim::Propagator::kZeroOrderHold) {
+    REQUIRE_THROWS_WITH(closedloop::run(in),
+                        Catch::StartsWith("simulate: the state X[") &&
+                            Catch::Contains(" at t = ") && Catch::Contains("(test-scenario)") &&
+                            Catch::Contains("nothing is written"));
+  } else {
+    // CVODE fails on the way (error test or too much work) or reaches a non-finite state.
+    REQUIRE_THROWS_WITH(closedloop::run(in), Catch::StartsWith("simulate: ") &&
+                                                 Catch::Contains("(test-scenario)") &&
+                                                 Catch::Contains("X["));
+  }
+}
+
+TEST_CASE("CVODE with max_num_steps = 1 stops the run with too much work, naming the state",
+          "[closedloop][failure]") {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 5.0);
+  in.scenario.control.propagator = sim::Propagator::kCvode;
+  in.scenario.integrator.max_num_steps = 1;
+  REQUIRE_THROWS_WITH(closedloop::run(in),
+                      Catch::StartsWith("simulate: CVODE stopped at t = ") &&
+                          Catch::Contains("CV_TOO_MUCH_WORK") &&
+                          Catch::Contains("largest weighted local error in state ") &&
+                          Catch::Contains(" = X[") &&
+                          Catch::Contains("raise integrator.max_num_steps"));
+}
+
+TEST_CASE("the run's writers refuse a NaN and leave no folder behind", "[closedloop][failure]") {
+  const closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 5.0);
+  closedloop::RunResult r = closedloop::run(in);
+  const closedloop::RunSummary summary = closedloop::summarise(in, r);
+  r.df(3, 1) = std::nan("");
+  r.in_output[3] = true;
+  const std::string dir = ksa().dir + "/run-with-nan";
+  REQUIRE_THROWS_WITH(closedloop::write_closed_loop_outputs(dir, in, r, summary),
+                      dir + "/timeseries.csv: got NaN in a table; refusing to write a non-finite "
+                            "number (a numerical failure upstream produced it)");
+  CHECK_FALSE(fs::exists(dir));
 }

@@ -48,9 +48,32 @@ TEST_CASE("CARE: analytic scalar and double-integrator solutions", "[observer][r
   Eigen::MatrixXd Au(2, 2), Bu(2, 1);
   Au << 1, 0, 0, -1;
   Bu << 0, 1;
-  REQUIRE_THROWS_AS(lti::solve_continuous_care(Au, Bu, Eigen::MatrixXd::Identity(2, 2),
-                                               Eigen::MatrixXd::Ones(1, 1)),
-                    NumericalError);
+  REQUIRE_THROWS_WITH(lti::solve_continuous_care(Au, Bu, Eigen::MatrixXd::Identity(2, 2),
+                                                 Eigen::MatrixXd::Ones(1, 1)),
+                      Catch::StartsWith("solve_continuous_care: no stabilising solution: the "
+                                        "mode at lambda = 1 (real part >= 0) is not reached by "
+                                        "B (sigma_min([A - lambda I, B]) = 0 relative"));
+}
+
+TEST_CASE("CARE: an undamped mode no input reaches has no stabilising solution",
+          "[observer][riccati][errors]") {
+  // An oscillator at ±1 rad/s beside a reachable stable state: the pair is not stabilisable
+  // (the Hautus rank of [A - iI, B] drops), whatever Q and R.
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(3, 3), B = Eigen::MatrixXd::Zero(3, 1);
+  A(0, 1) = 1.0;
+  A(1, 0) = -1.0;
+  A(2, 2) = -2.0;
+  B(2, 0) = 1.0;
+  REQUIRE_THROWS_WITH(lti::solve_continuous_care(A, B, Eigen::MatrixXd::Identity(3, 3),
+                                                 Eigen::MatrixXd::Ones(1, 1)),
+                      Catch::StartsWith("solve_continuous_care: no stabilising solution: the "
+                                        "mode at lambda = 0 ") &&
+                          Catch::Contains(" 1i (real part >= 0) is not reached by B"));
+  // Reached by the input, the same oscillator is stabilised: the check is not a false alarm.
+  B(0, 0) = 1.0;
+  const lti::CareSolution s = lti::solve_continuous_care(A, B, Eigen::MatrixXd::Identity(3, 3),
+                                                         Eigen::MatrixXd::Ones(1, 1));
+  CHECK(s.relative_residual < 1e-10);  // a 3-state solve: round-off ~1e-15, with margin
 }
 
 TEST_CASE("KSA observer: certificate, Riccati residual, stable error dynamics", "[observer][ksa]") {
