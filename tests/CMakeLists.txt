@@ -136,3 +136,8 @@ ffr_test(primary_test primary/primary_test.cpp)
 ffr_test(observer_test observer/kalman_bucy_test.cpp)
 ffr_test(qp_test qp/goldfarb_idnani_test.cpp)
 ffr_test(mpc_test mpc/mpc_test.cpp)
+# Artifacts that do not belong together or are stale, and a CVODE failure, through the command
+# line (tests/cli/cross_artifact.sh: one line per case).
+add_test(NAME cli.cross-artifact
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cross_artifact.sh $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-cross)

@@ -187,12 +187,14 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
     if (in.primary->grid_hash != grid_hash) {
       throw InputError(c.primary_path + ": /source/grid_hash_fnv1a64: got \"" +
                        in.primary->grid_hash + "\"; expected \"" + grid_hash + "\", the hash of " +
-                       s.grid_path + " (stale or made for another grid: re-run design-primary)");
+                       s.grid_path + " (stale or made for another grid: re-run ffr design-primary " +
+                       s.grid_path + " -o " + c.primary_path + ")");
     }
     if (in.primary->region_names != names) {
       throw InputError(c.primary_path + ": /regions: got " + list_names(in.primary->region_names) +
                        "; expected the regions of " + s.grid_path + " (" + list_names(names) +
-                       ")");
+                       ") in that order (the file was edited or truncated: re-run ffr "
+                       "design-primary " + s.grid_path + " -o " + c.primary_path + ")");
     }
   }
   if (!c.controller_path.empty()) {
@@ -206,6 +208,18 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
       in.controller = mpc::load_controller(c.controller_path);
     }
     const mpc::Controller& k = *in.controller;
+    // Stale: an input the controller was designed from has changed since (when it is present).
+    const std::string rerun = "ffr design-controller --reduced " + k.reduced.file + " --primary " +
+                              k.primary.file + " --mpc " + k.settings_file.file + " -o " +
+                              c.controller_path;
+    std::map<std::string, std::string>* hashes = cache ? &cache->file_hash : nullptr;
+    mpc::check_input_not_stale(c.controller_path, "/source/reduced/hash_fnv1a64", "reduced model",
+                               k.reduced.file, k.reduced.hash, rerun, hashes);
+    mpc::check_input_not_stale(c.controller_path, "/source/primary/hash_fnv1a64",
+                               "primary design", k.primary.file, k.primary.hash, rerun, hashes);
+    mpc::check_input_not_stale(c.controller_path, "/source/mpc_settings/hash_fnv1a64",
+                               "version of the MPC settings", k.settings_file.file,
+                               k.settings_file.hash, rerun, hashes);
     if (k.grid_hash != grid_hash) {
       throw InputError(c.controller_path + ": /source/grid_hash_fnv1a64: got \"" + k.grid_hash +
                        "\"; expected \"" + grid_hash + "\", the hash of " + s.grid_path +
@@ -214,7 +228,8 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
     }
     if (k.region_names != names) {
       throw InputError(c.controller_path + ": /regions: got " + list_names(k.region_names) +
-                       "; expected the regions of " + s.grid_path + " (" + list_names(names) + ")");
+                       "; expected the regions of " + s.grid_path + " (" + list_names(names) +
+                       ") in that order (the file was edited or truncated: re-run " + rerun + ")");
     }
     const std::vector<std::string> ties(in.model.output_names.begin() + in.model.num_regions(),
                                         in.model.output_names.end());

@@ -32,6 +32,31 @@ void check_same_grid(const ReducedArtifact& r, const PrimaryArtifact& p) {
 
 namespace {
 
+std::string join_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+}  // namespace
+
+void check_artifacts_agree(const ReducedArtifact& r, const PrimaryArtifact& p) {
+  check_grid_not_stale(r, "ffr reduce-model " + r.grid_file + " -o " + r.file +
+                              " with the settings it was made with");
+  check_grid_not_stale(p, "ffr design-primary " + p.grid_file + " -o " + p.file +
+                              " with the settings it was made with");
+  check_same_grid(r, p);
+  if (r.region_names != p.region_names) {
+    throw InputError(p.file + ": /regions: got " + join_names(p.region_names) +
+                     "; expected the regions of " + r.file + " (" + join_names(r.region_names) +
+                     ") in that order (the file was edited or truncated: re-run ffr "
+                     "design-primary " + (p.grid_file.empty() ? "GRID" : p.grid_file) + " -o " +
+                     p.file + ")");
+  }
+}
+
+namespace {
+
 // The QP's row kinds as runs {kind, first, count} (1200 strings would dominate the file).
 Json row_kind_runs(const std::vector<std::string>& kinds) {
   Json runs = Json::array();
@@ -73,7 +98,7 @@ std::vector<std::string> names_of(const JsonView& v, std::size_t size) {
 
 ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArtifact& prim_in,
                                    const MpcConfig& cfg, bool reference_solve) {
-  check_same_grid(red, prim_in);
+  check_artifacts_agree(red, prim_in);
   const MpcSettings& s = cfg.mpc;
   s.Validate();
   const Eigen::Index N = red.num_regions();
@@ -173,8 +198,18 @@ ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArti
   }
   for (const TestSolve& t : d.test_solves) {
     if (t.result.status != qp::QpStatus::kSolved) {
+      const char* cause =
+          t.result.status == qp::QpStatus::kMaxIterations
+              ? "raise qp.max_iterations in "
+              : (t.result.status == qp::QpStatus::kInfeasible
+                     ? "the hard rows (headroom, slew) contradict each other: check p_star and "
+                       "slew_pu_per_step in "
+                     : "check the weights' scaling in ");
       throw NumericalError("design-controller: the test solve with " + t.backend + " ended " +
-                           qp::to_string(t.result.status) + " (" + t.result.message + ")");
+                           qp::to_string(t.result.status) + " after " +
+                           std::to_string(t.result.iterations) + " iterations (" +
+                           t.result.message + "; limit " +
+                           std::to_string(cfg.qp.max_iterations) + "); " + cause + cfg.file);
     }
   }
   return d;

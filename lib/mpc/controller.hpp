@@ -72,6 +72,12 @@ struct ControllerDesign {
 /// different grids (their recorded grid hashes differ).
 void check_same_grid(const ReducedArtifact& reduced, const PrimaryArtifact& primary);
 
+/// Everything design_controller requires of its two artifacts, before any numerics: neither is
+/// stale (check_grid_not_stale), both were made for the same grid (check_same_grid), and they
+/// list the same regions in the same order. Throws InputError naming the files, the field and
+/// the command to re-run.
+void check_artifacts_agree(const ReducedArtifact& reduced, const PrimaryArtifact& primary);
+
 /// Designs the controller. Throws InputError if the artifacts do not belong together (another
 /// grid, other regions), NumericalError if the observer cannot be designed (undetectable pair,
 /// no stabilising Riccati solution) or a test solve fails.
