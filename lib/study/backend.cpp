@@ -13,6 +13,7 @@
 #include "io/errors.hpp"
 #include "io/hash.hpp"
 #include "io/json_reader.hpp"
+#include "io/json_writer.hpp"
 #include "sim/scenario.hpp"
 
 namespace ffr::study {
@@ -123,7 +124,7 @@ void write_plan(const Study& st, const std::string& dir, const SubmitOptions& o,
                      {"cpus_per_task", o.slurm.cpus_per_task},
                      {"ffr", o.slurm.ffr_executable}};
   }
-  io::write_file_atomic(dir + "/plan.json", plan.dump(1) + "\n");
+  io::write_json_atomic(dir + "/plan.json", plan);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -238,7 +239,7 @@ class SlurmBackend final : public Backend {
       throw RuntimeError("sbatch --parsable printed '" + first_line(out) + "'; expected a job id");
     Json jobs = read_jobs(f);
     jobs.push_back({{"job_id", job}, {"shards", shards}, {"array", array}});
-    io::write_file_atomic(jobs_path(f), jobs.dump(1) + "\n");
+    io::write_json_atomic(jobs_path(f), jobs);
     if (!quiet)
       std::fprintf(stderr, "study %s: submitted Slurm job %s, array %s (%zu shard%s)\n",
                    f.study.name.c_str(), job.c_str(), array.c_str(), shards.size(),
@@ -434,7 +435,9 @@ void run_shard(const StudyFolder& f, int shard, int threads) {
   try {
     const auto rows = run_cases(f.study, f.cases, a, b, threads);
     io::ensure_directory(f.dir + "/shards");
-    io::write_file_atomic(f.shard_file(shard), rows_csv_header(f.study, f.cases) + "\n" + rows_csv(rows));
+    io::write_file_atomic(f.shard_file(shard),
+                          rows_csv_header(f.study, f.cases) + "\n" +
+                              io::checked_table_text(f.shard_file(shard), [&] { return rows_csv(rows); }));
     std::error_code ec;
     fs::remove(f.error_file(shard), ec);
   } catch (const std::exception& e) {

@@ -12,6 +12,7 @@
 
 #include "closedloop/run_output.hpp"
 #include "io/atomic_write.hpp"
+#include "io/json_writer.hpp"
 #include "io/csv.hpp"
 #include "io/errors.hpp"
 #include "io/hash.hpp"
@@ -568,9 +569,11 @@ void collect(const Study& st, const std::string& dir) {
                      std::to_string(shards) + " shards missing: " + list +
                      "; no summary written (run or resubmit them, then collect)");
   }
-  io::write_file_atomic(dir + "/cases.csv", header + "\n" + rows_csv(rows));
+  io::write_file_atomic(dir + "/cases.csv",
+                        header + "\n" + io::checked_table_text(dir + "/cases.csv",
+                                                               [&] { return rows_csv(rows); }));
   io::write_file_atomic(dir + "/summary.md", summary_markdown(st, rows));
-  io::write_file_atomic(dir + "/summary.json", summary_json(st, rows).dump(1) + "\n");
+  io::write_json_atomic(dir + "/summary.json", summary_json(st, rows));
 }
 
 }  // namespace ffr::study
