@@ -3,6 +3,7 @@ project(ffr VERSION 0.1.0 LANGUAGES C CXX)
 
 option(FFR_BUILD_TESTS "Build the test suite" ON)
 option(FFR_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(FFR_SANITIZE "Build every target with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -25,6 +26,14 @@ add_library(ffr_warnings INTERFACE)
 target_compile_options(ffr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 if(FFR_WARNINGS_AS_ERRORS)
   target_compile_options(ffr_warnings INTERFACE -Werror)
+endif()
+
+# Sanitizer build (scripts/sanitize.sh): every target, ours and the tests, compiled and linked with
+# ASan + UBSan; any UBSan report aborts (no recovery), so a report fails the test that made it.
+if(FFR_SANITIZE)
+  set(FFR_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(${FFR_SANITIZE_FLAGS})
+  add_link_options(${FFR_SANITIZE_FLAGS})
 endif()
 
 configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp @ONLY)

@@ -2,6 +2,7 @@
 // loop, the condensed prediction against step-by-step simulation, and the KSA QP solved to KKT.
 #include <catch2/catch.hpp>
 #include <unistd.h>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -198,8 +199,18 @@ std::vector<Eigen::VectorXd> realistic_parameters(const mpc::PredictionModel& pm
 }  // namespace
 
 // 200 vectors in four test cases of 50 (Ipopt takes about 0.5 s on the lifted QP: the cases run
-// in parallel under ctest -j2).
-static void check_backends_agree(unsigned seed, int count) {
+// in parallel under ctest -j2). FFR_TEST_AGREEMENT_VECTORS=n runs the first n of each case's 50
+// instead (the sanitizer build, scripts/sanitize.sh, where Ipopt is ~10x slower): the same seeds,
+// so the vectors checked are a prefix of the full run's.
+static int agreement_vectors(int full) {
+  const char* env = std::getenv("FFR_TEST_AGREEMENT_VECTORS");
+  if (env == nullptr || *env == '\0') return full;
+  const int n = std::atoi(env);
+  return (n >= 1 && n < full) ? n : full;
+}
+
+static void check_backends_agree(unsigned seed, int full_count) {
+  const int count = agreement_vectors(full_count);
   const Artifacts& a = ksa_artifacts();
   const mpc::PredictionModel pm =
       mpc::make_prediction_model(a.reduced, a.primary, 0.2, mpc::PrimaryEmbedding::kExact);
