@@ -7,7 +7,7 @@ function(ffr_library name)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ffr_warnings)
 endfunction()
 
-ffr_library(ffr_io SOURCES io/errors.cpp io/json_reader.cpp io/json_matrix.cpp io/atomic_write.cpp io/hash.cpp io/csv.cpp
+ffr_library(ffr_io SOURCES io/errors.cpp io/json_reader.cpp io/json_matrix.cpp io/atomic_write.cpp io/interrupt.cpp io/hash.cpp io/csv.cpp
   DEPS nlohmann_json::nlohmann_json Eigen3::Eigen)
 ffr_library(ffr_model SOURCES model/turbine_model.cpp model/steam_reheat.cpp model/gas_rowen.cpp model/hydro.cpp
   model/grid.cpp model/grid_loader.cpp model/model_builder.cpp model/model_io.cpp

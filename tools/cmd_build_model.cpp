@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/interrupt.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
 #include "model/model_io.hpp"
@@ -18,6 +19,7 @@ struct BuildModelOptions {
 };
 
 void run(const BuildModelOptions& o) {
+  io::set_interrupt_outputs(o.output.empty() ? "nothing" : o.output.c_str());
   model::Grid grid = model::load_grid(o.grid);
   model::Model m = model::build_model(grid);
   if (!o.output.empty()) io::write_file_atomic(o.output, model::model_to_json(m).dump(1) + "\n");

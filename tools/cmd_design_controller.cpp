@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/interrupt.hpp"
 #include "mpc/controller.hpp"
 
 namespace ffr::tools {
@@ -17,6 +18,7 @@ struct DesignControllerOptions {
 };
 
 void run(const DesignControllerOptions& o) {
+  io::set_interrupt_outputs(o.output.c_str());
   const mpc::ReducedArtifact reduced = mpc::load_reduced(o.reduced);
   const mpc::PrimaryArtifact primary = mpc::load_primary(o.primary);
   mpc::check_same_grid(reduced, primary);

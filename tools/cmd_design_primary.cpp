@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/interrupt.hpp"
 #include "model/grid.hpp"
 #include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
@@ -22,6 +23,8 @@ struct DesignPrimaryOptions {
 };
 
 void run(const DesignPrimaryOptions& o) {
+  io::set_interrupt_outputs(o.responses.empty() ? o.output.c_str()
+                                                 : (o.output + " and " + o.responses).c_str());
   primary::DesignSettings s;
   if (!o.settings.empty()) primary::load_design_settings(o.settings, s);
   if (o.starts > 0) s.starts = o.starts;
@@ -47,9 +50,13 @@ void run(const DesignPrimaryOptions& o) {
   }
   const primary::PrimaryDesign d = primary::design_primary(grid, s, progress);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!o.responses.empty())
-    io::write_file_atomic(o.responses, primary::isolated_responses_csv(grid, d));
-  io::write_file_atomic(o.output, primary::primary_to_json(d).dump(1) + "\n");
+  const std::string responses = o.responses.empty() ? "" : primary::isolated_responses_csv(grid, d);
+  const std::string text = primary::primary_to_json(d).dump(1) + "\n";
+  {
+    const io::InterruptDeferral hold;  // the responses and primary.json land together
+    if (!o.responses.empty()) io::write_file_atomic(o.responses, responses);
+    io::write_file_atomic(o.output, text);
+  }
   if (!o.quiet) {
     std::printf("Grid %s: primary design, %d starts per region, %s%s, %.2f s\n", grid.name.c_str(),
                 s.starts, s.backend == primary::Backend::kNlopt ? "NLopt SLSQP" : "Ipopt",

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/interrupt.hpp"
 #include "io/json_reader.hpp"
 #include "io/random.hpp"
 #include "model/grid.hpp"
@@ -91,6 +92,7 @@ io::Json make_grid(const MakeGridOptions& o) {
 }
 
 void run(const MakeGridOptions& o) {
+  io::set_interrupt_outputs(o.output.c_str());
   const io::Json g = make_grid(o);
   (void)model::parse_grid(g, o.output);  // validated like any grid before it is written
   io::write_file_atomic(o.output, g.dump(1) + "\n");

@@ -2,9 +2,13 @@
 // assembled with the tie-lines (paper Sec. IV-C).
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/interrupt.hpp"
 #include "model/grid.hpp"
 #include "reduce/reduction.hpp"
 #include "reduce/reduction_io.hpp"
@@ -21,6 +25,8 @@ struct ReduceModelOptions {
 };
 
 void run(const ReduceModelOptions& o) {
+  io::set_interrupt_outputs(o.responses_dir.empty() ? o.output.c_str()
+                                                     : (o.output + " and " + o.responses_dir).c_str());
   reduce::ReductionOptions options;
   if (!o.settings.empty()) reduce::load_reduction_settings(o.settings, options);
   if (o.order > 0) {
@@ -38,14 +44,20 @@ void run(const ReduceModelOptions& o) {
   if (o.minreal_tolerance > 0.0) options.minimal.tolerance = o.minreal_tolerance;
   const model::Grid grid = model::load_grid(o.grid);
   const reduce::ReducedModel rm = reduce::reduce_model(grid, options);
+  std::vector<std::pair<std::string, std::string>> responses;
   if (!o.responses_dir.empty()) {
-    io::ensure_directory(o.responses_dir);
     for (const auto& r : rm.regions) {
-      io::write_file_atomic(o.responses_dir + "/step_" + r.name + ".csv",
-                            reduce::step_responses_csv(r, options, grid.f0_hz));
+      responses.emplace_back(o.responses_dir + "/step_" + r.name + ".csv",
+                             reduce::step_responses_csv(r, options, grid.f0_hz));
     }
   }
-  io::write_file_atomic(o.output, reduce::reduced_to_json(rm).dump(1) + "\n");
+  const std::string text = reduce::reduced_to_json(rm).dump(1) + "\n";
+  {
+    const io::InterruptDeferral hold;  // the responses and reduced.json land together
+    if (!o.responses_dir.empty()) io::ensure_directory(o.responses_dir);
+    for (const auto& [path, csv] : responses) io::write_file_atomic(path, csv);
+    io::write_file_atomic(o.output, text);
+  }
   if (!o.quiet) {
     std::printf("Grid %s: per-region minimal realisation (tolerance %g) and balanced truncation\n",
                 grid.name.c_str(), options.minimal.tolerance);

@@ -6,6 +6,7 @@
 #include "closedloop/closed_loop.hpp"
 #include "closedloop/run_output.hpp"
 #include "commands.hpp"
+#include "io/interrupt.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
 #include "sim/open_loop.hpp"
@@ -62,6 +63,7 @@ void run_closed_loop(const SimulateOptions& o) {
 }
 
 void run(const SimulateOptions& o) {
+  io::set_interrupt_outputs(o.output_dir.c_str());
   sim::Scenario scenario = sim::load_scenario(o.scenario);
   if (scenario.control.present || !scenario.pseudorandom.empty() || !scenario.noise.empty() ||
       !scenario.profiles.empty() || !scenario.grid_set.empty()) {

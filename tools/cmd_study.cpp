@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
 #include "io/errors.hpp"
+#include "io/interrupt.hpp"
 #include "io/json_reader.hpp"
 #include "study/study.hpp"
 
@@ -43,6 +44,7 @@ void plan_cmd(const StudyOptions& o) {
 }
 
 void run_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   const study::Study st = study::load_study(o.study);
   study::run_local(st, o.dir, o.threads > 0 ? o.threads : default_threads(), o.quiet);
   if (!o.quiet) {
@@ -64,6 +66,7 @@ void run_cmd(const StudyOptions& o) {
 }
 
 void run_shard_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   const study::Study st = study::load_study(o.study);
   const auto cases = study::plan(st);
   const int shards = study::num_shards(st, cases.size());
@@ -82,6 +85,7 @@ void run_shard_cmd(const StudyOptions& o) {
 }
 
 void collect_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   const io::Json plan = io::parse_json_file(o.dir + "/plan.json");
   io::JsonView root(plan, o.dir + "/plan.json");
   const std::string file = root.string("study_file", "the study file");

@@ -1,11 +1,13 @@
 // ffr: fast frequency regulation design toolchain. Argument parsing and I/O only; the logic is
-// in lib/. Exit codes: 0 ok, 1 numerical/runtime failure, 2 bad usage or bad input.
+// in lib/. Exit codes: 0 ok, 1 numerical/runtime failure, 2 bad usage or bad input, 130/143
+// interrupted by SIGINT/SIGTERM.
 #include <cstdio>
 #include <exception>
 
 #include "commands.hpp"
 #include "ffr/version.hpp"
 #include "io/errors.hpp"
+#include "io/interrupt.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -14,6 +16,8 @@ int main(int argc, char** argv) {
       "Pipeline: build-model | design-primary | reduce-model | design-controller | simulate;\n"
       "studies (sweeps, Monte Carlo) with `ffr study`, synthetic grids with `ffr make-grid`.",
       "ffr"};
+  // SIGINT/SIGTERM: exit 130/143 with one line, the previous outputs as they were (docs/hardening.md).
+  ffr::io::install_interrupt_handlers();
   app.set_version_flag("--version", std::string("ffr ") + ffr::kVersion);
   app.require_subcommand(1);
   ffr::tools::register_build_model(app);

@@ -6,6 +6,7 @@
 
 #include "io/atomic_write.hpp"
 #include "io/csv.hpp"
+#include "io/interrupt.hpp"
 
 namespace ffr::closedloop {
 using io::append_number;
@@ -235,10 +236,22 @@ std::string format_run_table(const RunInputs& in, const RunSummary& s) {
 void write_closed_loop_outputs(const std::string& dir, const RunInputs& in, const RunResult& r,
                                const RunSummary& s) {
   io::ensure_directory(dir);
-  io::write_file_atomic(dir + "/timeseries.csv", closed_loop_csv(in, r));
-  if (in.scenario.control.secondary == sim::Secondary::kMpc)
-    io::write_file_atomic(dir + "/mpc_log.csv", mpc_log_csv(in, r));
-  io::write_file_atomic(dir + "/metrics.json", closed_loop_metrics_json(in, r, s).dump(1) + "\n");
+  const std::string csv = closed_loop_csv(in, r);
+  const bool mpc = in.scenario.control.secondary == sim::Secondary::kMpc;
+  const std::string log = mpc ? mpc_log_csv(in, r) : std::string();
+  const std::string metrics = closed_loop_metrics_json(in, r, s).dump(1) + "\n";
+  // One group (docs/hardening.md): SIGINT/SIGTERM are held until all of it is in place;
+  // metrics.json goes first and comes back last, so that a folder with metrics.json holds one
+  // complete run even after a crash in between; a previous run's mpc_log.csv is not left beside
+  // a run without MPC.
+  const io::InterruptDeferral hold;
+  io::remove_file_if_exists(dir + "/metrics.json");
+  io::write_file_atomic(dir + "/timeseries.csv", csv);
+  if (mpc)
+    io::write_file_atomic(dir + "/mpc_log.csv", log);
+  else
+    io::remove_file_if_exists(dir + "/mpc_log.csv");
+  io::write_file_atomic(dir + "/metrics.json", metrics);
 }
 
 }  // namespace ffr::closedloop

@@ -1,5 +1,6 @@
 #include "io/atomic_write.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <fstream>
 
 #include "io/errors.hpp"
+#include "io/interrupt.hpp"
 
 namespace ffr::io {
 
@@ -18,6 +20,7 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   fs::path target(path);
   fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+  const InterruptDeferral hold;  // from the temporary file's creation to its rename or removal
   int fd = ::mkstemp(tmpl.data());
   if (fd < 0) {
     throw InputError(path + ": cannot create a temporary file in " + dir.string() + ": " +
@@ -46,6 +49,19 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     ::unlink(tmpl.c_str());
     throw RuntimeError(path +
                        ": cannot rename the temporary file into place: " + std::strerror(err));
+  }
+  // The rename itself reaches the disk with the folder's entry: fsync the folder (best effort;
+  // some file systems refuse fsync on a folder, and the file is complete either way).
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+void remove_file_if_exists(const std::string& path) {
+  if (::unlink(path.c_str()) != 0 && errno != ENOENT) {
+    throw RuntimeError(path + ": cannot remove the stale file: " + std::strerror(errno));
   }
 }
 

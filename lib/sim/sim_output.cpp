@@ -6,6 +6,7 @@
 #include "ffr/version.hpp"
 #include "io/atomic_write.hpp"
 #include "io/csv.hpp"
+#include "io/interrupt.hpp"
 
 namespace ffr::sim {
 using io::append_number;
@@ -160,9 +161,15 @@ std::string format_metrics_table(const model::Model& model, const RunMetrics& rm
 void write_run_outputs(const std::string& out_dir, const std::string& csv,
                        const io::Json& metrics) {
   io::ensure_directory(out_dir);
-  // metrics.json last: a folder with metrics.json holds a complete run.
+  const std::string metrics_text = metrics.dump(2) + "\n";
+  // One group (docs/hardening.md): metrics.json goes first and comes back last, so a folder with
+  // metrics.json holds a complete run; a closed-loop run's mpc_log.csv is not left beside an
+  // open-loop one. SIGINT/SIGTERM are held until the group is in place.
+  const io::InterruptDeferral hold;
+  io::remove_file_if_exists(out_dir + "/metrics.json");
+  io::remove_file_if_exists(out_dir + "/mpc_log.csv");
   io::write_file_atomic(out_dir + "/timeseries.csv", csv);
-  io::write_file_atomic(out_dir + "/metrics.json", metrics.dump(2) + "\n");
+  io::write_file_atomic(out_dir + "/metrics.json", metrics_text);
 }
 
 }  // namespace ffr::sim

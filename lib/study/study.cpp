@@ -13,6 +13,7 @@
 #include "closedloop/run_output.hpp"
 #include "io/atomic_write.hpp"
 #include "io/csv.hpp"
+#include "io/interrupt.hpp"
 #include "io/errors.hpp"
 #include "io/hash.hpp"
 #include "io/random.hpp"
@@ -534,12 +535,41 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
+// The study hash recorded in dir/plan.json, "" if there is none or it cannot be read.
+std::string previous_plan_hash(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_regular_file(dir + "/plan.json", ec)) return "";
+  const Json j = Json::parse(read_file(dir + "/plan.json"), nullptr, false);
+  if (!j.is_object() || !j.contains("study_hash_fnv1a64") || !j["study_hash_fnv1a64"].is_string())
+    return "";
+  return j["study_hash_fnv1a64"].get<std::string>();
+}
+
 }  // namespace
 
 void run_local(const Study& st, const std::string& dir, int threads, bool quiet) {
   const std::vector<Case> cases = plan(st);
   io::ensure_directory(dir);
   io::ensure_directory(dir + "/shards");
+  // A folder planned for this very study keeps its summary while the shards are re-run (they
+  // come out byte-identical), so an interrupted re-run leaves it as it was. A folder of another
+  // study (or of another version of this one) loses its summary and shards before the new plan
+  // is written: interrupted, it is an incomplete study that collect names as such, never an old
+  // summary beside a new plan (docs/hardening.md).
+  if (previous_plan_hash(dir) != st.hash) {
+    const io::InterruptDeferral hold;
+    io::remove_file_if_exists(dir + "/summary.json");
+    io::remove_file_if_exists(dir + "/summary.md");
+    io::remove_file_if_exists(dir + "/cases.csv");
+    std::vector<std::string> stale;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir + "/shards", ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("shard-", 0) == 0 && e.path().extension() == ".csv")
+        stale.push_back(e.path().string());
+    }
+    for (const auto& p : stale) io::remove_file_if_exists(p);
+  }
   io::write_file_atomic(dir + "/plan.json",
                         Json{{"schema", "ffr.study-plan/1"},
                              {"study_file", fs::absolute(st.file).lexically_normal().string()},
@@ -596,9 +626,16 @@ void collect(const Study& st, const std::string& dir) {
                      std::to_string(shards) + " shards missing: " + list +
                      "; no summary written (run or resubmit them, then collect)");
   }
-  io::write_file_atomic(dir + "/cases.csv", header + "\n" + rows_csv(rows));
-  io::write_file_atomic(dir + "/summary.md", summary_markdown(st, rows));
-  io::write_file_atomic(dir + "/summary.json", summary_json(st, rows).dump(1) + "\n");
+  const std::string cases_text = header + "\n" + rows_csv(rows);
+  const std::string md = summary_markdown(st, rows);
+  const std::string js = summary_json(st, rows).dump(1) + "\n";
+  // One group: summary.json out first and back last (a folder with summary.json holds one
+  // complete summary), SIGINT/SIGTERM held until all three are in place.
+  const io::InterruptDeferral hold;
+  io::remove_file_if_exists(dir + "/summary.json");
+  io::write_file_atomic(dir + "/cases.csv", cases_text);
+  io::write_file_atomic(dir + "/summary.md", md);
+  io::write_file_atomic(dir + "/summary.json", js);
 }
 
 }  // namespace ffr::study
