@@ -107,7 +107,8 @@ $(OUT)/controller.json $(OUT)/controller.md &: $(OUT)/reduced.json $(OUT)/primar
 	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary.json \
 	  --mpc $(MPC_SETTINGS) -o $(OUT)/controller.json > $(OUT)/controller.md.tmp
 	@{ echo "### Controller (observer, prediction model, MPC QP)"; echo; echo '```'; \
-	  cat $(OUT)/controller.md.tmp; echo '```'; } > $(OUT)/controller.md && rm $(OUT)/controller.md.tmp
+	  cat $(OUT)/controller.md.tmp; echo '```'; } > $(OUT)/controller.md.tmp2 && \
+	  mv $(OUT)/controller.md.tmp2 $(OUT)/controller.md && rm $(OUT)/controller.md.tmp
 MPC_NO_PRIMARY_SETTINGS := $(CONFIGS)/mpc/ksa-2030-no-primary.json
 # The closed-loop runs use the UFLS-constrained primary design (docs/closed_loop.md).
 $(OUT)/controller-ufls.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_SETTINGS) $(FFR)

@@ -96,8 +96,7 @@ def main():
                             "first_instant_s": 1.0}}
         if has_mpc:
             scen["control"]["controller"] = "controller.json"
-        with open(f("scenario.json"), "w") as fh:
-            json.dump(scen, fh, indent=1)
+        atomic.write_text(f("scenario.json"), json.dumps(scen, indent=1))
         wall, mem, rc, err = run_measured([ffr, "simulate", f("scenario.json"), "-q", "-o", f("run")])
         row["simulate_s"], row["simulate_mib"] = wall, mem
         row["simulate_note"] = ("" if has_mpc else "primary only") if rc == 0 else err[:300]
@@ -106,14 +105,13 @@ def main():
 
     stages = ["make-grid", "build-model", "reduce-model", "design-primary", "design-controller",
               "simulate"]
-    with open(os.path.join(args.out, "scaling.csv.tmp"), "w", newline="") as fh:
+    with atomic.open_atomic(os.path.join(args.out, "scaling.csv"), newline="") as fh:
         w = csv.writer(fh)
         keys = ["N", "states", "reduced_states", "qp_variables", "qp_rows"] + \
             [f"{s}_{k}" for s in stages for k in ("s", "mib", "note")]
         w.writerow(keys)
         for r in rows:
             w.writerow([r.get(k, "") for k in keys])
-    os.replace(os.path.join(args.out, "scaling.csv.tmp"), os.path.join(args.out, "scaling.csv"))
     lines = ["### Scaling: synthetic ring grids, whole pipeline and one 60 s closed-loop run", "",
              "Wall time [s] and peak memory [MiB] of each stage (one process per stage).", "",
              "| N | states | reduced | QP vars x rows | " + " | ".join(stages) + " |",

@@ -58,13 +58,12 @@ def main():
         if cols["t_s"] != t:
             sys.exit(f"error: run {label!r} has other sample times than {runs[0][0]!r}")
     header = ["t_s"] + [f"df_{n}_hz[{label}]" for label, _, _ in runs for n in regions]
-    with open(args.out + ".csv.tmp", "w", newline="") as f:
+    with atomic.open_atomic(args.out + ".csv", newline="") as f:
         w = csv.writer(f)
         w.writerow(header)
         for j in range(len(t)):
             w.writerow([f"{t[j]:.6g}"] + [f"{cols[f'df_{n}_hz'][j]:.10g}"
                                            for _, cols, _ in runs for n in regions])
-    os.replace(args.out + ".csv.tmp", args.out + ".csv")
 
     lines = [f"### {args.title}" if args.title else "", "",
              f"UFLS limit {ufls:+.3f} Hz. RoCoF: instantaneous max |dΔf/dt| and the "
