@@ -13,7 +13,7 @@ endfunction()
 
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
-ffr_test(io_test io/json_reader_test.cpp)
+ffr_test(io_test io/json_reader_test.cpp io/interrupt_test.cpp)
 ffr_test(closedloop_test closedloop/closed_loop_test.cpp)
 
 # Malformed-input corpus: each file must be refused with exit code 2 and exactly the message in
@@ -58,8 +58,10 @@ foreach(case ${FFR_MALFORMED_PRIMARY})
            WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 endforeach()
 # MPC settings: refused by design-controller against small artifacts made once (a fixture).
+# It also makes ok.controller.json and copies grid-ok.json beside them, the bases of the corrupted
+# artifacts below.
 add_test(NAME fixture.mpc-artifacts
-         COMMAND sh -c "$<TARGET_FILE:ffr> reduce-model grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.reduced.json && $<TARGET_FILE:ffr> design-primary grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.primary.json && $<TARGET_FILE:ffr> design-primary ${PROJECT_SOURCE_DIR}/configs/chain3-hydro.json -q -o ${FFR_MALFORMED_OUT}/chain3.primary.json"
+         COMMAND sh -c "$<TARGET_FILE:ffr> reduce-model grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.reduced.json && $<TARGET_FILE:ffr> design-primary grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.primary.json && $<TARGET_FILE:ffr> design-primary ${PROJECT_SOURCE_DIR}/configs/chain3-hydro.json -q -o ${FFR_MALFORMED_OUT}/chain3.primary.json && $<TARGET_FILE:ffr> design-controller --reduced ${FFR_MALFORMED_OUT}/ok.reduced.json --primary ${FFR_MALFORMED_OUT}/ok.primary.json --mpc ${PROJECT_SOURCE_DIR}/configs/mpc/generic.json --no-reference-solve -q -o ${FFR_MALFORMED_OUT}/ok.controller.json && cp grid-ok.json ${FFR_MALFORMED_OUT}/grid-ok.json"
          WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 set_tests_properties(fixture.mpc-artifacts PROPERTIES FIXTURES_SETUP mpc_artifacts)
 file(GLOB FFR_MALFORMED_MPC RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/mpc/*.json)
@@ -73,6 +75,60 @@ foreach(case ${FFR_MALFORMED_MPC})
                    -o ${FFR_MALFORMED_OUT}/${stem}.controller.json
            WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
   set_tests_properties(malformed.mpc.${stem} PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
+endforeach()
+# Corrupted artifacts: each NN-name.patch (tests/cli/corrupt.py) breaks a copy of the fixture's
+# artifact in FFR_MALFORMED_OUT/corrupt/, read by the command that reads that kind of artifact.
+# They run in FFR_MALFORMED_OUT so that messages name the copies by a relative path.
+set(FFR_CORRUPT ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_corrupt_error.sh)
+set(FFR_GENERIC_MPC ${PROJECT_SOURCE_DIR}/configs/mpc/generic.json)
+file(GLOB FFR_MALFORMED_REDUCED RELATIVE ${FFR_MALFORMED_DIR}/reduced ${FFR_MALFORMED_DIR}/reduced/*.patch)
+foreach(case ${FFR_MALFORMED_REDUCED})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.reduced.${stem}
+           COMMAND ${FFR_CORRUPT} ok.reduced.json ${FFR_MALFORMED_DIR}/reduced/${case}
+                   corrupt/reduced-${stem}.json -- $<TARGET_FILE:ffr>
+                   ${FFR_MALFORMED_DIR}/reduced/${stem}.expected design-controller
+                   --reduced corrupt/reduced-${stem}.json --primary ok.primary.json
+                   --mpc ${FFR_GENERIC_MPC} -q -o reduced-${stem}.controller.json
+           WORKING_DIRECTORY ${FFR_MALFORMED_OUT})
+  set_tests_properties(malformed.reduced.${stem} PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
+endforeach()
+file(GLOB FFR_MALFORMED_PRIMARY_ARTIFACT RELATIVE ${FFR_MALFORMED_DIR}/primary-artifact
+     ${FFR_MALFORMED_DIR}/primary-artifact/*.patch)
+foreach(case ${FFR_MALFORMED_PRIMARY_ARTIFACT})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.primary-artifact.${stem}
+           COMMAND ${FFR_CORRUPT} ok.primary.json ${FFR_MALFORMED_DIR}/primary-artifact/${case}
+                   corrupt/primary-${stem}.json -- $<TARGET_FILE:ffr>
+                   ${FFR_MALFORMED_DIR}/primary-artifact/${stem}.expected design-controller
+                   --reduced ok.reduced.json --primary corrupt/primary-${stem}.json
+                   --mpc ${FFR_GENERIC_MPC} -q -o primary-${stem}.controller.json
+           WORKING_DIRECTORY ${FFR_MALFORMED_OUT})
+  set_tests_properties(malformed.primary-artifact.${stem} PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
+endforeach()
+# controller.json is read by simulate: corrupt.py also writes a closed-loop scenario naming it.
+file(GLOB FFR_MALFORMED_CONTROLLER RELATIVE ${FFR_MALFORMED_DIR}/controller
+     ${FFR_MALFORMED_DIR}/controller/*.patch)
+foreach(case ${FFR_MALFORMED_CONTROLLER})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.controller.${stem}
+           COMMAND ${FFR_CORRUPT} ok.controller.json ${FFR_MALFORMED_DIR}/controller/${case}
+                   corrupt/controller-${stem}.json
+                   --scenario ${FFR_MALFORMED_DIR}/controller/scenario.template
+                   corrupt/controller-${stem}.scenario.json -- $<TARGET_FILE:ffr>
+                   ${FFR_MALFORMED_DIR}/controller/${stem}.expected simulate
+                   corrupt/controller-${stem}.scenario.json -q -o controller-${stem}.run
+           WORKING_DIRECTORY ${FFR_MALFORMED_OUT})
+  set_tests_properties(malformed.controller.${stem} PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
+endforeach()
+# Study files, refused by `ffr study plan` (which reads and checks all of the study).
+file(GLOB FFR_MALFORMED_STUDIES RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/study/*.json)
+foreach(case ${FFR_MALFORMED_STUDIES})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.study.${stem}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                   study/${stem}.expected study plan ${case}
+           WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 endforeach()
 # A primary design made for another grid is refused, naming both files and what to re-run.
 add_test(NAME cli.design-controller.other-grid
@@ -118,6 +174,10 @@ foreach(scenario ${FFR_CONFIG_SCENARIOS})
 endforeach()
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
+add_test(NAME cli.interrupt
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/interrupt_test.sh $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
+set_tests_properties(cli.interrupt PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # Usage errors: exit code 2 and a one-line message.
 add_test(NAME cli.usage.missing-grid
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
