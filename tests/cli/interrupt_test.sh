@@ -13,7 +13,7 @@ ffr=$1; src=$2; work=$3
 out=$work/interrupt-test; rm -rf "$out"; mkdir -p "$out"
 fail() { echo "FAIL: $*"; exit 1; }
 
-# wait_for PATTERN FILE PID: polls FILE for PATTERN while PID runs (at most 120 s).
+# wait_for PATTERN FILE PID: polls FILE for PATTERN (a basic regex) while PID runs (at most 120 s).
 wait_for() {
   local i
   for ((i = 0; i < 1200; i++)); do
@@ -59,7 +59,7 @@ study=$work/configs/studies/mc-interrupt.json
 dir=$out/study
 "$ffr" study run "$study" -q -j 2 -o "$dir" || fail "the previous study run"
 (cd "$dir" && find . -type f | sort | xargs sha256sum) > "$out/study.before"
-interrupt SIGINT 130 "$dir" "shard 1/4" "$out/study.err" "$ffr" study run "$study" -j 1 -o "$dir"
+interrupt SIGINT 130 "$dir" "shard .*done" "$out/study.err" "$ffr" study run "$study" -j 1 -o "$dir"
 (cd "$dir" && find . -type f | sort | xargs sha256sum) > "$out/study.after"
 cmp -s "$out/study.before" "$out/study.after" || fail "the study folder changed: $(diff "$out/study.before" "$out/study.after")"
 echo "ok: design-primary SIGINT 130, SIGTERM 143; study run SIGINT 130; outputs unchanged, no temporary files"
