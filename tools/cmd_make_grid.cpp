@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
+#include "io/interrupt.hpp"
 #include "io/json_reader.hpp"
 #include "io/random.hpp"
 #include "model/grid.hpp"
@@ -92,6 +93,7 @@ io::Json make_grid(const MakeGridOptions& o) {
 }
 
 void run(const MakeGridOptions& o) {
+  io::set_interrupt_outputs(o.output.c_str());
   const io::Json g = make_grid(o);
   (void)model::parse_grid(g, o.output);  // validated like any grid before it is written
   io::write_json_atomic(o.output, g);

@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
 #include "io/errors.hpp"
+#include "io/interrupt.hpp"
 #include "io/json_reader.hpp"
 #include "study/backend.hpp"
 #include "study/study.hpp"
@@ -88,12 +89,14 @@ study::SubmitOptions submit_options(const StudyOptions& o) {
 }
 
 void run_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   StudyOptions local = o;
   local.backend = "local";
   print_summary(study::submit(o.study, o.dir, submit_options(local), /*overwrite=*/true), o.quiet);
 }
 
 void submit_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   const study::StudyFolder f = study::submit(o.study, o.dir, submit_options(o), /*overwrite=*/false);
   if (o.backend == "local") {
     print_summary(f, o.quiet);
@@ -108,6 +111,7 @@ void submit_cmd(const StudyOptions& o) {
 }
 
 void run_shard_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   std::error_code ec;
   if (!std::filesystem::is_regular_file(o.dir + "/plan.json", ec)) {
     if (o.study.empty())
@@ -141,6 +145,7 @@ void status_cmd(const StudyOptions& o) {
 }
 
 void resubmit_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   const study::StudyFolder f = study::open_study_folder(o.dir);
   const auto shards = study::resubmit(f, o.threads > 0 ? o.threads : default_threads(), o.quiet);
   if (o.quiet) return;
@@ -156,6 +161,7 @@ void resubmit_cmd(const StudyOptions& o) {
 }
 
 void collect_cmd(const StudyOptions& o) {
+  io::set_interrupt_outputs(o.dir.c_str());
   const study::StudyFolder f = study::open_study_folder(o.dir);
   study::collect(f.study, f.dir);
   if (!o.quiet) std::printf("wrote %s/cases.csv, %s/summary.md, %s/summary.json\n", o.dir.c_str(),

@@ -7,6 +7,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/csv.hpp"
+#include "io/interrupt.hpp"
 
 namespace ffr::closedloop {
 using io::append_number;
@@ -250,8 +251,17 @@ void write_closed_loop_outputs(const std::string& dir, const RunInputs& in, cons
   const std::string metrics =
       io::checked_json_text(dir + "/metrics.json", closed_loop_metrics_json(in, r, s), 1);
   io::ensure_directory(dir);
+  // One group (docs/hardening.md): SIGINT/SIGTERM are held until all of it is in place;
+  // metrics.json goes first and comes back last, so that a folder with metrics.json holds one
+  // complete run even after a crash in between; a previous run's mpc_log.csv is not left beside
+  // a run without MPC.
+  const io::InterruptDeferral hold;
+  io::remove_file_if_exists(dir + "/metrics.json");
   io::write_file_atomic(dir + "/timeseries.csv", series);
-  if (mpc) io::write_file_atomic(dir + "/mpc_log.csv", log);
+  if (mpc)
+    io::write_file_atomic(dir + "/mpc_log.csv", log);
+  else
+    io::remove_file_if_exists(dir + "/mpc_log.csv");
   io::write_file_atomic(dir + "/metrics.json", metrics);
 }
 

@@ -7,6 +7,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/csv.hpp"
+#include "io/interrupt.hpp"
 
 namespace ffr::sim {
 using io::append_number;
@@ -163,7 +164,12 @@ void write_run_outputs(const std::string& out_dir, const std::string& csv,
   // Both texts checked before the folder is made: a refused number leaves nothing behind.
   const std::string metrics_text = io::checked_json_text(out_dir + "/metrics.json", metrics, 2);
   io::ensure_directory(out_dir);
-  // metrics.json last: a folder with metrics.json holds a complete run.
+  // One group (docs/hardening.md): metrics.json goes first and comes back last, so a folder with
+  // metrics.json holds a complete run; a closed-loop run's mpc_log.csv is not left beside an
+  // open-loop one. SIGINT/SIGTERM are held until the group is in place.
+  const io::InterruptDeferral hold;
+  io::remove_file_if_exists(out_dir + "/metrics.json");
+  io::remove_file_if_exists(out_dir + "/mpc_log.csv");
   io::write_file_atomic(out_dir + "/timeseries.csv", csv);
   io::write_file_atomic(out_dir + "/metrics.json", metrics_text);
 }

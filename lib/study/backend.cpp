@@ -12,6 +12,7 @@
 #include "io/atomic_write.hpp"
 #include "io/errors.hpp"
 #include "io/hash.hpp"
+#include "io/interrupt.hpp"
 #include "io/json_reader.hpp"
 #include "io/json_writer.hpp"
 #include "sim/scenario.hpp"
@@ -33,6 +34,17 @@ std::string read_text(const std::string& path) {
 bool is_file(const std::string& path) {
   std::error_code ec;
   return fs::is_regular_file(path, ec);
+}
+
+// The study hash and shard size recorded in dir/plan.json ("hash/size"), "" if there is none
+// or it cannot be read.
+std::string previous_plan_key(const std::string& dir) {
+  if (!is_file(dir + "/plan.json")) return "";
+  const Json j = Json::parse(read_text(dir + "/plan.json"), nullptr, false);
+  if (!j.is_object() || !j.contains("study_hash_fnv1a64") || !j["study_hash_fnv1a64"].is_string() ||
+      !j.contains("shard_size") || !j["shard_size"].is_number_integer())
+    return "";
+  return j["study_hash_fnv1a64"].get<std::string>() + "/" + std::to_string(j["shard_size"].get<long long>());
 }
 
 std::string absolute(const std::string& path) { return fs::absolute(path).lexically_normal().string(); }
@@ -403,10 +415,23 @@ StudyFolder submit(const std::string& study_path, const std::string& dir, const 
   const std::vector<Case> cases = plan(st);
   io::ensure_directory(dir);
   io::ensure_directory(dir + "/shards");
-  // A folder resubmitted over (study run) starts clean: no shard of an earlier plan survives.
-  for (const auto& entry : fs::directory_iterator(dir + "/shards")) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("shard-", 0) == 0) fs::remove(entry.path());
+  // A folder planned for this very study (same hash and shard size) keeps its shards and summary
+  // while the shards are re-run (they come out byte-identical), so an interrupted re-run leaves
+  // it as it was. A folder of another study (or another version or sharding of this one) loses
+  // its summary and shards before the new plan is written: interrupted, it is an incomplete
+  // study that collect names as such, never an old summary beside a new plan
+  // (docs/hardening.md).
+  if (previous_plan_key(dir) != st.hash + "/" + std::to_string(st.shard_size)) {
+    const io::InterruptDeferral hold;
+    io::remove_file_if_exists(dir + "/summary.json");
+    io::remove_file_if_exists(dir + "/summary.md");
+    io::remove_file_if_exists(dir + "/cases.csv");
+    std::vector<std::string> stale;
+    for (const auto& entry : fs::directory_iterator(dir + "/shards")) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("shard-", 0) == 0) stale.push_back(entry.path().string());
+    }
+    for (const auto& p : stale) io::remove_file_if_exists(p);
   }
   write_plan(st, dir, o, inputs, cases.size());
   StudyFolder f = open_study_folder(dir);

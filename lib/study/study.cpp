@@ -14,6 +14,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/csv.hpp"
+#include "io/interrupt.hpp"
 #include "io/errors.hpp"
 #include "io/hash.hpp"
 #include "io/random.hpp"
@@ -535,6 +536,7 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
+
 }  // namespace
 
 void collect(const Study& st, const std::string& dir) {
@@ -569,11 +571,17 @@ void collect(const Study& st, const std::string& dir) {
                      std::to_string(shards) + " shards missing: " + list +
                      "; no summary written (run or resubmit them, then collect)");
   }
-  io::write_file_atomic(dir + "/cases.csv",
-                        header + "\n" + io::checked_table_text(dir + "/cases.csv",
-                                                               [&] { return rows_csv(rows); }));
-  io::write_file_atomic(dir + "/summary.md", summary_markdown(st, rows));
-  io::write_json_atomic(dir + "/summary.json", summary_json(st, rows));
+  const std::string cases_text =
+      header + "\n" + io::checked_table_text(dir + "/cases.csv", [&] { return rows_csv(rows); });
+  const std::string md = summary_markdown(st, rows);
+  const std::string js = io::checked_json_text(dir + "/summary.json", summary_json(st, rows), 1);
+  // One group: summary.json out first and back last (a folder with summary.json holds one
+  // complete summary), SIGINT/SIGTERM held until all three are in place.
+  const io::InterruptDeferral hold;
+  io::remove_file_if_exists(dir + "/summary.json");
+  io::write_file_atomic(dir + "/cases.csv", cases_text);
+  io::write_file_atomic(dir + "/summary.md", md);
+  io::write_file_atomic(dir + "/summary.json", js);
 }
 
 }  // namespace ffr::study
