@@ -3,6 +3,7 @@ project(ffr VERSION 0.1.0 LANGUAGES C CXX)
 
 option(FFR_BUILD_TESTS "Build the test suite" ON)
 option(FFR_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(FFR_FUZZ "Build the libFuzzer targets in fuzz/ (clang++; sanitized libraries)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -27,11 +28,27 @@ if(FFR_WARNINGS_AS_ERRORS)
   target_compile_options(ffr_warnings INTERFACE -Werror)
 endif()
 
+if(FFR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FFR_FUZZ=ON needs clang++ (libFuzzer); got ${CMAKE_CXX_COMPILER_ID} "
+                        "${CMAKE_CXX_COMPILER}. Configure a fresh build folder with "
+                        "-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang, or run scripts/fuzz.sh.")
+  endif()
+  # Every library is instrumented for coverage and checked by ASan and UBSan (a UBSan report
+  # aborts, so libFuzzer keeps the input); the targets link libFuzzer itself (fuzz/).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp @ONLY)
 
 add_subdirectory(lib)
 add_subdirectory(tools)
 add_subdirectory(bench)
+if(FFR_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(FFR_BUILD_TESTS)
   enable_testing()
