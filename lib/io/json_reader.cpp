@@ -29,6 +29,11 @@ std::string frames_pointer(const std::vector<Frame>& frames, std::size_t count) 
   return p;
 }
 
+// A key as messages quote it: a JSON string ("a\nb" with its escapes), never a line break.
+std::string show_key(const std::string& key) {
+  return Json(key).dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
 std::string strip_exception_prefix(const std::string& what) {
   auto pos = what.find("] ");
   return pos == std::string::npos ? what : what.substr(pos + 2);
@@ -39,12 +44,18 @@ std::string strip_exception_prefix(const std::string& what) {
 std::string pointer_escape(const std::string& key) {
   std::string out;
   for (char c : key) {
-    if (c == '~')
+    if (c == '~') {
       out += "~0";
-    else if (c == '/')
+    } else if (c == '/') {
       out += "~1";
-    else
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      // A control character, shown as its JSON escape ("\n", "\u001f") so that the pointer
+      // and the message naming it stay on one line: dump() of the character, without quotes.
+      const std::string quoted = Json(std::string(1, c)).dump();
+      out += quoted.substr(1, quoted.size() - 2);
+    } else {
       out += c;
+    }
   }
   return out;
 }
@@ -87,8 +98,8 @@ Json parse_json_text(const std::string& text, const std::string& origin) {
         std::string key = parsed.get<std::string>();
         if (!f.keys.insert(key).second) {
           throw InputError(origin + ": " + frames_pointer(frames, frames.size() - 1) + "/" +
-                           pointer_escape(key) + ": duplicate key \"" + key +
-                           "\"; expected each key once per object");
+                           pointer_escape(key) + ": duplicate key " + show_key(key) +
+                           "; expected each key once per object");
         }
         f.key = key;
         break;
@@ -208,8 +219,8 @@ void JsonView::expect_object(const std::vector<std::string>& allowed) const {
     if (!ok) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw InputError(file_ + ": " + pointer_ + "/" + pointer_escape(key) + ": unknown key \"" +
-                       key + "\"; expected one of: " + list + ", note");
+      throw InputError(file_ + ": " + pointer_ + "/" + pointer_escape(key) + ": unknown key " +
+                       show_key(key) + "; expected one of: " + list + ", note");
     }
   }
 }

@@ -70,8 +70,8 @@ std::map<std::string, ParameterSet> read_parameter_sets(const JsonView& root) {
       continue;
     }
     if (!valid_name(it.key())) {
-      set.fail_message("parameter set name \"" + it.key() +
-                       "\" is not a name of 1-64 letters, digits, '_', '-' or '.'");
+      set.fail_message("parameter set name " + io::show_value(io::Json(it.key())) +
+                       " is not a name of 1-64 letters, digits, '_', '-' or '.'");
     }
     if (!set.json().is_object()) set.fail("an object with \"model\" and its parameters");
     const std::string what = "one of " + list_of(turbine_model_names());

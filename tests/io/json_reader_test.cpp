@@ -35,3 +35,16 @@ TEST_CASE("typed access names file, pointer, value and expectation", "[io]") {
   CHECK(Range::open(0, 1).describe() == "in (0, 1)");
   CHECK_FALSE(Range::positive().contains(0.0));
 }
+
+// Keys reach messages in pointers and quotes; a line break in one (the JSON escape \n) would
+// split the message (the fuzz targets' one-line check, docs/fuzzing.md).
+TEST_CASE("keys with control characters stay on one line in messages", "[io]") {
+  CHECK(pointer_escape("a\nb/c~d\x1f") == "a\\nb~1c~0d\\u001f");
+  REQUIRE_THROWS_WITH(parse_json_text("{\"a\\r\\nb\": 1, \"a\\r\\nb\": 2}", "f.json"),
+                      "f.json: /a\\r\\nb: duplicate key \"a\\r\\nb\"; expected each key once per "
+                      "object");
+  const Json j = parse_json_text("{\"o\": {\"k\\nl\": 1, \"q\\\"\": 2}}", "g.json");
+  const JsonView v(j, "g.json");
+  REQUIRE_THROWS_WITH(v.find("o")->expect_object({"q\""}),
+                      "g.json: /o/k\\nl: unknown key \"k\\nl\"; expected one of: q\", note");
+}
