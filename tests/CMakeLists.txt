@@ -48,6 +48,16 @@ foreach(case ${FFR_MALFORMED_REDUCTIONS})
            WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 endforeach()
 
+# Studies: refused by `study plan` (the variants name the repository's open-loop scenario).
+file(GLOB FFR_MALFORMED_STUDIES RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/study/*.json)
+foreach(case ${FFR_MALFORMED_STUDIES})
+  get_filename_component(stem ${case} NAME_WE)
+  add_test(NAME malformed.study.${stem}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
+                   study/${stem}.expected study plan ${case}
+           WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
+endforeach()
+
 file(GLOB FFR_MALFORMED_PRIMARY RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/primary/*.json)
 foreach(case ${FFR_MALFORMED_PRIMARY})
   get_filename_component(stem ${case} NAME_WE)

@@ -112,8 +112,13 @@ Study load_study(const std::string& path) {
           for (std::size_t k = 0; k < t->size(); ++k) {
             const std::string ptr = t->element(k).as_string("a JSON pointer");
             if (ptr.empty() || ptr[0] != '/') t->element(k).fail("a JSON pointer starting with /");
-            if (std::string(where) == "scenario" &&
-                !st.variants[0].scenario.contains(Json::json_pointer(ptr)))
+            Json::json_pointer jp;
+            try {
+              jp = Json::json_pointer(ptr);
+            } catch (const Json::exception&) {
+              t->element(k).fail("a valid JSON pointer (RFC 6901: '~' only as ~0 or ~1)");
+            }
+            if (std::string(where) == "scenario" && !st.variants[0].scenario.contains(jp))
               t->element(k).fail("a field of " + st.variants[0].scenario_path);
             ax.targets.emplace_back(where, ptr);
           }
