@@ -317,8 +317,8 @@ Controller load_controller(const std::string& path) {
   MpcSettings& s = c.settings;
   s.dt_s = st.number("dt_s", Range::open_closed(0.0, 60.0), "s");
   s.horizon_steps = static_cast<int>(st.integer_or("horizon_steps", -1, 2, 1000));
-  s.applied_steps = static_cast<int>(st.integer_or("applied_steps", -1, 1, s.horizon_steps - 1));
   if (s.horizon_steps < 0) st.at("horizon_steps", "an integer").fail("an integer in [2, 1000]");
+  s.applied_steps = static_cast<int>(st.integer_or("applied_steps", -1, 1, s.horizon_steps - 1));
   if (s.applied_steps < 0) st.at("applied_steps", "an integer").fail("an integer >= 1");
   s.q_diag.assign(static_cast<std::size_t>(N), 0.0);
   s.r_diag.assign(static_cast<std::size_t>(N), 0.0);
