@@ -21,6 +21,9 @@
 # Exits 1 if any target left a crash, timeout, leak or out-of-memory input.
 set -euo pipefail
 
+# The whole script is one function, read before it runs: editing the file during a run is safe.
+main() {
+
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 B="$ROOT/build-fuzz"
 FIX="$B/fixtures"
@@ -45,9 +48,8 @@ max_len() {
   case "$1" in
     grid|scenario|study) echo 16384 ;;
     mpc_settings|design_settings|reduction_settings) echo 8192 ;;
-    primary_artifact) echo 16384 ;;
-    reduced_artifact) echo 65536 ;;
-    controller) echo 524288 ;;
+    primary_artifact|reduced_artifact) echo 65536 ;;
+    controller) echo 131072 ;;
   esac
 }
 
@@ -68,9 +70,11 @@ for t in "${TARGETS[@]}"; do
   case "$t" in scenario|study|primary_artifact|reduced_artifact|controller) needs_artifacts=1 ;; esac
 done
 mkdir -p "$FIX"
-rm -rf "$FIX/configs" && cp -r "$ROOT/configs" "$FIX/configs"
+# Copies only what changed (-u): a run of another target may be reading these files.
+mkdir -p "$FIX/configs"
+cp -ru "$ROOT/configs/." "$FIX/configs/"
 # The malformed scenarios name ../grid-ok.json.
-cp "$ROOT/tests/data/malformed/grid-ok.json" "$FIX/configs/grid-ok.json"
+cp -u "$ROOT/tests/data/malformed/grid-ok.json" "$FIX/configs/grid-ok.json"
 if [ "$needs_artifacts" -eq 1 ]; then
 FFR="$ROOT/build/ffr"
 if [ ! -x "$FFR" ]; then
@@ -85,14 +89,22 @@ CHAIN3="$ROOT/configs/chain3-hydro.json"
 [ -f "$S/controller.json" ] || nice -n 10 "$FFR" design-controller --reduced "$S/reduced.json" \
   --primary "$S/primary.json" --mpc "$ROOT/configs/mpc/generic.json" -q --no-reference-solve \
   -o "$S/controller.json"
+# The controller seed: the same design on a 3-step horizon (86 kB; the 30-step one is 1.3 MB,
+# most of it the packed QP, too long to mutate quickly).
+sed -e 's/"horizon_steps": 30/"horizon_steps": 3/' -e 's/"applied_steps": 20/"applied_steps": 1/' \
+  -e 's/"rocof_window_steps": 3/"rocof_window_steps": 2/' "$ROOT/configs/mpc/generic.json" \
+  > "$S/mpc-short.json"
+[ -f "$S/controller-short.json" ] || nice -n 10 "$FFR" design-controller --reduced "$S/reduced.json" \
+  --primary "$S/primary.json" --mpc "$S/mpc-short.json" -q --no-reference-solve \
+  -o "$S/controller-short.json"
 # The KSA reduced model (seconds to make), a seed of the reduced target.
 [ -f "$S/ksa-reduced.json" ] || nice -n 10 "$FFR" reduce-model "$ROOT/configs/ksa-2030.json" -q \
   -o "$S/ksa-reduced.json"
 # The files the configs' scenarios name under results/ksa/: the scenario loader only checks that
 # they exist (the runner reads them), so copies of the small design stand in for them.
-for f in primary primary-ufls; do cp "$S/primary.json" "$KSA/$f.json"; done
+for f in primary primary-ufls; do cp -u "$S/primary.json" "$KSA/$f.json"; done
 for f in controller controller-ufls controller-ufls-wide controller-no-primary; do
-  cp "$S/controller.json" "$KSA/$f.json"
+  cp -u "$S/controller.json" "$KSA/$f.json"
 done
 fi
 
@@ -108,7 +120,7 @@ seeds() {
     reduction_settings) ls "$ROOT"/configs/reduction/*.json "$M"/reduction/*.json ;;
     primary_artifact) ls "$S"/primary.json; ls "$ROOT"/results/ksa/primary*.json 2> /dev/null ;;
     reduced_artifact) ls "$S"/reduced.json "$S"/ksa-reduced.json ;;
-    controller) ls "$S"/controller.json ;;
+    controller) ls "$S"/controller-short.json ;;
   esac
 }
 # A dictionary of the keys and string values the seeds use, so mutations speak the schema.
@@ -189,3 +201,6 @@ done
 } > "$B/fuzz-report.md"
 echo "fuzz.sh: report in $B/fuzz-report.md"
 exit "$status"
+}
+
+main "$@"; exit $?
