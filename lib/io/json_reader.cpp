@@ -190,7 +190,7 @@ std::optional<JsonView> JsonView::find(const std::string& key) const {
 JsonView JsonView::at(const std::string& key, const std::string& what) const {
   if (!value_->is_object()) fail("an object");
   if (!value_->contains(key)) {
-    fail_message("missing required key \"" + key + "\" (" + what + ")");
+    fail_message("missing required key " + show_key(key) + " (" + what + ")");
   }
   return JsonView(value_->at(key), file_, pointer_ + "/" + pointer_escape(key));
 }

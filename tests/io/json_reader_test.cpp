@@ -47,4 +47,7 @@ TEST_CASE("keys with control characters stay on one line in messages", "[io]") {
   const JsonView v(j, "g.json");
   REQUIRE_THROWS_WITH(v.find("o")->expect_object({"q\""}),
                       "g.json: /o/k\\nl: unknown key \"k\\nl\"; expected one of: q\", note");
+  // A key the reader asks for by a name read from another file (a region of controller.json).
+  REQUIRE_THROWS_WITH(v.find("o")->number("West\nern", Range::any(), ""),
+                      "g.json: /o: missing required key \"West\\nern\" (a number finite)");
 }
