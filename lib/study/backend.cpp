@@ -230,6 +230,24 @@ std::vector<int> array_indices(const std::string& id, const std::string& job) {
   return out;
 }
 
+/// Runs a Slurm query printing "id|state|third" lines and calls fn(id, state, third) for each
+/// line with a state; nothing if the command fails (e.g. accounting disabled, job purged).
+template <class Fn>
+void for_each_record(const std::vector<std::string>& argv, Fn&& fn) {
+  std::string text;
+  if (run_program(argv, &text) != 0) return;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line)) {
+    std::stringstream ls(line);
+    std::string id, state, third;
+    std::getline(ls, id, '|');
+    std::getline(ls, state, '|');
+    std::getline(ls, third, '|');
+    if (!state.empty()) fn(id, state, third);
+  }
+}
+
 class SlurmBackend final : public Backend {
  public:
   void submit(const StudyFolder& f, const std::vector<int>& shards, bool quiet) override {
@@ -277,33 +295,13 @@ class SlurmBackend final : public Backend {
           seen[k] = s;
         }
       };
-      std::string text;
       // Accounting first (it keeps finished tasks); it is off on many small clusters.
-      if (run_program({"sacct", "-n", "-P", "-X", "-j", job, "-o", "JobID,State,ExitCode"}, &text) == 0) {
-        std::stringstream ss(text);
-        std::string line;
-        while (std::getline(ss, line)) {
-          std::stringstream ls(line);
-          std::string id, state, code;
-          std::getline(ls, id, '|');
-          std::getline(ls, state, '|');
-          std::getline(ls, code, '|');
-          if (!state.empty()) record(id, state, code == "0:0" || code.empty() ? "" : "exit " + code);
-        }
-      }
+      for_each_record({"sacct", "-n", "-P", "-X", "-j", job, "-o", "JobID,State,ExitCode"},
+                      [&](const std::string& id, const std::string& state, const std::string& code) {
+                        record(id, state, code == "0:0" || code.empty() ? "" : "exit " + code);
+                      });
       // The controller's view: live tasks, and finished ones until MinJobAge.
-      if (run_program({"squeue", "-h", "-r", "-t", "all", "-j", job, "-o", "%i|%T|%r"}, &text) == 0) {
-        std::stringstream ss(text);
-        std::string line;
-        while (std::getline(ss, line)) {
-          std::stringstream ls(line);
-          std::string id, state, reason;
-          std::getline(ls, id, '|');
-          std::getline(ls, state, '|');
-          std::getline(ls, reason, '|');
-          if (!state.empty()) record(id, state, reason);
-        }
-      }
+      for_each_record({"squeue", "-h", "-r", "-t", "all", "-j", job, "-o", "%i|%T|%r"}, record);
       for (const auto& [k, s] : seen) out[k] = s;
     }
     return out;

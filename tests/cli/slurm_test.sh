@@ -96,14 +96,17 @@ job=$(/usr/bin/python3 -c "import json;print(json.load(open('$out/cancel/slurm/j
 victim=""
 for _ in $(seq 600); do
   for k in 0 1 2 3; do
+    # Slurm says RUNNING before the batch script has started; wait for the task's ffr itself,
+    # so that the cancellation reaches it (not only Slurm's SIGKILL after KillWait).
     st=$(squeue -h -j "${job}_$k" -o %T 2>/dev/null)
-    if [ "$st" = RUNNING ] && [ ! -e "$out/cancel/shards/shard-0000$k.csv" ]; then victim=$k; break 2; fi
+    if [ "$st" = RUNNING ] && [ ! -e "$out/cancel/shards/shard-0000$k.csv" ] &&
+       pgrep -f -- "study run-shard --shard $k -j 1 -o $out/cancel\$" >/dev/null; then victim=$k; break 2; fi
   done
   sleep 0.1
 done
 [ -n "$victim" ] || fail "no task of job $job was seen running"
 scancel "${job}_$victim" || fail "scancel ${job}_$victim"
-echo "--- cancelled array task ${job}_$victim (shard $victim) while it ran"
+echo "--- cancelled array task ${job}_$victim (shard $victim) while its ffr ran"
 wait_status "$out/cancel" 4 300
 echo "--- ffr study status, after the other tasks finished:"; cat "$out/cancel.status"
 grep -q "shard $victim (cases $((victim * 10))-$((victim * 10 + 9))): CANCELLED \[job ${job}_$victim\]" "$out/cancel.status" \
