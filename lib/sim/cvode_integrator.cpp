@@ -7,11 +7,22 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "io/errors.hpp"
 
 namespace ffr::sim {
+namespace {
+// CVodeGetReturnFlagName returns a malloc'd string the caller frees (SUNDIALS 6 docs).
+std::string return_flag_name(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string out = name ? name : "unknown flag " + std::to_string(flag);
+  std::free(name);
+  return out;
+}
+}  // namespace
+
 
 void IntegratorOptions::Validate() const {
   if (!(relative_tolerance > 0.0 && relative_tolerance < 1.0)) {
@@ -84,7 +95,7 @@ struct LinearCvode::Impl {
   void check(int flag, const char* function) const {
     if (flag < 0) {
       throw NumericalError(std::string("CVODE ") + function +
-                           " failed: " + CVodeGetReturnFlagName(flag) +
+                           " failed: " + return_flag_name(flag) +
                            (last_message.empty() ? "" : " (" + last_message + ")"));
     }
   }
@@ -180,7 +191,7 @@ const Eigen::VectorXd& LinearCvode::advance(double t_out) {
       if (ele) N_VDestroy(ele);
       if (ewt) N_VDestroy(ewt);
       throw NumericalError("CVODE stopped at t = " + format_number(t_reached) + " s (target " +
-                           format_number(t_out) + " s): " + CVodeGetReturnFlagName(flag) +
+                           format_number(t_out) + " s): " + return_flag_name(flag) +
                            (s.last_message.empty() ? "" : " (" + s.last_message + ")") +
                            (failed_state_ >= 0
                                 ? "; largest weighted local error in state " +
