@@ -4,6 +4,7 @@ project(ffr VERSION 0.1.0 LANGUAGES C CXX)
 option(FFR_BUILD_TESTS "Build the test suite" ON)
 option(FFR_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(FFR_SANITIZE "Build every target with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FFR_BUILD_BENCH "Build the benchmark programs in bench/ (the bench target)" ON)
 option(FFR_FUZZ "Build the libFuzzer targets in fuzz/ (clang++; sanitized libraries)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -53,7 +54,9 @@ configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp 
 
 add_subdirectory(lib)
 add_subdirectory(tools)
-add_subdirectory(bench)
+if(FFR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 if(FFR_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -6,9 +6,7 @@
 #include "io/hash.hpp"
 
 namespace ffr::mpc {
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}
+using qp::kInf;
 
 void MpcSettings::Validate() const {
   auto fail = [](const std::string& what) { throw InputError("mpc settings: " + what); };

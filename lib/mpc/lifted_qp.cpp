@@ -5,9 +5,7 @@
 #include "io/errors.hpp"
 
 namespace ffr::mpc {
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}
+using qp::kInf;
 
 LiftedQp lift(const PredictionModel& pm, const MpcSettings& s, const std::vector<double>& lambda,
               double f0, const Eigen::VectorXd& p) {

@@ -18,8 +18,6 @@
 namespace ffr::qp {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 struct Constraint {
   int row;
   int side;  // +1: a x >= lower; -1: -a x >= -upper

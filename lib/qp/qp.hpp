@@ -10,6 +10,7 @@
 /// residuals and time; a failed or iteration-limited solve is reported, never silent.
 #include <Eigen/Dense>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,6 +37,9 @@ struct QpSettings {
   int max_iterations = 1000;
   double feasibility_tolerance = 1e-9;  ///< allowed violation, relative to ||row|| (1, |bound|)
 };
+
+/// An absent bound (lower or upper) in a QP: the problems below take bounds as +-kInf.
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 enum class QpStatus { kSolved, kInfeasible, kMaxIterations, kNumericalError };
 std::string to_string(QpStatus status);

@@ -11,7 +11,6 @@ using namespace ffr::qp;
 
 namespace {
 
-const double kInf = std::numeric_limits<double>::infinity();
 
 QpProblem random_problem(std::mt19937& rng, int n, int m) {
   std::normal_distribution<double> N01(0.0, 1.0);
