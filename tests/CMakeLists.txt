@@ -186,6 +186,13 @@ add_test(NAME cli.interrupt
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/interrupt_test.sh $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
 set_tests_properties(cli.interrupt PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
+# The longest tests start first (ctest -j runs in descending COST when it has no timings of its
+# own yet, as on a fresh build), so that none of them is left running alone at the end; the
+# figures are their seconds under the sanitizer build (docs/hardening.md).
+set_tests_properties(fixture.ksa-artifacts PROPERTIES COST 85)
+set_tests_properties(cli.study.slurm PROPERTIES COST 140)
+set_tests_properties(cli.study PROPERTIES COST 27)
+set_tests_properties(cli.interrupt PROPERTIES COST 22)
 # Usage errors: exit code 2 and a one-line message.
 add_test(NAME cli.usage.missing-grid
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>

@@ -257,6 +257,26 @@ std::string JsonView::string(const std::string& key, const std::string& what) co
   return at(key, what).as_string(what);
 }
 
+const char* const kNameRule = "a name of 1-64 letters, digits, '_', '-' or '.'";
+
+bool is_valid_name(const std::string& s) {
+  if (s.empty() || s.size() > 64) return false;
+  for (char c : s) {
+    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '_' || c == '-' || c == '.';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+std::string JsonView::as_name() const {
+  std::string s = as_string(kNameRule);
+  if (!is_valid_name(s)) fail(kNameRule);
+  return s;
+}
+
+std::string JsonView::name(const std::string& key) const { return at(key, kNameRule).as_name(); }
+
 std::string JsonView::string_or(const std::string& key, const std::string& fallback,
                                 const std::string& what) const {
   auto v = find(key);

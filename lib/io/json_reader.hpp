@@ -82,6 +82,11 @@ class JsonView {
   std::string string_or(const std::string& key, const std::string& fallback,
                         const std::string& what) const;
   std::string as_string(const std::string& what) const;
+  /// The member `key` as a name (is_valid_name): grid, region, tie, unit, scenario, study,
+  /// variant and axis names, in every file that carries one.
+  std::string name(const std::string& key) const;
+  /// This value as a name (is_valid_name).
+  std::string as_name() const;
   /// A string that must be one of `choices`.
   std::string choice_or(const std::string& key, const std::string& fallback,
                         const std::vector<std::string>& choices) const;
@@ -99,6 +104,13 @@ class JsonView {
   std::string file_;
   std::string pointer_;
 };
+
+/// The rule for every name in ffr's files: 1-64 ASCII letters, digits, '_', '-' or '.'. Names are
+/// quoted in messages and used in file names and CSV headers, so no spaces, quotes or control
+/// characters.
+bool is_valid_name(const std::string& s);
+/// What is_valid_name accepts, in words, for messages.
+extern const char* const kNameRule;
 
 /// Compact, length-limited rendering of a JSON value for messages.
 std::string show_value(const Json& value);

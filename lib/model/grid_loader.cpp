@@ -16,23 +16,7 @@ using io::Range;
 
 constexpr const char* kSchema = "ffr.grid/1";
 
-bool valid_name(const std::string& s) {
-  if (s.empty() || s.size() > 64) return false;
-  for (char c : s) {
-    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-              c == '_' || c == '-' || c == '.';
-    if (!ok) return false;
-  }
-  return true;
-}
-
-std::string read_name(const JsonView& obj, const std::string& key) {
-  const std::string what = "a name of 1-64 letters, digits, '_', '-' or '.'";
-  JsonView v = obj.at(key, what);
-  std::string s = v.as_string(what);
-  if (!valid_name(s)) v.fail(what);
-  return s;
-}
+std::string read_name(const JsonView& obj, const std::string& key) { return obj.name(key); }
 
 std::string list_of(const std::vector<std::string>& items) {
   std::string out;
@@ -69,9 +53,9 @@ std::map<std::string, ParameterSet> read_parameter_sets(const JsonView& root) {
       set.as_string("a string (a free-text note)");
       continue;
     }
-    if (!valid_name(it.key())) {
-      set.fail_message("parameter set name " + io::show_value(io::Json(it.key())) +
-                       " is not a name of 1-64 letters, digits, '_', '-' or '.'");
+    if (!io::is_valid_name(it.key())) {
+      set.fail_message("parameter set name " + io::show_value(io::Json(it.key())) + " is not " +
+                       io::kNameRule);
     }
     if (!set.json().is_object()) set.fail("an object with \"model\" and its parameters");
     const std::string what = "one of " + list_of(turbine_model_names());

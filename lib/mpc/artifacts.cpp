@@ -33,7 +33,7 @@ io::Json open_artifact(const std::string& path, const char* schema, Provenance& 
   check_schema(root, schema);
   out.file = path;
   JsonView src = root.at("source", "an object");
-  out.grid_name = src.string("grid_name", "a string");
+  out.grid_name = src.name("grid_name");
   out.grid_hash = src.string("grid_hash_fnv1a64", "a string");
   out.grid_file = src.string_or("grid_file", "", "a file name");
   return doc;
@@ -49,7 +49,7 @@ ReducedArtifact load_reduced(const std::string& path) {
   JsonView regions = root.at("regions", "an array");
   regions.expect_array(1, "a non-empty array of regions");
   for (std::size_t i = 0; i < regions.size(); ++i) {
-    a.region_names.push_back(regions.element(i).string("name", "a name"));
+    a.region_names.push_back(regions.element(i).name("name"));
     a.ibr_share.push_back(regions.element(i).number("ibr_share", Range::closed(0.0, 1.0), ""));
   }
   const Eigen::Index N = static_cast<Eigen::Index>(a.region_names.size());
@@ -75,7 +75,7 @@ PrimaryArtifact load_primary(const std::string& path) {
   regions.expect_array(1, "a non-empty array of regions");
   for (std::size_t i = 0; i < regions.size(); ++i) {
     JsonView r = regions.element(i);
-    a.region_names.push_back(r.string("name", "a name"));
+    a.region_names.push_back(r.name("name"));
     a.theta.push_back(read_theta(r));
   }
   return a;

@@ -327,7 +327,7 @@ Controller load_controller(const std::string& path) {
   if (root.string("schema", schema) != "ffr.controller/1") root.at("schema", schema).fail(schema);
   c.file = path;
   const JsonView src = root.at("source", "an object");
-  c.grid_name = src.string("grid_name", "a string");
+  c.grid_name = src.name("grid_name");
   c.grid_hash = src.string("grid_hash_fnv1a64", "a string");
   auto input = [&](const char* key) {
     const JsonView v = src.at(key, "an object");
@@ -340,7 +340,7 @@ Controller load_controller(const std::string& path) {
   const JsonView regions = root.at("regions", "an array");
   regions.expect_array(1, "a non-empty array of regions");
   for (std::size_t i = 0; i < regions.size(); ++i) {
-    c.region_names.push_back(regions.element(i).string("name", "a name"));
+    c.region_names.push_back(regions.element(i).name("name"));
     c.ibr_share.push_back(regions.element(i).number("ibr_share", Range::closed(0.0, 1.0), ""));
   }
   const Eigen::Index N = static_cast<Eigen::Index>(c.region_names.size());
@@ -417,7 +417,7 @@ Controller load_controller(const std::string& path) {
     th.fail("an array of " + std::to_string(N) + " regions");
   for (std::size_t i = 0; i < th.size(); ++i) {
     const JsonView r = th.element(i);
-    if (r.string("name", "a name") != c.region_names[i])
+    if (r.name("name") != c.region_names[i])
       r.at("name", "").fail("\"" + c.region_names[i] + "\" (the regions' order)");
     c.theta.push_back(read_theta(r));
   }

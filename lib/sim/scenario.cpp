@@ -42,7 +42,7 @@ void load_disturbances(const JsonView& root, const std::string& path, Scenario& 
       e.expect_object({"region", "start_s", "end_s", "magnitude_pu", "duration_s", "seed"});
       PseudorandomSpec p;
       p.pointer = e.pointer();
-      p.region = e.string("region", "the name of a region of the grid");
+      p.region = e.name("region");
       p.start_s = e.number_or("start_s", 0.0, Range::closed(0.0, s.duration_s), "s");
       p.end_s = e.number_or("end_s", s.duration_s, Range::closed(p.start_s, s.duration_s), "s");
       const JsonView m = e.at("magnitude_pu", "[min, max]");
@@ -68,7 +68,7 @@ void load_disturbances(const JsonView& root, const std::string& path, Scenario& 
       e.expect_object({"region", "variance_pu2", "step_s", "seed"});
       NoiseSpec n;
       n.pointer = e.pointer();
-      n.region = e.string("region", "the name of a region of the grid");
+      n.region = e.name("region");
       n.variance_pu2 = e.number("variance_pu2", Range::closed(0.0, 1.0), "pu^2");
       n.step_s = e.number_or("step_s", n.step_s, Range::open_closed(0.0, s.duration_s), "s");
       if (s.duration_s / n.step_s > 1e7) e.at("step_s", "").fail("at most 1e7 noise samples");
@@ -83,7 +83,7 @@ void load_disturbances(const JsonView& root, const std::string& path, Scenario& 
       e.expect_object({"region", "file"});
       ProfileSpec p;
       p.pointer = e.pointer();
-      p.region = e.string("region", "the name of a region of the grid");
+      p.region = e.name("region");
       p.file = resolve_path(e.at("file", "a CSV file"), path, "a CSV file with columns t_s,dp_pu");
       read_profile_csv(p);
       s.profiles.push_back(p);
@@ -140,6 +140,9 @@ void load_control(const JsonView& root, const std::string& path, Scenario& s) {
     k.initial_disturbance_pointer = d->pointer();
     for (auto it = d->json().begin(); it != d->json().end(); ++it) {
       if (it.key() == "note") continue;
+      if (!io::is_valid_name(it.key())) {
+        d->fail_message("region " + io::show_value(io::Json(it.key())) + " is not " + io::kNameRule);
+      }
       k.initial_disturbance.emplace_back(
           it.key(), d->number(it.key(), Range::closed(-1.0, 1.0), "pu of the region base"));
     }
@@ -245,7 +248,7 @@ Scenario load_scenario_document(const io::Json& doc, const std::string& path) {
   Scenario s;
   s.source_file = path;
   s.source_hash = io::fnv1a64_hex(doc.dump());
-  s.name = root.string("name", "a string");
+  s.name = root.name("name");
   root.string_or("description", "", "a string");
   {
     const std::string what = "the path of an ffr.grid/1 file, relative to this file";
@@ -268,7 +271,7 @@ Scenario load_scenario_document(const io::Json& doc, const std::string& path) {
       e.expect_object({"region", "time_s", "magnitude_pu"});
       StepEvent step;
       step.pointer = e.pointer();
-      step.region = e.string("region", "the name of a region of the grid");
+      step.region = e.name("region");
       step.time_s = e.number("time_s", Range::closed(0.0, s.duration_s), "s, within the run");
       step.magnitude_pu = e.number("magnitude_pu", Range::closed(-1.0, 1.0),
                                    "pu of the region base, generation minus load");

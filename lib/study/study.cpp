@@ -69,7 +69,7 @@ Study load_study(const std::string& path) {
   root.expect_object({"schema", "name", "description", "variants", "sweep", "monte_carlo", "seed",
                       "shard_size"});
   st.file = path;
-  st.name = root.string("name", "a string");
+  st.name = root.name("name");
   root.string_or("description", "", "a string");
   const JsonView vars = root.at("variants", "an array of {name, scenario}");
   vars.expect_array(1, "a non-empty array of {name, scenario}");
@@ -77,7 +77,7 @@ Study load_study(const std::string& path) {
     const JsonView v = vars.element(i);
     v.expect_object({"name", "scenario"});
     Variant var;
-    var.name = v.string("name", "a variant name");
+    var.name = v.name("name");
     if (var.name.empty() || var.name.find_first_of(",\n\"") != std::string::npos)
       v.at("name", "").fail("a name without commas, quotes or newlines");
     for (const auto& other : st.variants)
@@ -107,7 +107,7 @@ Study load_study(const std::string& path) {
       const JsonView a = axes.element(i);
       a.expect_object({"name", "grid", "scenario", "values"});
       Axis ax;
-      ax.name = a.string("name", "an axis name");
+      ax.name = a.name("name");
       for (const char* where : {"grid", "scenario"}) {
         if (auto t = a.find(where)) {
           t->expect_array(1, "an array of JSON pointers");
@@ -143,7 +143,7 @@ Study load_study(const std::string& path) {
     if (auto r = mc.find("regions")) {
       r->expect_array(1, "a non-empty array of region names");
       for (std::size_t k = 0; k < r->size(); ++k) {
-        const std::string name = r->element(k).as_string("a region name");
+        const std::string name = r->element(k).as_name();
         if (std::find(st.region_names.begin(), st.region_names.end(), name) == st.region_names.end())
           r->element(k).fail("a region of the grid");
         st.monte_carlo.regions.push_back(name);
