@@ -9,6 +9,8 @@
 # - a unity build (CMAKE_UNITY_BUILD, 8 files a batch): each Eigen and JSON template is
 #   instrumented once per batch instead of once per file, half the build time. Names at file
 #   scope must therefore not clash between the files of one target (anonymous namespaces too).
+# - Ninja: it compiles the objects of a library while the libraries it links are still being
+#   built (make waits for each one), so both cores stay busy with the few large unity files.
 # - -O1 -g1: line tables for the reports' stack traces, no full debug info; no bench programs.
 # - The Ipopt/active-set agreement test runs 5 of each case's 50 vectors
 #   (FFR_TEST_AGREEMENT_VECTORS): the full 200 are checked by the normal build.
@@ -17,7 +19,7 @@ cd "$(dirname "$0")/.."
 build=${1:-build-asan}
 supp=$PWD/scripts/sanitizer-suppressions
 t0=$(date +%s)
-cmake -S . -B "$build" -DFFR_SANITIZE=ON -DFFR_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+cmake -S . -B "$build" -G Ninja -DFFR_SANITIZE=ON -DFFR_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_COMPILER="${SANITIZE_CXX:-clang++}" -DCMAKE_C_COMPILER="${SANITIZE_CC:-clang}" \
   -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8 \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1"

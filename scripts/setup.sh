@@ -11,7 +11,7 @@ packages=(
   libslicot-dev libslicot0 liblapack-dev libblas-dev  # SLICOT: minimal realisation, balanced truncation, H-inf norm
   libnlopt-dev coinor-libipopt-dev  # primary design: NLopt (SLSQP) and Ipopt
   catch2               # unit tests (Catch2 2.x)
-  clang libclang-rt-14-dev  # the sanitizer build (scripts/sanitize.sh) and the fuzz targets
+  clang libclang-rt-14-dev ninja-build  # the sanitizer build (scripts/sanitize.sh) and the fuzz targets
   python3-matplotlib python3-numpy  # figures in results/
   slurm-wlm munge      # studies as Slurm job arrays; the single-node test cluster (scripts/slurm-local.sh)
 )
