@@ -13,7 +13,9 @@
 #   built (make waits for each one), so both cores stay busy with the few large unity files.
 # - -O1 -g1: line tables for the reports' stack traces, no full debug info; no bench programs.
 # - The Ipopt/active-set agreement test runs 5 of each case's 50 vectors
-#   (FFR_TEST_AGREEMENT_VECTORS): the full 200 are checked by the normal build.
+#   (FFR_TEST_AGREEMENT_VECTORS): the full 200 are checked by the normal build. The Slurm test's
+#   cancelled study runs 120 s cases instead of 600 s (FFR_TEST_SLURM_CANCEL_S): instrumented,
+#   a shard still lasts longer than the normal build's.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-asan}
@@ -29,6 +31,7 @@ export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=0:strict_stri
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$supp/ubsan.supp"
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export FFR_TEST_AGREEMENT_VECTORS=${FFR_TEST_AGREEMENT_VECTORS:-5}
+export FFR_TEST_SLURM_CANCEL_S=${FFR_TEST_SLURM_CANCEL_S:-120.0}
 ctest --test-dir "$build" --output-on-failure -j2
 t2=$(date +%s)
 echo "sanitize: build $((t1 - t0)) s, tests $((t2 - t1)) s, every test passed under ASan + UBSan"

@@ -81,8 +81,12 @@ grep -Eq "shard 1 \(cases 1-1\): FAILED \[job [0-9]+_1\]: .*case 1, variant full
   || fail "status does not report case 1's error"
 
 # 2. Cancel one running task, then resubmit.
-sed 's|"duration_s": 60.0|"duration_s": 600.0|' "$work/configs/scenarios/s4-central.json" \
+# Each case runs FFR_TEST_SLURM_CANCEL_S simulated seconds (default 600), so that a shard lasts
+# long enough to be caught running; the sanitizer build, ~5-10x slower, sets 120.
+cancel_s=${FFR_TEST_SLURM_CANCEL_S:-600.0}
+sed "s|\"duration_s\": 60.0|\"duration_s\": $cancel_s|" "$work/configs/scenarios/s4-central.json" \
   > "$work/configs/scenarios/s4-central-long.json"
+grep -q "\"duration_s\": $cancel_s," "$work/configs/scenarios/s4-central-long.json" || fail "s4-central.json no longer has a 60 s duration to replace"
 /usr/bin/python3 - "$study" "$work/configs/studies/mc-cancel.json" <<'EOF'
 import json, sys
 d = json.load(open(sys.argv[1]))
