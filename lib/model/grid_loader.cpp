@@ -16,8 +16,6 @@ using io::Range;
 
 constexpr const char* kSchema = "ffr.grid/1";
 
-std::string read_name(const JsonView& obj, const std::string& key) { return obj.name(key); }
-
 std::string list_of(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& s : items) out += (out.empty() ? "" : ", ") + ("\"" + s + "\"");
@@ -79,7 +77,7 @@ Unit read_unit(const JsonView& uv, const std::map<std::string, ParameterSet>& se
   uv.expect_object(
       {"name", "type", "capacity_gw", "inertia_h_s", "parameter_set", "parameters", "governor"});
   Unit u;
-  if (uv.has("name")) u.name = read_name(uv, "name");
+  if (uv.has("name")) u.name = uv.name("name");
   std::vector<std::string> type_names;
   for (const auto& t : unit_types()) type_names.push_back(t.name);
   const std::string what = "a unit type: one of " + list_of(type_names);
@@ -117,7 +115,7 @@ Unit read_unit(const JsonView& uv, const std::map<std::string, ParameterSet>& se
 Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>& sets) {
   rv.expect_object({"name", "damping_pu", "ibr_capacity_gw", "units", "reference"});
   Region r;
-  r.name = read_name(rv, "name");
+  r.name = rv.name("name");
   r.damping_pu = rv.number("damping_pu", Range::closed(0.0, 1e3), "pu on the region base");
   r.ibr_capacity_gw = rv.number_or("ibr_capacity_gw", 0.0, Range::closed(0.0, 1e4), "GW");
   JsonView units = rv.at("units", "an array of synchronous units");
@@ -202,7 +200,7 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
                       "tie_lines"});
   Grid g;
   g.source_file = origin;
-  g.name = read_name(root, "name");
+  g.name = root.name("name");
   g.description = root.string_or("description", "", "a string");
   g.f0_hz = root.number("f0_hz", Range::open_closed(0.0, 1000.0), "Hz");
   {
@@ -260,7 +258,7 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
       if (fi == ti) to.fail("a region other than \"from\" (a tie-line joins two regions)");
       t.from_index = static_cast<std::size_t>(fi);
       t.to_index = static_cast<std::size_t>(ti);
-      t.name = lv.has("name") ? read_name(lv, "name") : t.from + "-" + t.to;
+      t.name = lv.has("name") ? lv.name("name") : t.from + "-" + t.to;
       if (!line_names.insert(t.name).second) {
         (lv.has("name") ? *lv.find("name") : lv)
             .fail_message("tie-line name \"" + t.name +
