@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "closedloop/closed_loop.hpp"
+#include "qp/ipopt_qp.hpp"
 #include "closedloop/run_output.hpp"
 #include "io/atomic_write.hpp"
 #include "io/errors.hpp"

@@ -1,11 +1,11 @@
-// Fuzz target: mpc::load_controller (controller.json, ffr.controller/1).
+// Fuzz target: mpc::read_controller (controller.json, ffr.controller/1).
 #include "fuzz_support.hpp"
 #include "mpc/controller.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string& path = ffr::fuzz::write_input(data, size, ffr::fuzz::fixtures_dir() + "/tmp");
   return ffr::fuzz::run([&] {
-    const ffr::mpc::Controller c = ffr::mpc::load_controller(path);
+    const ffr::mpc::Controller c = ffr::mpc::read_controller(path);
     using ffr::fuzz::check_matrix;
     using ffr::fuzz::check_number;
     check_number(c.f0_hz, "f0_hz");

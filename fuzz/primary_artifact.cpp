@@ -1,11 +1,11 @@
-// Fuzz target: mpc::load_primary (primary.json, ffr.primary/1).
+// Fuzz target: primary::read_primary (primary.json, ffr.primary/1).
 #include "fuzz_support.hpp"
-#include "mpc/artifacts.hpp"
+#include "primary/primary_artifact.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string& path = ffr::fuzz::write_input(data, size, ffr::fuzz::fixtures_dir() + "/tmp");
   return ffr::fuzz::run([&] {
-    const ffr::mpc::PrimaryArtifact p = ffr::mpc::load_primary(path);
+    const ffr::primary::PrimaryArtifact p = ffr::primary::read_primary(path);
     using ffr::fuzz::check_number;
     check_number(p.converter.t_d_s, "converter.t_d_s");
     check_number(p.converter.t_c_s, "converter.t_c_s");

@@ -1,11 +1,11 @@
-// Fuzz target: mpc::load_reduced (reduced.json, ffr.reduced/1).
+// Fuzz target: reduce::read_reduced (reduced.json, ffr.reduced/1).
 #include "fuzz_support.hpp"
-#include "mpc/artifacts.hpp"
+#include "reduce/reduced_artifact.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string& path = ffr::fuzz::write_input(data, size, ffr::fuzz::fixtures_dir() + "/tmp");
   return ffr::fuzz::run([&] {
-    const ffr::mpc::ReducedArtifact r = ffr::mpc::load_reduced(path);
+    const ffr::reduce::ReducedArtifact r = ffr::reduce::read_reduced(path);
     using ffr::fuzz::check_matrix;
     ffr::fuzz::check_number(r.f0_hz, "f0_hz");
     check_matrix(r.A, "A");

@@ -8,13 +8,19 @@ function(ffr_test name)
   target_link_libraries(${name} PRIVATE ffr_lib Catch2::Catch2 ffr_warnings)
   target_compile_definitions(${name} PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  catch_discover_tests(${name})
+  # --warn NoTests: a test whose name matches no case fails (Catch2 v2 exits 0 on "No tests
+  # ran" otherwise); tests.registered below checks that every TEST_CASE is a CTest test.
+  catch_discover_tests(${name} EXTRA_ARGS --warn NoTests)
 endfunction()
+
+add_test(NAME tests.registered
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_registered.py
+                 ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
 ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp)
-ffr_test(closedloop_test closedloop/closed_loop_test.cpp)
+ffr_test(closedloop_test closedloop/closed_loop_test.cpp closedloop/pi_agc_test.cpp)
 
 # Malformed-input corpus: each file must be refused with exit code 2 and exactly the message in
 # its .expected file (first line of stderr), leaving no output behind.
@@ -174,6 +180,14 @@ foreach(scenario ${FFR_CONFIG_SCENARIOS})
                    -o ${CMAKE_BINARY_DIR}/cli-run-${stem})
   set_tests_properties(cli.simulate.${stem} PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 endforeach()
+# The separate runner: built from the runtime libraries only, and the same outputs as ffr
+# simulate on every committed scenario.
+add_test(NAME runner.links-runtime-only
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/runner_links.sh $<TARGET_FILE:ffr-run>)
+add_test(NAME runner.same-outputs
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/runner_same_outputs.sh $<TARGET_FILE:ffr>
+                 $<TARGET_FILE:ffr-run> ${FFR_KSA_WORK})
+set_tests_properties(runner.same-outputs PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # Studies on a real single-node Slurm cluster, started and stopped by the test itself

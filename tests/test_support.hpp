@@ -2,6 +2,9 @@
 // Helpers shared by the tests: paths of the committed configs and small grids built in code.
 #include <string>
 
+#include "io/atomic_write.hpp"
+#include "io/hash.hpp"
+#include "io/json_reader.hpp"
 #include "model/grid.hpp"
 
 namespace ffr::test {
@@ -17,6 +20,17 @@ inline model::Grid load_config(const std::string& name) {
 /// Parses grid JSON text (origin "test-grid").
 inline model::Grid grid_from_text(const std::string& text) {
   return model::parse_grid(io::parse_json_text(text, "test-grid"), "test-grid");
+}
+
+/// Writes an artifact made in memory to `path` as the commands write it, and records the file
+/// and its hash in the artifact, as its reader would: for the tests whose scenario files name
+/// artifacts (the runner checks the hashes recorded between them).
+template <class Artifact>
+void write_artifact(const std::string& path, const io::Json& json, Artifact& artifact) {
+  const std::string text = json.dump(1);
+  io::write_file_atomic(path, text);
+  artifact.file = path;
+  artifact.hash = io::fnv1a64_hex(text);
 }
 
 }  // namespace ffr::test

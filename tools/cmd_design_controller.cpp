@@ -7,7 +7,9 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/interrupt.hpp"
-#include "mpc/controller.hpp"
+#include "mpc/controller_design.hpp"
+#include "primary/primary_artifact.hpp"
+#include "reduce/reduced_artifact.hpp"
 
 namespace ffr::tools {
 namespace {
@@ -20,12 +22,12 @@ struct DesignControllerOptions {
 
 void run(const DesignControllerOptions& o) {
   io::set_interrupt_outputs(o.output.c_str());
-  const mpc::ReducedArtifact reduced = mpc::load_reduced(o.reduced);
-  const mpc::PrimaryArtifact primary = mpc::load_primary(o.primary);
+  const reduce::ReducedArtifact reduced = reduce::read_reduced(o.reduced);
+  const primary::PrimaryArtifact primary = primary::read_primary(o.primary);
   mpc::check_same_grid(reduced, primary);
   const mpc::MpcConfig config = mpc::load_mpc_config(o.mpc, reduced.region_names);
   const mpc::ControllerDesign design = mpc::design_controller(reduced, primary, config, !o.no_reference);
-  io::write_json_atomic(o.output, mpc::controller_to_json(design));
+  io::write_json_atomic(o.output, mpc::to_json(design.controller));
   if (!o.quiet) {
     std::printf("Controller for grid %s (%s, %s, %s)\n", reduced.grid_name.c_str(),
                 o.reduced.c_str(), o.primary.c_str(), o.mpc.c_str());

@@ -54,7 +54,7 @@ void run(const DesignPrimaryOptions& o) {
   const std::string responses =
       o.responses.empty() ? ""
                           : io::checked_table_text(o.responses, [&] { return primary::isolated_responses_csv(grid, d); });
-  const std::string text = io::checked_json_text(o.output, primary::primary_to_json(d), 1);
+  const std::string text = io::checked_json_text(o.output, primary::to_json(primary::to_artifact(d)), 1);
   {
     const io::InterruptDeferral hold;  // the responses and primary.json land together
     if (!o.responses.empty()) io::write_file_atomic(o.responses, responses);

@@ -54,7 +54,7 @@ void run(const ReduceModelOptions& o) {
                              }));
     }
   }
-  const std::string text = io::checked_json_text(o.output, reduce::reduced_to_json(rm), 1);
+  const std::string text = io::checked_json_text(o.output, reduce::to_json(reduce::to_artifact(rm)), 1);
   {
     const io::InterruptDeferral hold;  // the responses and reduced.json land together
     if (!o.responses_dir.empty()) io::ensure_directory(o.responses_dir);

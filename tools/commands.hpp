@@ -3,6 +3,8 @@
 // throw ffr::InputError (exit 2) or ffr::NumericalError (exit 1); ffr_main.cpp maps them.
 #include <CLI/CLI.hpp>
 
+#include "cli_main.hpp"
+
 namespace ffr::tools {
 
 void register_build_model(CLI::App& app);
@@ -13,7 +15,5 @@ void register_reduce_model(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_study(CLI::App& app);
 
-/// The exit code of a command that succeeded but reports a state (ffr study status): 0 unless set.
-int& exit_status();
 
 }  // namespace ffr::tools

@@ -9,6 +9,7 @@
 #include <Eigen/SVD>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 #include "lti/slicot_internal.hpp"
 #include "lti/state_space.hpp"
 
@@ -32,7 +33,7 @@ CareSolution solve_continuous_care(const Eigen::MatrixXd& A, const Eigen::Matrix
     // sigma_min([A − λI, B]) relative to ||[A, B]||; 1e-10: far above the rounding of an exact
     // zero, far below the margin of a reachable mode of the grid models).
     const double scale = std::max(1e-300, std::sqrt(A.squaredNorm() + B.squaredNorm()));
-    const Eigen::VectorXcd lambda = Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues();
+    const Eigen::VectorXcd lambda = eigenvalues(A);
     for (Eigen::Index i = 0; i < lambda.size(); ++i) {
       if (lambda(i).real() < -1e-12 * scale) continue;
       Eigen::MatrixXcd M(n, n + m);

@@ -1,6 +1,7 @@
 #include "lti/state_space.hpp"
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 
 namespace ffr::lti {
 
@@ -19,9 +20,7 @@ void StateSpace::Validate(const std::string& who) const {
 
 double spectral_abscissa(const Eigen::MatrixXd& A) {
   if (A.rows() == 0) return -std::numeric_limits<double>::infinity();
-  Eigen::EigenSolver<Eigen::MatrixXd> es(A, /*computeEigenvectors=*/false);
-  if (es.info() != Eigen::Success) throw NumericalError("spectral_abscissa: eigenvalues failed");
-  return es.eigenvalues().real().maxCoeff();
+  return eigenvalues(A).real().maxCoeff();
 }
 
 Eigen::MatrixXcd frequency_response(const StateSpace& sys, std::complex<double> s) {

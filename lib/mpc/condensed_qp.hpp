@@ -14,36 +14,15 @@
 /// tie flows |P_l,k| <= limit + ε_t (k = 1..Ω), scheduled power |μ_k| <= band_u / λ + ε_u
 /// (k = 0..Ω−1): soft; slew |Δu_k| <= slew and headroom −P* <= μ_k <= 1 − P* (k = 0..Ω−1): hard;
 /// ε >= 0. μ_k = u_k + ν_k is the total IBR injection, ν_k the predicted primary output.
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "mpc/prediction.hpp"
+#include "mpc/mpc_settings.hpp"
 #include "qp/qp.hpp"
 
 namespace ffr::mpc {
-
-struct MpcSettings {
-  double dt_s = 0.2;
-  int horizon_steps = 30;                      ///< Ω
-  int applied_steps = 20;                      ///< h = T_s / Δt (T_s = 4 s)
-  std::vector<double> q_diag{15, 15, 75, 15};  ///< region order C, E, S, W (case sheet)
-  std::vector<double> r_diag{1, 1, 1, 1};
-  double eta_frequency = 1e6, eta_rocof = 1e6, eta_tie = 1e6, eta_scheduled = 1e3;
-  double slack_quadratic_weight = 1.0;  ///< ρ
-  double frequency_band_hz = 0.015;
-  double rocof_limit_hz_per_s = 0.6;
-  int rocof_window_steps = 3;  ///< n_r
-  double tie_limit_pu = 0.2;
-  double slew_pu_per_step = 0.005;
-  double p_star = 0.8;               ///< IBR operating point: headroom μ in [−P*, 1 − P*]
-  double scheduled_band_pu = 0.015;  ///< μ_i in ±band / λ_i
-  PrimaryEmbedding embedding = PrimaryEmbedding::kExact;
-  /// false: the prediction model has no primary control (F_i = 0), for runs without it.
-  bool primary_in_prediction = true;
-  void Validate() const;
-};
 
 struct CondensedQp {
   int num_moves = 0, num_slacks = 0;
@@ -82,10 +61,5 @@ QpSize condensed_size(const MpcSettings& settings, int num_regions, int num_tie_
 
 /// The largest constraint matrix condense() builds (8 bytes per entry): 2.5e7 entries, 200 MB.
 inline constexpr double kMaxDenseQpEntries = 2.5e7;
-
-/// Throws InputError if the dense QP would exceed kMaxDenseQpEntries (naming its size and what
-/// would fix it), so that a large grid fails at once rather than running out of memory.
-CondensedQp condense(const PredictionModel& model, const MpcSettings& settings,
-                     const std::vector<double>& ibr_share, double f0_hz);
 
 }  // namespace ffr::mpc

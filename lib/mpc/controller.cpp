@@ -1,12 +1,10 @@
 #include "mpc/controller.hpp"
 
-#include <cstdio>
-#include <unsupported/Eigen/MatrixFunctions>
-
 #include "io/errors.hpp"
-#include "io/hash.hpp"
 #include "io/json_matrix.hpp"
 #include "io/json_reader.hpp"
+#include "io/provenance.hpp"
+#include "primary/primary_artifact.hpp"
 
 namespace ffr::mpc {
 namespace {
@@ -18,44 +16,6 @@ using io::Range;
 const char* embedding_name(PrimaryEmbedding e) {
   return e == PrimaryEmbedding::kTustin ? "tustin" : "exact";
 }
-
-}  // namespace
-
-void check_same_grid(const ReducedArtifact& r, const PrimaryArtifact& p) {
-  if (r.grid_hash != p.grid_hash) {
-    throw InputError(p.file + ": /source/grid_hash_fnv1a64: got \"" + p.grid_hash +
-                     "\" (grid \"" + p.grid_name + "\"); expected \"" + r.grid_hash +
-                     "\", the grid " + r.file +
-                     " was reduced from (re-run design-primary or reduce-model on the same grid)");
-  }
-}
-
-namespace {
-
-std::string join_names(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
-
-}  // namespace
-
-void check_artifacts_agree(const ReducedArtifact& r, const PrimaryArtifact& p) {
-  check_grid_not_stale(r, "ffr reduce-model " + r.grid_file + " -o " + r.file +
-                              " with the settings it was made with");
-  check_grid_not_stale(p, "ffr design-primary " + p.grid_file + " -o " + p.file +
-                              " with the settings it was made with");
-  check_same_grid(r, p);
-  if (r.region_names != p.region_names) {
-    throw InputError(p.file + ": /regions: got " + join_names(p.region_names) +
-                     "; expected the regions of " + r.file + " (" + join_names(r.region_names) +
-                     ") in that order (the file was edited or truncated: re-run ffr "
-                     "design-primary " + (p.grid_file.empty() ? "GRID" : p.grid_file) + " -o " +
-                     p.file + ")");
-  }
-}
-
-namespace {
 
 // The QP's row kinds as runs {kind, first, count} (1200 strings would dominate the file).
 Json row_kind_runs(const std::vector<std::string>& kinds) {
@@ -75,17 +35,6 @@ Json complex_list(const Eigen::VectorXcd& v) {
   return out;
 }
 
-Json qp_result_json(const TestSolve& t) {
-  const qp::QpResult& r = t.result;
-  return Json{{"backend", t.backend},
-              {"status", qp::to_string(r.status)},
-              {"iterations", r.iterations},
-              {"objective", r.objective},
-              {"primal_residual", r.primal_residual},
-              {"dual_residual", r.dual_residual},
-              {"active_constraints", r.active.rows.size()}};  // no time: the file is reproducible
-}
-
 std::vector<std::string> names_of(const JsonView& v, std::size_t size) {
   if (!v.json().is_array() || (size != 0 && v.size() != size))
     v.fail("an array of " + (size ? std::to_string(size) : std::string("N")) + " names");
@@ -96,137 +45,10 @@ std::vector<std::string> names_of(const JsonView& v, std::size_t size) {
 
 }  // namespace
 
-ControllerDesign design_controller(const ReducedArtifact& red, const PrimaryArtifact& prim_in,
-                                   const MpcConfig& cfg, bool reference_solve) {
-  check_artifacts_agree(red, prim_in);
-  const MpcSettings& s = cfg.mpc;
-  s.Validate();
-  const Eigen::Index N = red.num_regions();
-  // Without primary in the prediction, F_i = 0 (θ = 0): the MPC acts alone.
-  PrimaryArtifact prim_used = prim_in;
-  if (!s.primary_in_prediction)
-    for (auto& t : prim_used.theta) t = primary::PrimaryParameters{};
-  const PrimaryArtifact& prim = prim_used;
-  {
-    // Fail at once, before the observer design, if the dense QP cannot be built.
-    const QpSize size = condensed_size(s, static_cast<int>(N), red.num_tie_lines());
-    if (static_cast<double>(size.variables) * static_cast<double>(size.constraints) >
-        kMaxDenseQpEntries)
-      (void)condense(PredictionModel{PrimaryEmbedding::kExact, s.dt_s, Eigen::MatrixXd::Zero(1, 1),
-                                     Eigen::MatrixXd::Zero(1, N), Eigen::MatrixXd::Zero(1, N),
-                                     Eigen::MatrixXd::Zero(N, 1), Eigen::MatrixXd::Zero(red.num_tie_lines(), 1),
-                                     Eigen::MatrixXd::Zero(N, 1), 1},
-                     s, red.ibr_share, red.f0_hz);
-  }
-  ControllerDesign d;
-  Controller& c = d.controller;
-  c.grid_name = red.grid_name;
-  c.grid_hash = red.grid_hash;
-  c.reduced = {red.file, red.hash};
-  c.primary = {prim.file, prim.hash};
-  c.settings_file = {cfg.file, cfg.hash};
-  c.f0_hz = red.f0_hz;
-  c.region_names = red.region_names;
-  c.tie_names.assign(red.output_names.begin() + N, red.output_names.end());
-  c.ibr_share = red.ibr_share;
-  c.settings = s;
-  c.qp_settings = cfg.qp;
-  c.converter = prim.converter;
-  c.theta = prim.theta;
-
-  // Observer.
-  observer::ObserverModel om{red.A,           red.B_disturbance,  red.B_ibr,       red.C,
-                             red.state_names, red.output_names, red.region_names};
-  d.observer = observer::design_kalman_bucy(om, cfg.observer);
-  c.observer_A = d.observer.A;
-  c.observer_B_ibr = d.observer.B_ibr;
-  c.observer_C = d.observer.C;
-  c.observer_gain = d.observer.gain;
-  c.observer_error_eigenvalues = d.observer.error_eigenvalues;
-  c.observer_state_names = d.observer.state_names;
-  c.detectable = d.observer.certificate.detectable;
-
-  // Prediction: both embeddings measured against the continuous loop (0.02 pu steps, the
-  // horizon), the configured one kept.
-  const int steps = s.horizon_steps;
-  const PredictionModel exact = make_prediction_model(red, prim, s.dt_s, PrimaryEmbedding::kExact);
-  const PredictionModel tustin =
-      make_prediction_model(red, prim, s.dt_s, PrimaryEmbedding::kTustin);
-  c.prediction_error_exact_hz = prediction_error_hz(red, prim, exact, -0.02, steps);
-  c.prediction_error_tustin_hz = prediction_error_hz(red, prim, tustin, -0.02, steps);
-  c.prediction = s.embedding == PrimaryEmbedding::kExact ? exact : tustin;
-  c.qp = condense(c.prediction, s, red.ibr_share, red.f0_hz);
-
-  // Test solve: 1 s after a 0.02 pu load step in the first region (continuous loop, matrix
-  // exponential), the estimate 90 % of the true step, no setpoint yet.
-  const ContinuousLoop cl = continuous_loop(red, prim);
-  const Eigen::Index n = cl.A.rows(), nxi = c.prediction.Phi.rows();
-  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  aug.topLeftCorner(n, n) = cl.A;
-  aug.topRightCorner(n, 1) = cl.B_d.col(0) * -0.02;
-  const Eigen::VectorXd x1 = aug.exp().topRightCorner(n, 1);
-  d.test_parameter = Eigen::VectorXd::Zero(c.qp.num_parameters());
-  // Exact: ξ = [x̂; z] is the continuous loop's state. Tustin: [x̂; w], w the discrete filter
-  // states; w is taken as zero (the filter state at rest), x̂ the same.
-  if (s.embedding == PrimaryEmbedding::kExact)
-    d.test_parameter.head(n) = x1;
-  else
-    d.test_parameter.head(red.A.rows()) = x1.head(red.A.rows());
-  d.test_parameter(nxi) = -0.018;
-  d.test_parameter_description = "1 s after a -0.02 pu step in " + red.region_names[0] +
-                                 ", estimate -0.018 pu, no setpoint yet";
-  const qp::QpProblem problem = c.qp.instantiate(d.test_parameter);
-  auto gi = qp::make_goldfarb_idnani_solver();
-  d.test_solves.push_back({gi->name(), gi->solve(problem, cfg.qp)});
-  // The Ipopt reference on the lifted QP, when its (dense-stored) matrices stay moderate: the
-  // lifted form has Ω n_ξ more variables and rows, and is only a check.
-  const double lifted_entries =
-      static_cast<double>(c.qp.num_constraints() + s.horizon_steps * (nxi + N)) *
-      static_cast<double>(c.qp.num_variables() + s.horizon_steps * (nxi + N));
-  if (!reference_solve) {
-    d.skipped_reference = "Ipopt reference skipped (--no-reference-solve)";
-  } else if (lifted_entries <= kMaxDenseQpEntries) {
-    const LiftedQp lifted = lift(c.prediction, s, red.ibr_share, red.f0_hz, d.test_parameter);
-    auto ip = qp::make_ipopt_qp_solver();
-    TestSolve ipopt{ip->name() + " (lifted QP)", ip->solve(lifted.problem, cfg.qp)};
-    ipopt.result.objective -= lifted.free_response_cost;  // the condensed objective
-    d.test_solves.push_back(ipopt);
-  } else {
-    d.skipped_reference = "Ipopt reference skipped: the lifted QP would have " +
-                          format_number(lifted_entries) + " dense entries (limit " +
-                          format_number(kMaxDenseQpEntries) + ")";
-  }
-  for (const TestSolve& t : d.test_solves) {
-    if (t.result.status != qp::QpStatus::kSolved) {
-      const char* cause =
-          t.result.status == qp::QpStatus::kMaxIterations
-              ? "raise qp.max_iterations in "
-              : (t.result.status == qp::QpStatus::kInfeasible
-                     ? "the hard rows (headroom, slew) contradict each other: check p_star and "
-                       "slew_pu_per_step in "
-                     : "check the weights' scaling in ");
-      throw NumericalError("design-controller: the test solve with " + t.backend + " ended " +
-                           qp::to_string(t.result.status) + " after " +
-                           std::to_string(t.result.iterations) + " iterations (" +
-                           t.result.message + "; limit " +
-                           std::to_string(cfg.qp.max_iterations) + "); " + cause + cfg.file);
-    }
-  }
-  return d;
-}
-
-Json controller_to_json(const ControllerDesign& d) {
-  const Controller& c = d.controller;
-  const observer::KalmanBucyObserver& o = d.observer;
+Json to_json(const Controller& c) {
   Json regions = Json::array();
   for (std::size_t i = 0; i < c.region_names.size(); ++i)
     regions.push_back({{"name", c.region_names[i]}, {"ibr_share", c.ibr_share[i]}});
-  Json modes = Json::array();
-  for (const auto& m : o.certificate.modes) {
-    modes.push_back({{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
-                     {"sigma_min_relative", m.sigma_min_relative},
-                     {"detectable", m.detectable}});
-  }
   Json theta = Json::array();
   for (std::size_t i = 0; i < c.theta.size(); ++i) {
     const auto& t = c.theta[i];
@@ -238,10 +60,8 @@ Json controller_to_json(const ControllerDesign& d) {
   }
   const PredictionModel& pm = c.prediction;
   const CondensedQp& q = c.qp;
-  Json tests = Json::array();
-  for (const auto& t : d.test_solves) tests.push_back(qp_result_json(t));
-  return Json{
-      {"schema", "ffr.controller/1"},
+  Json j{
+      {"schema", kControllerSchema},
       {"source",
        {{"grid_name", c.grid_name},
         {"grid_hash_fnv1a64", c.grid_hash},
@@ -251,33 +71,21 @@ Json controller_to_json(const ControllerDesign& d) {
       {"f0_hz", c.f0_hz},
       {"regions", regions},
       {"tie_names", c.tie_names},
-      {"settings", mpc_config_to_json(MpcConfig{c.settings, {}, c.qp_settings, "", ""}, c.region_names)},
+      {"settings", mpc_config_to_json(MpcConfig{c.settings, c.observer_settings, c.qp_settings, "", ""},
+                                      c.region_names)},
       {"observer",
        {{"kind", "continuous-time Kalman-Bucy filter; gain M = Sigma C^T R^-1"},
-        {"state_names", o.state_names},
+        {"state_names", c.observer_state_names},
         {"input", "total IBR injection mu = u_prim + u_mpc (pu of IBR rating)"},
         {"outputs", "frequency deviations (pu) then tie-line flows (pu of the system base)"},
-        {"A", io::matrix_to_json(o.A)},
-        {"B_ibr", io::matrix_to_json(o.B_ibr)},
-        {"C", io::matrix_to_json(o.C)},
-        {"Q", io::matrix_to_json(o.Q)},
-        {"R", io::matrix_to_json(o.R)},
-        {"Sigma", io::matrix_to_json(o.Sigma)},
-        {"gain", io::matrix_to_json(o.gain)},
-        {"error_eigenvalues", complex_list(o.error_eigenvalues)},
-        {"riccati_relative_residual", o.riccati_relative_residual},
-        {"detectable", o.certificate.detectable},
-        {"certificate",
-         {{"message", o.certificate.message},
-          {"hautus_modes", modes},
-          {"rosenbrock_rank_at_zero", o.certificate.rosenbrock_rank_at_zero},
-          {"rosenbrock_full_rank", o.certificate.rosenbrock_full_rank}}}}},
+        {"A", io::matrix_to_json(c.observer_A)},
+        {"B_ibr", io::matrix_to_json(c.observer_B_ibr)},
+        {"C", io::matrix_to_json(c.observer_C)},
+        {"gain", io::matrix_to_json(c.observer_gain)},
+        {"error_eigenvalues", complex_list(c.observer_error_eigenvalues)},
+        {"detectable", c.detectable}}},
       {"primary",
-       {{"converter",
-         {{"t_d_s", c.converter.t_d_s},
-          {"t_c_s", c.converter.t_c_s},
-          {"r_d_pu", c.converter.r_d_pu}}},
-        {"regions", theta}}},
+       {{"converter", primary::converter_to_json(c.converter)}, {"regions", theta}}},
       {"prediction",
        {{"embedding", embedding_name(pm.embedding)},
         {"dt_s", pm.dt_s},
@@ -314,17 +122,20 @@ Json controller_to_json(const ControllerDesign& d) {
         {"A", io::matrix_to_packed_json(q.A)},
         {"E", io::matrix_to_packed_json(q.E)},
         {"lower", io::matrix_to_packed_json(q.lower)},
-        {"upper", io::matrix_to_packed_json(q.upper)}}},
-      {"test_solves",
-       {{"parameter", d.test_parameter_description}, {"results", tests}}}};
+        {"upper", io::matrix_to_packed_json(q.upper)}}}};
+  if (c.record) {
+    if (c.record->contains("observer"))
+      for (const auto& [k, v] : c.record->at("observer").items()) j["observer"][k] = v;
+    if (c.record->contains("test_solves")) j["test_solves"] = c.record->at("test_solves");
+  }
+  return j;
 }
 
-Controller load_controller(const std::string& path) {
+Controller read_controller(const std::string& path) {
   Controller c;
   const Json doc = io::parse_json_file(path, c.hash);
   JsonView root(doc, path);
-  const std::string schema = "\"ffr.controller/1\"";
-  if (root.string("schema", schema) != "ffr.controller/1") root.at("schema", schema).fail(schema);
+  io::check_schema(root, kControllerSchema);
   c.file = path;
   const JsonView src = root.at("source", "an object");
   c.grid_name = src.name("grid_name");
@@ -347,44 +158,14 @@ Controller load_controller(const std::string& path) {
   c.tie_names = names_of(root.at("tie_names", "an array of names"), 0);
   const Eigen::Index L = static_cast<Eigen::Index>(c.tie_names.size());
 
-  // Settings: the resolved values, read back through the same loader rules.
-  const JsonView st = root.at("settings", "an object");
-  MpcSettings& s = c.settings;
-  s.dt_s = st.number("dt_s", Range::open_closed(0.0, 60.0), "s");
-  s.horizon_steps = static_cast<int>(st.integer_or("horizon_steps", -1, 2, 1000));
-  if (s.horizon_steps < 0) st.at("horizon_steps", "an integer").fail("an integer in [2, 1000]");
-  s.applied_steps = static_cast<int>(st.integer_or("applied_steps", -1, 1, s.horizon_steps - 1));
-  if (s.applied_steps < 0) st.at("applied_steps", "an integer").fail("an integer >= 1");
-  s.q_diag.assign(static_cast<std::size_t>(N), 0.0);
-  s.r_diag.assign(static_cast<std::size_t>(N), 0.0);
-  const JsonView qv = st.at("q", "an object"), rv = st.at("r", "an object");
-  for (Eigen::Index i = 0; i < N; ++i) {
-    s.q_diag[static_cast<std::size_t>(i)] =
-        qv.number(c.region_names[static_cast<std::size_t>(i)], Range::nonnegative(), "");
-    s.r_diag[static_cast<std::size_t>(i)] =
-        rv.number(c.region_names[static_cast<std::size_t>(i)], Range::positive(), "");
-  }
-  const JsonView sw = st.at("slack_weights", "an object");
-  s.eta_frequency = sw.number("frequency", Range::positive(), "");
-  s.eta_rocof = sw.number("rocof", Range::positive(), "");
-  s.eta_tie = sw.number("tie", Range::positive(), "");
-  s.eta_scheduled = sw.number("scheduled", Range::positive(), "");
-  s.slack_quadratic_weight = st.number("slack_quadratic_weight", Range::positive(), "");
-  s.frequency_band_hz = st.number("frequency_band_hz", Range::positive(), "Hz");
-  s.rocof_limit_hz_per_s = st.number("rocof_limit_hz_per_s", Range::positive(), "Hz/s");
-  s.rocof_window_steps = static_cast<int>(st.integer_or("rocof_window_steps", 3, 1, 1000));
-  s.tie_limit_pu = st.number("tie_limit_pu", Range::positive(), "pu");
-  s.slew_pu_per_step = st.number("slew_pu_per_step", Range::positive(), "pu per step");
-  s.p_star = st.number("p_star", Range::closed(0.0, 1.0), "pu");
-  s.scheduled_band_pu = st.number("scheduled_band_pu", Range::positive(), "pu");
-  s.embedding = st.choice_or("primary_embedding", "exact", {"exact", "tustin"}) == "tustin"
-                    ? PrimaryEmbedding::kTustin
-                    : PrimaryEmbedding::kExact;
-  s.primary_in_prediction = st.boolean_or("primary_in_prediction", true);
-  const JsonView qps = st.at("qp", "an object");
-  c.qp_settings.max_iterations = static_cast<int>(qps.integer_or("max_iterations", 1000, 1, 1000000));
-  c.qp_settings.feasibility_tolerance =
-      qps.number("feasibility_tolerance", Range::open(0.0, 1e-2), "");
+  // Settings: the resolved values, every key required, by the rules of the ffr.mpc/1 loader.
+  MpcConfig config;
+  read_mpc_config(root.at("settings", "an object"), c.region_names, SettingsKeys::kRequired,
+                  config);
+  c.settings = config.mpc;
+  c.observer_settings = config.observer;
+  c.qp_settings = config.qp;
+  const MpcSettings& s = c.settings;
 
   // Observer.
   const JsonView ob = root.at("observer", "an object");
@@ -411,7 +192,7 @@ Controller load_controller(const std::string& path) {
 
   // Primary filters.
   const JsonView pr = root.at("primary", "an object");
-  c.converter = read_converter(pr.at("converter", "an object"));
+  c.converter = primary::read_converter(pr.at("converter", "an object"));
   const JsonView th = pr.at("regions", "an array");
   if (!th.json().is_array() || static_cast<Eigen::Index>(th.size()) != N)
     th.fail("an array of " + std::to_string(N) + " regions");
@@ -419,7 +200,7 @@ Controller load_controller(const std::string& path) {
     const JsonView r = th.element(i);
     if (r.name("name") != c.region_names[i])
       r.at("name", "").fail("\"" + c.region_names[i] + "\" (the regions' order)");
-    c.theta.push_back(read_theta(r));
+    c.theta.push_back(primary::read_theta(r));
   }
 
   // Prediction.
@@ -486,59 +267,14 @@ Controller load_controller(const std::string& path) {
                       std::to_string(m));
   // H and A are identified by the file they came from (hashing them again costs as much).
   q.structure_id = std::stoull(c.hash, nullptr, 16) | 1ULL;
+  // The design record: the observer design's matrices and certificate, the test solves.
+  Json record = Json::object();
+  const Json& observer = doc.at("observer");
+  for (const char* k : {"Q", "R", "Sigma", "riccati_relative_residual", "certificate"})
+    if (observer.contains(k)) record["observer"][k] = observer.at(k);
+  if (doc.contains("test_solves")) record["test_solves"] = doc.at("test_solves");
+  c.record = std::make_shared<const Json>(std::move(record));
   return c;
-}
-
-std::string format_controller_report(const ControllerDesign& d) {
-  const Controller& c = d.controller;
-  const observer::KalmanBucyObserver& o = d.observer;
-  std::string out;
-  char line[512];
-  std::snprintf(line, sizeof line,
-                "Observer: continuous Kalman-Bucy filter on %d states (%d reduced + %d "
-                "disturbances), %d outputs\n",
-                static_cast<int>(o.A.rows()), c.num_reduced_states(), c.num_regions(),
-                static_cast<int>(o.C.rows()));
-  out += line;
-  out += "  certificate: " + o.certificate.message + "\n";
-  std::snprintf(line, sizeof line, "  Riccati relative residual %.2e\n",
-                o.riccati_relative_residual);
-  out += line;
-  out += "  error eigenvalues (1/s):";
-  for (Eigen::Index i = 0; i < o.error_eigenvalues.size(); ++i) {
-    const auto e = o.error_eigenvalues(i);
-    if (e.imag() < 0) continue;
-    if (e.imag() > 0)
-      std::snprintf(line, sizeof line, " %.4g±%.4gj", e.real(), e.imag());
-    else
-      std::snprintf(line, sizeof line, " %.4g", e.real());
-    out += line;
-  }
-  out += "\n";
-  std::snprintf(line, sizeof line,
-                "Prediction (dt %.3g s, horizon %d, %d applied): %s embedding, %d states; "
-                "prediction error vs the continuous loop: exact %.2e Hz, Tustin %.2e Hz\n",
-                c.settings.dt_s, c.settings.horizon_steps, c.settings.applied_steps,
-                embedding_name(c.prediction.embedding), static_cast<int>(c.prediction.Phi.rows()),
-                c.prediction_error_exact_hz, c.prediction_error_tustin_hz);
-  out += line;
-  std::snprintf(line, sizeof line,
-                "QP: %d variables (%d moves, %d slacks), %d constraints, %d parameters\n",
-                c.qp.num_variables(), c.qp.num_moves, c.qp.num_slacks, c.qp.num_constraints(),
-                c.qp.num_parameters());
-  out += line;
-  out += "Test solve (" + d.test_parameter_description + "):\n";
-  if (!d.skipped_reference.empty()) out += "  " + d.skipped_reference + "\n";
-  for (const auto& t : d.test_solves) {
-    std::snprintf(line, sizeof line,
-                  "  %-22s %-8s %4d iterations  objective %.10g  primal %.1e  dual %.1e  "
-                  "%.3f ms\n",
-                  t.backend.c_str(), qp::to_string(t.result.status).c_str(), t.result.iterations,
-                  t.result.objective, t.result.primal_residual, t.result.dual_residual,
-                  1e3 * t.result.solve_time_s);
-    out += line;
-  }
-  return out;
 }
 
 }  // namespace ffr::mpc

@@ -1,6 +1,8 @@
 #include "mpc/mpc_settings.hpp"
 
-#include "io/hash.hpp"
+#include <optional>
+
+#include "io/errors.hpp"
 #include "io/json_reader.hpp"
 
 namespace ffr::mpc {
@@ -41,70 +43,122 @@ std::vector<double> per_region(const JsonView& root, const std::string& key, dou
 
 }  // namespace
 
+void read_mpc_config(const JsonView& root, const std::vector<std::string>& regions,
+                     SettingsKeys keys, MpcConfig& c) {
+  const bool required = keys == SettingsKeys::kRequired;
+  std::vector<std::string> allowed{"dt_s", "horizon_steps", "applied_steps", "q", "r",
+                                   "slack_weights", "slack_quadratic_weight", "frequency_band_hz",
+                                   "rocof_limit_hz_per_s", "rocof_window_steps", "tie_limit_pu",
+                                   "slew_pu_per_step", "p_star", "scheduled_band_pu",
+                                   "primary_embedding", "primary_in_prediction", "observer", "qp"};
+  if (!required) allowed.insert(allowed.begin(), "schema");
+  root.expect_object(allowed);
+  // Each key once: required, or absent keeping its value.
+  auto number = [&](const JsonView& v, const char* key, double current, Range range,
+                    const char* unit) {
+    return required ? v.number(key, range, unit) : v.number_or(key, current, range, unit);
+  };
+  auto integer = [&](const JsonView& v, const char* key, long long current, long long lo,
+                     long long hi) {
+    if (required) (void)v.at(key, "an integer in [" + std::to_string(lo) + ", " +
+                                      std::to_string(hi) + "]");
+    return static_cast<int>(v.integer_or(key, current, lo, hi));
+  };
+  auto object = [&](const JsonView& v, const char* key) -> std::optional<JsonView> {
+    if (required) return v.at(key, "an object");
+    return v.find(key);
+  };
+  auto present = [&](const JsonView& v, const char* key, const char* what) {
+    if (required) (void)v.at(key, what);
+  };
+  MpcSettings& s = c.mpc;
+  s.dt_s = number(root, "dt_s", s.dt_s, Range::open_closed(0.0, 60.0), "s");
+  s.horizon_steps = integer(root, "horizon_steps", s.horizon_steps, 2, 1000);
+  s.applied_steps = integer(root, "applied_steps", s.applied_steps, 1, s.horizon_steps - 1);
+  present(root, "q", "a number or an object with one entry per region");
+  present(root, "r", "a number or an object with one entry per region");
+  s.q_diag = per_region(root, "q", required ? 0.0 : 15.0, Range::closed(0.0, 1e12), regions);
+  s.r_diag = per_region(root, "r", 1.0, Range::open_closed(0.0, 1e12), regions);
+  if (auto w = object(root, "slack_weights")) {
+    w->expect_object({"frequency", "rocof", "tie", "scheduled"});
+    const Range r = Range::open_closed(0.0, 1e12);
+    s.eta_frequency = number(*w, "frequency", s.eta_frequency, r, "");
+    s.eta_rocof = number(*w, "rocof", s.eta_rocof, r, "");
+    s.eta_tie = number(*w, "tie", s.eta_tie, r, "");
+    s.eta_scheduled = number(*w, "scheduled", s.eta_scheduled, r, "");
+  }
+  s.slack_quadratic_weight = number(root, "slack_quadratic_weight", s.slack_quadratic_weight,
+                                    Range::open_closed(0.0, 1e12), "");
+  s.frequency_band_hz =
+      number(root, "frequency_band_hz", s.frequency_band_hz, Range::open_closed(0.0, 10.0), "Hz");
+  s.rocof_limit_hz_per_s = number(root, "rocof_limit_hz_per_s", s.rocof_limit_hz_per_s,
+                                  Range::open_closed(0.0, 100.0), "Hz/s");
+  s.rocof_window_steps =
+      integer(root, "rocof_window_steps", s.rocof_window_steps, 1, s.horizon_steps - 1);
+  s.tie_limit_pu =
+      number(root, "tie_limit_pu", s.tie_limit_pu, Range::open_closed(0.0, 100.0), "pu");
+  s.slew_pu_per_step = number(root, "slew_pu_per_step", s.slew_pu_per_step,
+                              Range::open_closed(0.0, 10.0), "pu per step");
+  s.p_star = number(root, "p_star", s.p_star, Range::closed(0.0, 1.0), "pu");
+  s.scheduled_band_pu =
+      number(root, "scheduled_band_pu", s.scheduled_band_pu, Range::open_closed(0.0, 10.0), "pu");
+  present(root, "primary_embedding", "\"exact\" or \"tustin\"");
+  s.embedding = root.choice_or("primary_embedding",
+                               s.embedding == PrimaryEmbedding::kTustin ? "tustin" : "exact",
+                               {"exact", "tustin"}) == "tustin"
+                    ? PrimaryEmbedding::kTustin
+                    : PrimaryEmbedding::kExact;
+  present(root, "primary_in_prediction", "true or false");
+  s.primary_in_prediction = root.boolean_or("primary_in_prediction", s.primary_in_prediction);
+  if (auto o = object(root, "observer")) {
+    o->expect_object({"q_scale", "r_scale", "hautus_tolerance"});
+    c.observer.q_scale =
+        number(*o, "q_scale", c.observer.q_scale, Range::open_closed(0.0, 1e12), "");
+    c.observer.r_scale =
+        number(*o, "r_scale", c.observer.r_scale, Range::open_closed(0.0, 1e12), "");
+    c.observer.hautus_tolerance =
+        number(*o, "hautus_tolerance", c.observer.hautus_tolerance, Range::open(0.0, 1.0), "");
+  }
+  if (auto q = object(root, "qp")) {
+    q->expect_object({"max_iterations", "feasibility_tolerance"});
+    c.qp.max_iterations = integer(*q, "max_iterations", c.qp.max_iterations, 1, 1000000);
+    c.qp.feasibility_tolerance = number(*q, "feasibility_tolerance", c.qp.feasibility_tolerance,
+                                        Range::open(0.0, 1e-2), "");
+  }
+}
+
 MpcConfig load_mpc_config(const std::string& path, const std::vector<std::string>& regions) {
-  const io::Json doc = io::parse_json_file(path);
+  std::string hash;
+  const io::Json doc = io::parse_json_file(path, hash);
   JsonView root(doc, path);
   const std::string schema = "\"ffr.mpc/1\"";
   if (root.string("schema", schema) != "ffr.mpc/1") root.at("schema", schema).fail(schema);
-  root.expect_object({"schema", "dt_s", "horizon_steps", "applied_steps", "q", "r",
-                      "slack_weights", "slack_quadratic_weight", "frequency_band_hz",
-                      "rocof_limit_hz_per_s", "rocof_window_steps", "tie_limit_pu",
-                      "slew_pu_per_step", "p_star", "scheduled_band_pu", "primary_embedding",
-                      "primary_in_prediction", "observer", "qp"});
   MpcConfig c;
-  MpcSettings& s = c.mpc;
-  s.dt_s = root.number_or("dt_s", s.dt_s, Range::open_closed(0.0, 60.0), "s");
-  s.horizon_steps = static_cast<int>(root.integer_or("horizon_steps", s.horizon_steps, 2, 1000));
-  s.applied_steps =
-      static_cast<int>(root.integer_or("applied_steps", s.applied_steps, 1, s.horizon_steps - 1));
-  s.q_diag = per_region(root, "q", 15.0, Range::closed(0.0, 1e12), regions);
-  s.r_diag = per_region(root, "r", 1.0, Range::open_closed(0.0, 1e12), regions);
-  if (auto w = root.find("slack_weights")) {
-    w->expect_object({"frequency", "rocof", "tie", "scheduled"});
-    const Range r = Range::open_closed(0.0, 1e12);
-    s.eta_frequency = w->number_or("frequency", s.eta_frequency, r, "");
-    s.eta_rocof = w->number_or("rocof", s.eta_rocof, r, "");
-    s.eta_tie = w->number_or("tie", s.eta_tie, r, "");
-    s.eta_scheduled = w->number_or("scheduled", s.eta_scheduled, r, "");
-  }
-  s.slack_quadratic_weight = root.number_or("slack_quadratic_weight", s.slack_quadratic_weight,
-                                            Range::open_closed(0.0, 1e12), "");
-  s.frequency_band_hz =
-      root.number_or("frequency_band_hz", s.frequency_band_hz, Range::open_closed(0.0, 10.0), "Hz");
-  s.rocof_limit_hz_per_s = root.number_or("rocof_limit_hz_per_s", s.rocof_limit_hz_per_s,
-                                          Range::open_closed(0.0, 100.0), "Hz/s");
-  s.rocof_window_steps = static_cast<int>(
-      root.integer_or("rocof_window_steps", s.rocof_window_steps, 1, s.horizon_steps - 1));
-  s.tie_limit_pu = root.number_or("tie_limit_pu", s.tie_limit_pu, Range::open_closed(0.0, 100.0),
-                                  "pu");
-  s.slew_pu_per_step = root.number_or("slew_pu_per_step", s.slew_pu_per_step,
-                                      Range::open_closed(0.0, 10.0), "pu per step");
-  s.p_star = root.number_or("p_star", s.p_star, Range::closed(0.0, 1.0), "pu");
-  s.scheduled_band_pu = root.number_or("scheduled_band_pu", s.scheduled_band_pu,
-                                       Range::open_closed(0.0, 10.0), "pu");
-  s.embedding = root.choice_or("primary_embedding", "exact", {"exact", "tustin"}) == "tustin"
-                    ? PrimaryEmbedding::kTustin
-                    : PrimaryEmbedding::kExact;
-  s.primary_in_prediction = root.boolean_or("primary_in_prediction", true);
-  if (auto o = root.find("observer")) {
-    o->expect_object({"q_scale", "r_scale", "hautus_tolerance"});
-    c.observer.q_scale =
-        o->number_or("q_scale", c.observer.q_scale, Range::open_closed(0.0, 1e12), "");
-    c.observer.r_scale =
-        o->number_or("r_scale", c.observer.r_scale, Range::open_closed(0.0, 1e12), "");
-    c.observer.hautus_tolerance = o->number_or("hautus_tolerance", c.observer.hautus_tolerance,
-                                               Range::open(0.0, 1.0), "");
-  }
-  if (auto q = root.find("qp")) {
-    q->expect_object({"max_iterations", "feasibility_tolerance"});
-    c.qp.max_iterations =
-        static_cast<int>(q->integer_or("max_iterations", c.qp.max_iterations, 1, 1000000));
-    c.qp.feasibility_tolerance = q->number_or("feasibility_tolerance", c.qp.feasibility_tolerance,
-                                              Range::open(0.0, 1e-2), "");
-  }
+  read_mpc_config(root, regions, SettingsKeys::kOptional, c);
   c.file = path;
-  c.hash = io::file_hash(path);
+  c.hash = hash;
   return c;
+}
+
+void MpcConfig::Validate(const std::vector<std::string>& regions) const {
+  const std::string origin = file.empty() ? "MPC settings" : file;
+  if (mpc.q_diag.size() != regions.size() || mpc.r_diag.size() != regions.size()) {
+    throw InputError(origin + ": q has " + std::to_string(mpc.q_diag.size()) + " and r " +
+                     std::to_string(mpc.r_diag.size()) + " entries; expected one per region (" +
+                     std::to_string(regions.size()) + ")");
+  }
+  // The rules are read_mpc_config's: the settings, written out, must read back.
+  const io::Json j = mpc_config_to_json(*this, regions);
+  MpcConfig back;
+  read_mpc_config(JsonView(j, origin), regions, SettingsKeys::kRequired, back);
+}
+
+void MpcSettings::Validate() const {
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < q_diag.size(); ++i) names.push_back(std::to_string(i + 1));
+  MpcConfig c;
+  c.mpc = *this;
+  c.Validate(names);
 }
 
 io::Json mpc_config_to_json(const MpcConfig& c, const std::vector<std::string>& regions) {

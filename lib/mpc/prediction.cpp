@@ -1,13 +1,13 @@
 #include "mpc/prediction.hpp"
 
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 
 namespace ffr::mpc {
 namespace {
 
-void check_regions(const ReducedArtifact& r, const PrimaryArtifact& p) {
+void check_regions(const reduce::ReducedArtifact& r, const primary::PrimaryArtifact& p) {
   if (r.region_names != p.region_names) {
     throw InputError(p.file + ": /regions: the regions (" + std::to_string(p.region_names.size()) +
                      ") do not match those of " + r.file +
@@ -19,18 +19,14 @@ void check_regions(const ReducedArtifact& r, const PrimaryArtifact& p) {
 // Zero-order hold of x' = A x + B w over dt: [Φ, Γ].
 void zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dt, Eigen::MatrixXd& Phi,
          Eigen::MatrixXd& Gamma) {
-  const Eigen::Index n = A.rows(), m = B.cols();
-  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + m, n + m);
-  aug.topLeftCorner(n, n) = A * dt;
-  aug.topRightCorner(n, m) = B * dt;
-  const Eigen::MatrixXd E = aug.exp();
-  Phi = E.topLeftCorner(n, n);
-  Gamma = E.topRightCorner(n, m);
+  lti::ZeroOrderHold d = lti::zero_order_hold(A, B, dt);
+  Phi = std::move(d.Phi);
+  Gamma = std::move(d.Gamma);
 }
 
 }  // namespace
 
-ContinuousLoop continuous_loop(const ReducedArtifact& red, const PrimaryArtifact& prim) {
+ContinuousLoop continuous_loop(const reduce::ReducedArtifact& red, const primary::PrimaryArtifact& prim) {
   check_regions(red, prim);
   const Eigen::Index N = red.num_regions(), L = red.num_tie_lines();
   const primary::ClosedLoop cl = primary::close_primary_loop(
@@ -45,7 +41,7 @@ ContinuousLoop continuous_loop(const ReducedArtifact& red, const PrimaryArtifact
   return c;
 }
 
-PredictionModel make_prediction_model(const ReducedArtifact& red, const PrimaryArtifact& prim,
+PredictionModel make_prediction_model(const reduce::ReducedArtifact& red, const primary::PrimaryArtifact& prim,
                                       double dt, PrimaryEmbedding embedding) {
   check_regions(red, prim);
   PredictionModel pm;
@@ -109,7 +105,7 @@ PredictionModel make_prediction_model(const ReducedArtifact& red, const PrimaryA
   return pm;
 }
 
-double prediction_error_hz(const ReducedArtifact& red, const PrimaryArtifact& prim,
+double prediction_error_hz(const reduce::ReducedArtifact& red, const primary::PrimaryArtifact& prim,
                            const PredictionModel& pm, double magnitude_pu, int steps) {
   const ContinuousLoop c = continuous_loop(red, prim);
   const Eigen::Index N = red.num_regions();
@@ -123,7 +119,7 @@ double prediction_error_hz(const ReducedArtifact& red, const PrimaryArtifact& pr
     Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
     aug.topLeftCorner(n, n) = c.A;
     aug.topRightCorner(n, 1) = c.B_d * dp;
-    const Eigen::MatrixXd step = (aug * pm.dt_s).exp();
+    const Eigen::MatrixXd step = lti::expm(aug * pm.dt_s);
     Eigen::VectorXd z = Eigen::VectorXd::Zero(n + 1);
     z(n) = 1.0;
     Eigen::VectorXd xi = Eigen::VectorXd::Zero(pm.Phi.rows());

@@ -15,35 +15,27 @@
 #include <string>
 #include <vector>
 
-#include "mpc/artifacts.hpp"
+#include "mpc/prediction_model.hpp"
+#include "primary/primary_artifact.hpp"
+#include "reduce/reduced_artifact.hpp"
 
 namespace ffr::mpc {
 
-enum class PrimaryEmbedding { kExact, kTustin };
-
-struct PredictionModel {
-  PrimaryEmbedding embedding = PrimaryEmbedding::kExact;
-  double dt_s = 0.2;
-  Eigen::MatrixXd Phi, Gamma_u, Gamma_d;  ///< n_ξ x n_ξ, n_ξ x N, n_ξ x N
-  Eigen::MatrixXd C_f, C_t, C_nu;         ///< N x n_ξ, L x n_ξ, N x n_ξ
-  int num_reduced_states = 0;             ///< the first states of ξ are the reduced model's
-};
-
 /// @throws InputError if the primary artifact's regions do not match the reduced model's.
-PredictionModel make_prediction_model(const ReducedArtifact& reduced,
-                                      const PrimaryArtifact& primary, double dt_s,
+PredictionModel make_prediction_model(const reduce::ReducedArtifact& reduced,
+                                      const primary::PrimaryArtifact& primary, double dt_s,
                                       PrimaryEmbedding embedding);
 
 /// The continuous closed loop (reduced model + continuous primary): states [x̂; z].
 struct ContinuousLoop {
   Eigen::MatrixXd A, B_u, B_d, C_f, C_t, C_nu;
 };
-ContinuousLoop continuous_loop(const ReducedArtifact& reduced, const PrimaryArtifact& primary);
+ContinuousLoop continuous_loop(const reduce::ReducedArtifact& reduced, const primary::PrimaryArtifact& primary);
 
 /// Largest |Δf| error (Hz) over steps 0..steps of the prediction against the continuous closed
 /// loop sampled at k Δt (matrix exponential), for a step ΔP = magnitude_pu in each region in
 /// turn, u = 0, from rest.
-double prediction_error_hz(const ReducedArtifact& reduced, const PrimaryArtifact& primary,
+double prediction_error_hz(const reduce::ReducedArtifact& reduced, const primary::PrimaryArtifact& primary,
                            const PredictionModel& model, double magnitude_pu, int steps);
 
 }  // namespace ffr::mpc

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 #include "lti/riccati.hpp"
 
 namespace ffr::observer {
@@ -37,10 +38,10 @@ DetectabilityCertificate certify_detectability(const Eigen::MatrixXd& A, const E
   stacked << A, C;
   const double scale = std::max(1.0, stacked.norm());
   const double re_tol = 1e-9 * std::max(1.0, A.norm());
-  Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+  const Eigen::VectorXcd eig = lti::eigenvalues(A);
   std::vector<Complex> candidates;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Complex l = es.eigenvalues()(i);
+    const Complex l = eig(i);
     if (l.real() < -re_tol) continue;
     if (l.imag() < 0) continue;  // conjugates give the same rank
     Complex snapped = std::abs(l) <= re_tol ? Complex(0.0, 0.0) : l;
@@ -138,8 +139,7 @@ KalmanBucyObserver design_kalman_bucy(const ObserverModel& m, const ObserverSett
   o.Sigma = care.X;
   o.riccati_relative_residual = care.relative_residual;
   o.gain = o.Sigma * o.C.transpose() * o.R.inverse();
-  Eigen::EigenSolver<Eigen::MatrixXd> es(o.A - o.gain * o.C, false);
-  o.error_eigenvalues = es.eigenvalues();
+  o.error_eigenvalues = lti::eigenvalues(o.A - o.gain * o.C);
   return o;
 }
 

@@ -19,20 +19,14 @@
 #include <string>
 #include <vector>
 
+#include "observer/observer_settings.hpp"
+
 namespace ffr::observer {
 
 /// The model the observer runs on (a reduced model, or any model of the same form).
 struct ObserverModel {
   Eigen::MatrixXd A, B_disturbance, B_ibr, C;  ///< r x r, r x N, r x N, p x r
   std::vector<std::string> state_names, output_names, region_names;
-};
-
-struct ObserverSettings {
-  Eigen::MatrixXd Q;  ///< (r + N) x (r + N) process noise; empty: q_scale I (case sheet 10 I)
-  Eigen::MatrixXd R;  ///< p x p measurement noise; empty: r_scale I (case sheet I)
-  double q_scale = 10.0;
-  double r_scale = 1.0;
-  double hautus_tolerance = 1e-9;  ///< relative σ_min of [A − λI; C] below which λ is undetectable
 };
 
 struct HautusMode {

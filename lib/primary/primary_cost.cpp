@@ -1,9 +1,9 @@
 #include "primary/primary_cost.hpp"
 
 #include <cmath>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 
 namespace ffr::primary {
 namespace {
@@ -64,7 +64,7 @@ S cost(const RegionProblem& p, const std::array<S, 4>& th) {
   V.topLeftCorner(m, m) = -F.transpose() * S(h);
   V.topRightCorner(m, m) = Q * S(h);
   V.bottomRightCorner(m, m) = F * S(h);
-  const Mat<S> E = V.exp();
+  const Mat<S> E = lti::expm(V);
   Mat<S> Phi = E.bottomRightCorner(m, m);
   Mat<S> G = Phi.transpose() * E.topRightCorner(m, m);
   for (int j = 0; j < k; ++j) {
@@ -81,7 +81,7 @@ std::vector<S> response(const RegionProblem& p, const std::array<S, 4>& th) {
   const int m = static_cast<int>(F.rows());
   const double dt = p.cost.nadir_dt_s;
   const long steps = std::lround(p.cost.horizon_s / dt);
-  const Mat<S> Phi = (F * S(dt)).exp();
+  const Mat<S> Phi = lti::expm(Mat<S>(F * S(dt)));
   Eigen::Matrix<S, Eigen::Dynamic, 1> xi = Eigen::Matrix<S, Eigen::Dynamic, 1>::Zero(m);
   xi(m - 1) = S(1.0);
   std::vector<S> out;

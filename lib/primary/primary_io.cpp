@@ -12,13 +12,6 @@ namespace {
 using io::JsonView;
 using io::Range;
 
-io::Json theta_json(const PrimaryParameters& p, double r_d) {
-  return {{"h_c", p.h_c},
-          {"d_c", p.d_c},
-          {"kbar_d", p.kbar_d},
-          {"k_d", p.kbar_d * r_d},
-          {"gamma", p.gamma}};
-}
 
 void read_range(const JsonView& bounds, const char* key, int i, Bounds& b) {
   if (auto v = bounds.find(key)) {
@@ -121,17 +114,21 @@ void load_design_settings(const std::string& path, DesignSettings& s) {
   }
 }
 
-io::Json primary_to_json(const PrimaryDesign& d) {
+PrimaryArtifact to_artifact(const PrimaryDesign& d) {
   const DesignSettings& s = d.settings;
+  PrimaryArtifact a;
+  a.grid_file = d.grid_file;
+  a.grid_hash = d.grid_hash;
+  a.grid_name = d.grid_name;
+  a.converter = s.converter;
+  for (const auto& r : d.regions) {
+    a.region_names.push_back(r.name);
+    a.theta.push_back(r.theta);
+  }
+  // The design record: everything in primary.json that θ and the converter do not say.
   io::Json j;
-  j["schema"] = kPrimarySchema;
   j["ffr_version"] = kVersion;
-  j["source"] = {{"grid_file", d.grid_file},
-                 {"grid_hash_fnv1a64", d.grid_hash},
-                 {"grid_name", d.grid_name},
-                 {"settings_file", s.settings_file}};
-  j["converter"] = {
-      {"t_d_s", s.converter.t_d_s}, {"t_c_s", s.converter.t_c_s}, {"r_d_pu", s.converter.r_d_pu}};
+  j["source"] = {{"settings_file", s.settings_file}};
   j["bounds"] = {{"h_c_s", {s.bounds.lower[0], s.bounds.upper[0]}},
                  {"d_c_pu", {s.bounds.lower[1], s.bounds.upper[1]}},
                  {"kbar_d_pu", {s.bounds.lower[2], s.bounds.upper[2]}},
@@ -157,8 +154,8 @@ io::Json primary_to_json(const PrimaryDesign& d) {
     io::Json starts = io::Json::array();
     for (const auto& st : r.starts) {
       starts.push_back({{"index", st.index},
-                        {"start", theta_json(st.start, s.converter.r_d_pu)},
-                        {"end", theta_json(st.end, s.converter.r_d_pu)},
+                        {"start", theta_to_json(st.start, s.converter.r_d_pu)},
+                        {"end", theta_to_json(st.end, s.converter.r_d_pu)},
                         {"cost", st.cost},
                         {"nadir_hz", st.nadir_hz},
                         {"evaluations", st.evaluations},
@@ -168,25 +165,19 @@ io::Json primary_to_json(const PrimaryDesign& d) {
                         {"feasible", st.feasible},
                         {"time_s", st.time_s}});
     }
-    io::Json rj = {{"name", r.name},
-                   {"h_c", r.theta.h_c},
-                   {"d_c", r.theta.d_c},
-                   {"kbar_d", r.theta.kbar_d},
-                   {"k_d", r.theta.kbar_d * s.converter.r_d_pu},
-                   {"gamma", r.theta.gamma},
-                   {"cost", r.cost},
+    io::Json rj = {{"cost", r.cost},
                    {"k_eff", r.k_eff},
                    {"m_eff", r.m_eff},
                    {"identifiable", r.identifiable},
                    {"representative_rule", r.representative_rule},
-                   {"solver_point", theta_json(r.solver_point, s.converter.r_d_pu)},
+                   {"solver_point", theta_to_json(r.solver_point, s.converter.r_d_pu)},
                    {"nadir_with_ibr_hz", r.nadir_with_ibr_hz},
                    {"nadir_without_ibr_hz", r.nadir_without_ibr_hz},
                    {"best_start", r.best_start},
                    {"starts_at_best", r.starts_at_best},
                    {"starts", starts}};
     if (r.reference) {
-      rj["reference"] = theta_json(*r.reference, s.converter.r_d_pu);
+      rj["reference"] = theta_to_json(*r.reference, s.converter.r_d_pu);
       rj["reference"]["source"] = s.reference_source;
       rj["reference"]["cost"] = r.reference_cost;
       rj["reference"]["nadir_hz"] = r.reference_nadir_hz;
@@ -194,7 +185,8 @@ io::Json primary_to_json(const PrimaryDesign& d) {
     regions.push_back(std::move(rj));
   }
   j["regions"] = regions;
-  return j;
+  a.record = std::make_shared<const io::Json>(std::move(j));
+  return a;
 }
 
 std::string format_primary_table(const PrimaryDesign& d) {

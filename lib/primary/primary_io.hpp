@@ -6,16 +6,17 @@
 #include <string>
 
 #include "io/json_reader.hpp"
+#include "primary/primary_artifact.hpp"
 #include "primary/primary_design.hpp"
 
 namespace ffr::primary {
 
-inline constexpr const char* kPrimarySchema = "ffr.primary/1";
-
 /// Reads a settings file into `settings` (keys absent keep their value).
 void load_design_settings(const std::string& path, DesignSettings& settings);
 
-io::Json primary_to_json(const PrimaryDesign& design);
+/// The artifact primary.json holds: θ of every region and the design record (write it with
+/// primary::to_json).
+PrimaryArtifact to_artifact(const PrimaryDesign& design);
 
 std::string format_primary_table(const PrimaryDesign& design);
 

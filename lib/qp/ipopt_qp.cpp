@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "qp/qp.hpp"
+#include "qp/ipopt_qp.hpp"
 
 namespace ffr::qp {
 namespace {
@@ -198,5 +198,7 @@ class IpoptQp final : public QpSolver {
 }  // namespace
 
 std::unique_ptr<QpSolver> make_ipopt_qp_solver() { return std::make_unique<IpoptQp>(); }
+
+void register_ipopt_qp_solver() { register_solver("ipopt", &make_ipopt_qp_solver); }
 
 }  // namespace ffr::qp

@@ -1,5 +1,8 @@
 #include "qp/qp.hpp"
 
+#include <map>
+#include <mutex>
+
 #include "io/errors.hpp"
 
 namespace ffr::qp {
@@ -50,6 +53,38 @@ void qp_residuals(const QpProblem& p, const Eigen::VectorXd& x, const Eigen::Vec
   Eigen::VectorXd grad = p.H * x + p.g;
   if (p.A.rows() > 0) grad -= p.A.transpose() * y;
   dual = grad.cwiseAbs().maxCoeff();
+}
+
+namespace {
+
+struct Registry {
+  std::mutex mutex;
+  std::map<std::string, SolverMaker> makers{{"goldfarb-idnani", &make_goldfarb_idnani_solver}};
+};
+
+Registry& registry() {
+  static Registry r;
+  return r;
+}
+
+}  // namespace
+
+void register_solver(const std::string& name, SolverMaker make) {
+  Registry& r = registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  r.makers[name] = make;
+}
+
+std::unique_ptr<QpSolver> make_solver(const std::string& name) {
+  Registry& r = registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  const auto it = r.makers.find(name);
+  if (it != r.makers.end()) return it->second();
+  std::string have;
+  for (const auto& [n, m] : r.makers) have += (have.empty() ? "\"" : ", \"") + n + "\"";
+  throw InputError("the QP backend \"" + name + "\" is not built into this program (it has " +
+                   have + "; ffr-run links only the runtime libraries: run the scenario with ffr "
+                   "simulate, or choose one of those in control.qp_backend)");
 }
 
 }  // namespace ffr::qp

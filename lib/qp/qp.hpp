@@ -72,10 +72,18 @@ class QpSolver {
                          const ActiveSet* warm = nullptr) = 0;
 };
 
-/// The Goldfarb-Idnani dual active-set solver (qp/goldfarb_idnani.cpp): the fast backend.
+/// The Goldfarb-Idnani dual active-set solver (qp/goldfarb_idnani.cpp): the fast backend, in
+/// the runtime libraries.
 std::unique_ptr<QpSolver> make_goldfarb_idnani_solver();
-/// Ipopt (qp/ipopt_qp.cpp): the general reference backend.
-std::unique_ptr<QpSolver> make_ipopt_qp_solver();
+
+/// The backends a program can choose by name (a scenario's control.qp_backend). The runtime
+/// libraries know "goldfarb-idnani"; a program that links another backend registers it at start
+/// (ffr registers "ipopt" with register_ipopt_qp_solver, qp/ipopt_qp.hpp; ffr-run does not).
+using SolverMaker = std::unique_ptr<QpSolver> (*)();
+void register_solver(const std::string& name, SolverMaker make);
+/// The backend `name`. Throws InputError naming it and the backends this program has if it is
+/// not built in.
+std::unique_ptr<QpSolver> make_solver(const std::string& name);
 
 /// Residuals of (x, y) for the problem: primal (max violation) and dual (stationarity).
 void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,

@@ -1,9 +1,9 @@
 #include "reduce/reduction.hpp"
 
 #include <cmath>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 #include "lti/balanced_truncation.hpp"
 #include "lti/gramians.hpp"
 #include "lti/hinf_norm.hpp"
@@ -47,7 +47,7 @@ std::vector<double> step_response_hz(const lti::StateSpace& g, double magnitude_
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
   aug.topLeftCorner(n, n) = g.A * dt_s;
   aug.topRightCorner(n, 1) = g.B.col(0) * (magnitude_pu * dt_s);
-  const Eigen::MatrixXd E = aug.exp();
+  const Eigen::MatrixXd E = lti::expm(aug);
   const Eigen::MatrixXd phi = E.topLeftCorner(n, n);
   const Eigen::VectorXd gamma = E.topRightCorner(n, 1);
   const long steps = std::lround(horizon_s / dt_s);

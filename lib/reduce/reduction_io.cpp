@@ -66,12 +66,25 @@ io::Json system_json(const lti::StateSpace& s) {
 
 }  // namespace
 
-io::Json reduced_to_json(const ReducedModel& m) {
+ReducedArtifact to_artifact(const ReducedModel& m) {
+  ReducedArtifact a;
+  a.grid_file = m.grid_file;
+  a.grid_hash = m.grid_hash;
+  a.grid_name = m.grid_name;
+  a.f0_hz = m.f0_hz;
+  a.A = m.A;
+  a.B_disturbance = m.B_disturbance;
+  a.B_ibr = m.B_ibr;
+  a.C = m.C;
+  a.state_names = m.state_names;
+  a.output_names = m.output_names;
+  for (const RegionReduction& r : m.regions) {
+    a.region_names.push_back(r.name);
+    a.ibr_share.push_back(r.ibr_share);
+  }
+  // The design record: everything in reduced.json that the model itself does not hold.
   io::Json j;
-  j["schema"] = kReducedSchema;
   j["ffr_version"] = kVersion;
-  j["source"] = {
-      {"grid_file", m.grid_file}, {"grid_hash_fnv1a64", m.grid_hash}, {"grid_name", m.grid_name}};
   const ReductionOptions& o = m.options;
   io::Json region_orders = io::Json::object();
   for (const auto& [k, v] : o.region_orders) region_orders[k] = v;
@@ -86,23 +99,13 @@ io::Json reduced_to_json(const ReducedModel& m) {
                    {"step_horizon_s", o.step_horizon_s},
                    {"step_dt_s", o.step_dt_s},
                    {"hinf_relative_tolerance", o.hinf_relative_tolerance}};
-  j["f0_hz"] = m.f0_hz;
   j["system_base_gw"] = m.system_base_gw;
-  j["num_states"] = m.A.rows();
   j["num_states_full"] = m.num_full_states;
   j["num_states_minimal"] = m.num_minimal_states;
-  j["state_names"] = m.state_names;
-  j["output_names"] = m.output_names;
-  j["A"] = io::matrix_to_json(m.A);
-  j["B_disturbance"] = io::matrix_to_json(m.B_disturbance);
-  j["B_ibr"] = io::matrix_to_json(m.B_ibr);
-  j["C"] = io::matrix_to_json(m.C);
   io::Json regions = io::Json::array();
   for (std::size_t i = 0; i < m.regions.size(); ++i) {
     const RegionReduction& r = m.regions[i];
-    regions.push_back({{"name", r.name},
-                       {"ibr_share", r.ibr_share},
-                       {"first_state", m.region_first_state[i]},
+    regions.push_back({{"first_state", m.region_first_state[i]},
                        {"order_full", r.order_full},
                        {"order_minimal", r.order_minimal},
                        {"order_reduced", r.order_reduced},
@@ -124,7 +127,8 @@ io::Json reduced_to_json(const ReducedModel& m) {
                        {"reduced", system_json(r.reduced)}});
   }
   j["regions"] = regions;
-  return j;
+  a.record = std::make_shared<const io::Json>(std::move(j));
+  return a;
 }
 
 std::string format_reduction_table(const ReducedModel& m) {

@@ -5,16 +5,17 @@
 #include <string>
 
 #include "io/json_reader.hpp"
+#include "reduce/reduced_artifact.hpp"
 #include "reduce/reduction.hpp"
 
 namespace ffr::reduce {
 
-inline constexpr const char* kReducedSchema = "ffr.reduced/1";
-
 /// Reads an `ffr.reduction/1` settings file into `options` (keys absent keep their value).
 void load_reduction_settings(const std::string& path, ReductionOptions& options);
 
-io::Json reduced_to_json(const ReducedModel& model);
+/// The artifact reduced.json holds: the assembled model and the design record (write it with
+/// reduce::to_json).
+ReducedArtifact to_artifact(const ReducedModel& model);
 
 /// Per-region table (orders, leading HSVs, ρ(r_i), bound, actual error, RMSE) and the totals.
 std::string format_reduction_table(const ReducedModel& model);

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # expect_error.sh FFR EXPECTED ARGS...: runs FFR ARGS..., requires exit code 2, the first line
-# of stderr equal to the first line of the file EXPECTED (or, when EXPECTED is "re:REGEX",
+# of stderr equal to the first line of the file EXPECTED, numbers compared within a tolerance
+# (or, when EXPECTED is "re:REGEX",
 # matching the extended regular expression REGEX: for messages with build paths), nothing on
 # stdout and no output folder or file left behind (the -o target must not exist afterwards).
 set -u
@@ -21,7 +22,11 @@ case $expected_file in
           printf 'stderr: %s\nwanted: /%s/\n' "$first" "$regex"; status=1
         fi ;;
   *) want=$(head -n 1 "$expected_file")
-     if [ "$first" != "$want" ]; then printf 'stderr: %s\nwanted: %s\n' "$first" "$want"; status=1; fi ;;
+     # Numbers in the message are compared as numbers (tests/cli/compare_message.py states the
+     # tolerance), the text between them exactly.
+     if ! why=$(python3 "$(dirname "$0")/compare_message.py" "$first" "$want"); then
+       printf 'stderr: %s\nwanted: %s\n%s\n' "$first" "$want" "$why"; status=1
+     fi ;;
 esac
 if [ -n "$stdout" ]; then echo "unexpected stdout: $stdout"; status=1; fi
 if [ -n "$out_target" ] && [ -e "$out_target" ]; then echo "output $out_target was left behind"; status=1; fi

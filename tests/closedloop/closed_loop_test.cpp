@@ -16,7 +16,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_reader.hpp"
 #include "model/model_builder.hpp"
-#include "mpc/controller.hpp"
+#include "mpc/controller_design.hpp"
 #include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
 #include "reduce/reduction.hpp"
@@ -33,8 +33,8 @@ namespace fs = std::filesystem;
 
 struct Ksa {
   model::Model model;
-  mpc::ReducedArtifact reduced;
-  mpc::PrimaryArtifact primary;
+  reduce::ReducedArtifact reduced;
+  primary::PrimaryArtifact primary;
   mpc::Controller controller;
   std::string dir;
 };
@@ -57,18 +57,18 @@ const Ksa& ksa() {
     a.dir = (fs::temp_directory_path() / ("ffr-closedloop-test-" + std::to_string(::getpid()))).string();
     fs::create_directories(a.dir);
     scratch.path = a.dir;
-    const std::string red = a.dir + "/reduced.json", prim = a.dir + "/primary.json";
-    io::write_file_atomic(red, reduce::reduced_to_json(reduce::reduce_model(g, {})).dump());
+    // The stages chained in memory; the files are written for the cases whose scenario files
+    // name them (load_run checks the hashes the controller records).
+    a.reduced = reduce::to_artifact(reduce::reduce_model(g, {}));
     primary::DesignSettings s;
     s.starts = 2;
-    io::write_file_atomic(prim, primary::primary_to_json(primary::design_primary(g, s)).dump());
-    a.reduced = mpc::load_reduced(red);
-    a.primary = mpc::load_primary(prim);
+    a.primary = primary::to_artifact(primary::design_primary(g, s));
+    test::write_artifact(a.dir + "/reduced.json", reduce::to_json(a.reduced), a.reduced);
+    test::write_artifact(a.dir + "/primary.json", primary::to_json(a.primary), a.primary);
     mpc::MpcConfig cfg = mpc::load_mpc_config(test::source_path("configs/mpc/ksa-2030.json"),
                                               a.reduced.region_names);
-    const std::string ctl = a.dir + "/controller.json";
-    io::write_file_atomic(ctl, mpc::controller_to_json(mpc::design_controller(a.reduced, a.primary, cfg)).dump());
-    a.controller = mpc::load_controller(ctl);
+    a.controller = mpc::design_controller(a.reduced, a.primary, cfg).controller;
+    test::write_artifact(a.dir + "/controller.json", mpc::to_json(a.controller), a.controller);
     return a;
   }();
   return k;
@@ -152,7 +152,7 @@ TEST_CASE("an MPC built on the full model predicts its first applied interval ex
   // The "reduced" model is the full model itself; the observer starts at the true state and the
   // true disturbance, so (no noise) its estimate stays exact and so does the prediction.
   const Ksa& k = ksa();
-  mpc::ReducedArtifact full = k.reduced;
+  reduce::ReducedArtifact full = k.reduced;
   full.A = k.model.A;
   full.B_disturbance = k.model.B_disturbance;
   full.B_ibr = k.model.B_ibr;

@@ -5,6 +5,7 @@
 
 #include "io/errors.hpp"
 #include "lti/balanced_truncation.hpp"
+#include "lti/dense.hpp"
 #include "lti/gramians.hpp"
 #include "lti/hinf_norm.hpp"
 #include "lti/minimal_realization.hpp"
@@ -64,8 +65,7 @@ TEST_CASE("diagonal system: Gramians W_ij = b_i b_j / (a_i + a_j)", "[lti][analy
     }
   }
   // HSVs: square roots of the eigenvalues of W_c W_o, by Eigen, against AB13AD.
-  Eigen::EigenSolver<Eigen::MatrixXd> es(wc * wo);
-  Eigen::VectorXd expected = es.eigenvalues().real().cwiseSqrt();
+  Eigen::VectorXd expected = ffr::lti::eigenvalues(wc * wo).real().cwiseSqrt();
   std::sort(expected.data(), expected.data() + 3, std::greater<>());
   const Eigen::VectorXd hsv = hankel_singular_values(s);
   for (int k = 0; k < 3; ++k) CHECK(hsv(k) == Approx(expected(k)).epsilon(1e-10));

@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "lti/dense.hpp"
 #include "test_support.hpp"
 
 using namespace ffr;
@@ -12,17 +13,17 @@ using namespace ffr::model;
 namespace {
 
 int count_zero_eigenvalues(const Eigen::MatrixXd& A, double tol) {
-  Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+  const Eigen::VectorXcd eig = ffr::lti::eigenvalues(A);
   int zeros = 0;
-  for (Eigen::Index i = 0; i < A.rows(); ++i) zeros += std::abs(es.eigenvalues()(i)) < tol;
+  for (Eigen::Index i = 0; i < A.rows(); ++i) zeros += std::abs(eig(i)) < tol;
   return zeros;
 }
 
 double max_nonzero_real_part(const Eigen::MatrixXd& A, double tol) {
-  Eigen::EigenSolver<Eigen::MatrixXd> es(A);
+  const Eigen::VectorXcd eig = ffr::lti::eigenvalues(A);
   double worst = -1e300;
   for (Eigen::Index i = 0; i < A.rows(); ++i) {
-    const auto l = es.eigenvalues()(i);
+    const auto l = eig(i);
     if (std::abs(l) >= tol) worst = std::max(worst, l.real());
   }
   return worst;

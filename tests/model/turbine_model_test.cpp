@@ -4,8 +4,8 @@
 
 #include <catch2/catch.hpp>
 #include <complex>
-#include <unsupported/Eigen/MatrixFunctions>
 
+#include "lti/dense.hpp"
 #include "model/model_builder.hpp"
 #include "test_support.hpp"
 
@@ -82,7 +82,7 @@ TEST_CASE("hydro step response dips first (non-minimum-phase water column)", "[m
   aug.topLeftCorner(n, n) = b.A;
   aug.topRightCorner(n, 1) = b.B;
   auto step = [&](double t) {
-    Eigen::MatrixXd E = (aug * t).exp();
+    Eigen::MatrixXd E = ffr::lti::expm(aug * t);
     return (b.C * E.topRightCorner(n, 1))(0);
   };
   double minimum = 0.0;

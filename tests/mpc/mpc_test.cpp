@@ -6,14 +6,18 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/atomic_write.hpp"
+#include "lti/dense.hpp"
 #include "mpc/condensed_qp.hpp"
-#include "mpc/controller.hpp"
+#include "mpc/condense.hpp"
+#include "mpc/controller_design.hpp"
 #include "mpc/lifted_qp.hpp"
+#include "qp/ipopt_qp.hpp"
 #include "mpc/prediction.hpp"
+#include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
+#include "reduce/reduction.hpp"
 #include "reduce/reduction_io.hpp"
 #include "test_support.hpp"
 
@@ -22,8 +26,10 @@ using namespace ffr;
 namespace {
 
 struct Artifacts {
-  mpc::ReducedArtifact reduced;
-  mpc::PrimaryArtifact primary;
+  reduce::ReducedArtifact reduced;  ///< in memory
+  primary::PrimaryArtifact primary;
+  reduce::ReducedArtifact reduced_read;  ///< the same, written and read back
+  primary::PrimaryArtifact primary_read;
 };
 
 // Removes this process's scratch folder at exit.
@@ -42,12 +48,18 @@ const Artifacts& ksa_artifacts() {
     const auto dir = std::filesystem::temp_directory_path() / ("ffr-mpc-test-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     g_scratch.path = dir.string();
-    const std::string red = (dir / "reduced.json").string(), prim = (dir / "primary.json").string();
-    io::write_file_atomic(red, reduce::reduced_to_json(reduce::reduce_model(g, {})).dump());
+    // The stages chained in memory, and read back from the files they write: the readers must
+    // return what the writers were given.
     primary::DesignSettings s;
     s.starts = 2;
-    io::write_file_atomic(prim, primary::primary_to_json(primary::design_primary(g, s)).dump());
-    return Artifacts{mpc::load_reduced(red), mpc::load_primary(prim)};
+    Artifacts out{reduce::to_artifact(reduce::reduce_model(g, {})),
+                  primary::to_artifact(primary::design_primary(g, s)), {}, {}};
+    const std::string red = (dir / "reduced.json").string(), prim = (dir / "primary.json").string();
+    io::write_file_atomic(red, reduce::to_json(out.reduced).dump(1));
+    io::write_file_atomic(prim, primary::to_json(out.primary).dump(1));
+    out.reduced_read = reduce::read_reduced(red);
+    out.primary_read = primary::read_primary(prim);
+    return out;
   }();
   return a;
 }
@@ -58,16 +70,28 @@ TEST_CASE("artifact readers round-trip reduced.json and primary.json", "[mpc][io
   const Artifacts& a = ksa_artifacts();
   const reduce::ReducedModel rm = reduce::reduce_model(test::load_config("ksa-2030.json"), {});
   // JSON numbers are written with 17 significant digits: exact round trip.
-  CHECK((a.reduced.A - rm.A).cwiseAbs().maxCoeff() == 0.0);
-  CHECK((a.reduced.B_ibr - rm.B_ibr).cwiseAbs().maxCoeff() == 0.0);
-  CHECK(a.reduced.region_names ==
+  CHECK((a.reduced_read.A - rm.A).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((a.reduced_read.B_ibr - rm.B_ibr).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(a.reduced_read.C == a.reduced.C);
+  CHECK(a.reduced_read.B_disturbance == a.reduced.B_disturbance);
+  CHECK(a.reduced_read.region_names ==
         std::vector<std::string>{"Central", "Eastern", "Southern", "Western"});
-  CHECK(a.reduced.num_tie_lines() == 4);
-  CHECK(a.primary.theta.size() == 4);
-  CHECK(a.primary.converter.t_d_s == 0.1);
+  CHECK(a.reduced_read.ibr_share == a.reduced.ibr_share);
+  CHECK(a.reduced_read.state_names == a.reduced.state_names);
+  CHECK(a.reduced_read.num_tie_lines() == 4);
+  CHECK(a.primary_read.theta.size() == 4);
+  CHECK(a.primary_read.converter.t_d_s == 0.1);
+  for (std::size_t i = 0; i < a.primary.theta.size(); ++i) {
+    CHECK(a.primary_read.theta[i].h_c == a.primary.theta[i].h_c);
+    CHECK(a.primary_read.theta[i].gamma == a.primary.theta[i].gamma);
+  }
+  // One type per file: what the reader returns, written again, is the same document (the
+  // design record passes through unchanged).
+  CHECK(reduce::to_json(a.reduced_read) == reduce::to_json(a.reduced));
+  CHECK(primary::to_json(a.primary_read) == primary::to_json(a.primary));
 }
 
-TEST_CASE("exact prediction matches the continuous loop; Tustin's does not", "[mpc][prediction]") {
+TEST_CASE("exact prediction matches the continuous loop, Tustin's does not", "[mpc][prediction]") {
   const Artifacts& a = ksa_artifacts();
   const mpc::PredictionModel exact =
       mpc::make_prediction_model(a.reduced, a.primary, 0.2, mpc::PrimaryEmbedding::kExact);
@@ -139,7 +163,7 @@ TEST_CASE("the KSA MPC QP: unconstrained optimum solves KKT, constrained optimum
   aug.topLeftCorner(n, n) = cl.A;
   aug.topRightCorner(n, 1) = cl.B_d.col(0) * -0.02;
   Eigen::VectorXd p = Eigen::VectorXd::Zero(cq.num_parameters());
-  p.head(n) = aug.exp().topRightCorner(n, 1);
+  p.head(n) = ffr::lti::expm(aug).topRightCorner(n, 1);
   p.segment(n, 4) << -0.018, 0.0, 0.0, -0.001;
   qp::QpProblem problem = cq.instantiate(p);
   auto solver = qp::make_goldfarb_idnani_solver();
@@ -265,8 +289,8 @@ TEST_CASE("controller.json: design, write, load round-trips every frozen number"
   CHECK(cfg.mpc.q_diag == std::vector<double>{15, 15, 75, 15});
   const mpc::ControllerDesign d = mpc::design_controller(a.reduced, a.primary, cfg);
   const auto path = std::filesystem::temp_directory_path() / ("ffr-mpc-test-" + std::to_string(::getpid())) / "controller.json";
-  io::write_file_atomic(path.string(), mpc::controller_to_json(d).dump(1));
-  const mpc::Controller c = mpc::load_controller(path.string());
+  io::write_file_atomic(path.string(), mpc::to_json(d.controller).dump(1));
+  const mpc::Controller c = mpc::read_controller(path.string());
   const mpc::Controller& o = d.controller;
   // Exact: packed doubles are bit copies, decimal ones are written with 17 digits.
   CHECK(c.qp.H == o.qp.H);

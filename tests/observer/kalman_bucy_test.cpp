@@ -4,9 +4,9 @@
 #include "observer/kalman_bucy.hpp"
 
 #include <catch2/catch.hpp>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 #include "lti/riccati.hpp"
 #include "reduce/reduction.hpp"
 #include "test_support.hpp"
@@ -110,7 +110,7 @@ TEST_CASE("noise-free, the disturbance estimate converges to the true constant d
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(r + n + 1, r + n + 1);
   aug.topLeftCorner(r + n, r + n) = J;
   aug.block(0, r + n, r, 1) = m.B_disturbance * dp;
-  const Eigen::MatrixXd E = (aug * 300.0).exp();
+  const Eigen::MatrixXd E = ffr::lti::expm(aug * 300.0);
   const Eigen::VectorXd z = E.block(r, r + n, n, 1);  // ẑ(300 s) from rest
   // The slowest error mode of the KSA design is at about -0.08 1/s: after 300 s the initial
   // error (0.02 pu) has decayed by e^{-24} ~ 4e-11, so 1e-9 pu leaves room for the matrix

@@ -3,9 +3,9 @@
 // the KSA design's reproducibility, bounds and identifiability handling.
 #include <catch2/catch.hpp>
 #include <random>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 #include "model/model_builder.hpp"
 #include "primary/primary_controller.hpp"
 #include "primary/primary_cost.hpp"
@@ -30,7 +30,7 @@ double cost_by_quadrature(const RegionProblem& p, const PrimaryParameters& th) {
   cost_matrices(p, th, F, H);
   const double dt = 1e-3;
   const long n = std::lround(p.cost.horizon_s / dt);
-  const Eigen::MatrixXd Phi = (F * dt).exp();
+  const Eigen::MatrixXd Phi = ffr::lti::expm(F * dt);
   Eigen::VectorXd xi = Eigen::VectorXd::Zero(F.rows());
   xi(F.rows() - 1) = 1.0;
   const Eigen::Vector3d mu(p.cost.mu_frequency, p.cost.mu_rocof, p.cost.mu_effort);
@@ -174,7 +174,7 @@ TEST_CASE("KSA design: solvers agree, same seed same result, bounds, representat
     return j;
   };
   // The same seed gives the same primary.json whatever the thread count (times aside).
-  CHECK(strip_times(primary_to_json(a)) == strip_times(primary_to_json(b)));
+  CHECK(strip_times(to_json(to_artifact(a))) == strip_times(to_json(to_artifact(b))));
   for (std::size_t i = 0; i < 4; ++i) {
     CAPTURE(a.regions[i].name);
     // NLopt and Ipopt optima within 1e-6 relative in cost (the optimum is a flat 2-D set, so

@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 
+#include "qp/ipopt_qp.hpp"
 #include "qp/qp.hpp"
 
 using namespace ffr::qp;
@@ -98,7 +99,7 @@ TEST_CASE("QP: separable box problem has the clamped solution", "[qp]") {
   check_kkt(p, r, 1e-10);
 }
 
-TEST_CASE("QP: random problems satisfy KKT; warm starts give the same answer", "[qp]") {
+TEST_CASE("QP: random problems satisfy KKT and warm starts give the same answer", "[qp]") {
   std::mt19937 rng(3);
   auto solver = make_goldfarb_idnani_solver();
   for (int trial = 0; trial < 200; ++trial) {

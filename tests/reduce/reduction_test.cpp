@@ -3,9 +3,9 @@
 #include "reduce/reduction.hpp"
 
 #include <catch2/catch.hpp>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 #include "model/model_builder.hpp"
 #include "test_support.hpp"
 
@@ -21,7 +21,7 @@ Eigen::MatrixXd step_outputs(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
   aug.topLeftCorner(n, n) = A * dt;
   aug.topRightCorner(n, 1) = B * dp * dt;
-  const Eigen::MatrixXd E = aug.exp();
+  const Eigen::MatrixXd E = ffr::lti::expm(aug);
   Eigen::MatrixXd y(steps + 1, C.rows());
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
   for (int k = 0; k <= steps; ++k) {
@@ -51,11 +51,11 @@ TEST_CASE("KSA 2030 reduces 42 -> 28 -> 16 and tracks the full model", "[reduce]
   CHECK(rm.regions[3].rho == Approx(0.9959).margin(5e-5));
   CHECK(rm.regions[3].rho_squared > 0.9999);
   // The tie-line loop's zero eigenvalue survives the reduction; the rest is stable.
-  Eigen::EigenSolver<Eigen::MatrixXd> es(rm.A, false);
+  const Eigen::VectorXcd eig = ffr::lti::eigenvalues(rm.A);
   int zeros = 0;
   double worst = -1e300;
   for (Eigen::Index k = 0; k < rm.A.rows(); ++k) {
-    const auto l = es.eigenvalues()(k);
+    const auto l = eig(k);
     if (std::abs(l) < 1e-9)
       ++zeros;
     else

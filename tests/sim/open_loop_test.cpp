@@ -5,8 +5,8 @@
 #include "sim/open_loop.hpp"
 
 #include <catch2/catch.hpp>
-#include <unsupported/Eigen/MatrixFunctions>
 
+#include "lti/dense.hpp"
 #include "model/model_builder.hpp"
 #include "test_support.hpp"
 
@@ -52,7 +52,7 @@ Eigen::MatrixXd expm_solution(const model::Model& m, const sim::Scenario& s,
     Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
     aug.topLeftCorner(n, n) = m.A;
     aug.topRightCorner(n, 1) = m.B_disturbance * dp;
-    const Eigen::MatrixXd E = (aug * (t[k] - tk)).exp();
+    const Eigen::MatrixXd E = ffr::lti::expm(aug * (t[k] - tk));
     x = E.topLeftCorner(n, n) * x + E.topRightCorner(n, 1);
     tk = t[k];
     while (next < s.events.size() && s.events[next].time_s <= tk) {

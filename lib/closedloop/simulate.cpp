@@ -1,0 +1,95 @@
+#include "closedloop/simulate.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+#include "closedloop/closed_loop.hpp"
+#include "closedloop/run_output.hpp"
+#include "io/json_writer.hpp"
+#include "model/grid.hpp"
+#include "model/model_builder.hpp"
+#include "sim/open_loop.hpp"
+#include "sim/scenario.hpp"
+#include "sim/sim_output.hpp"
+
+namespace ffr::closedloop {
+namespace {
+
+// Progress on stderr for runs that take a while: silent for the first second, then at most one
+// line per second.
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled), start_(Clock::now()), last_(start_) {}
+  void operator()(double t, double t_end) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    if (now - start_ < std::chrono::seconds(1) || now - last_ < std::chrono::seconds(1)) return;
+    last_ = now;
+    std::fprintf(stderr, "simulate: t = %.2f / %.2f s (%.0f %%)\n", t, t_end, 100.0 * t / t_end);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_;
+  Clock::time_point start_, last_;
+};
+
+std::string closed_loop(const SimulateOptions& o) {
+  const RunInputs in = load_run(o.scenario);
+  Progress progress(o.progress);
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunResult r = run(in, [&progress](double t, double t_end) { progress(t, t_end); });
+  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const RunSummary summary = summarise(in, r);
+  write_closed_loop_outputs(o.output_dir, in, r, summary);
+  char line[512];
+  std::snprintf(line, sizeof line, "Scenario %s on grid %s, %.1f s closed loop (%s), %zu samples, %.1f ms\n",
+                in.scenario.name.c_str(), in.model.grid_name.c_str(), in.scenario.duration_s,
+                closed_loop_metrics_json(in, r, summary)["mode"].get<std::string>().c_str(),
+                r.t_s.size(), 1e3 * run_s);
+  std::string out = line;
+  out += format_run_table(in, summary);
+  out += "wrote " + o.output_dir + "/timeseries.csv, " + o.output_dir + "/metrics.json" +
+         (in.scenario.control.secondary == sim::Secondary::kMpc ? ", mpc_log.csv" : "") + "\n";
+  return out;
+}
+
+std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
+  model::Grid grid = model::load_grid(scenario.grid_path);
+  std::vector<std::string> names;
+  for (const auto& r : grid.regions) names.push_back(r.name);
+  sim::resolve_events(scenario, names);
+  model::Model m = model::build_model(grid);
+  Progress progress(o.progress);
+  sim::OpenLoopResult result = sim::simulate_open_loop(
+      m, scenario, [&progress](double t, double t_end) { progress(t, t_end); });
+  sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
+  sim::write_run_outputs(o.output_dir,
+                         io::checked_table_text(o.output_dir + "/timeseries.csv",
+                                                [&] { return sim::timeseries_csv(m, result.series); }),
+                         sim::metrics_to_json(m, scenario, metrics, result.stats));
+  std::size_t rows = 0;
+  for (bool b : result.series.in_output) rows += b;
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "Scenario %s on grid %s, %.1f s open loop (no IBR support), %zu output rows, "
+                "metrics on %zu samples\n",
+                scenario.name.c_str(), grid.name.c_str(), scenario.duration_s, rows,
+                result.series.t_s.size());
+  std::string out = line;
+  out += sim::format_metrics_table(m, metrics);
+  out += "wrote " + o.output_dir + "/timeseries.csv, " + o.output_dir + "/metrics.json\n";
+  return out;
+}
+
+}  // namespace
+
+std::string simulate(const SimulateOptions& o) {
+  sim::Scenario scenario = sim::load_scenario(o.scenario);
+  if (scenario.control.present || !scenario.pseudorandom.empty() || !scenario.noise.empty() ||
+      !scenario.profiles.empty() || !scenario.grid_set.empty())
+    return closed_loop(o);
+  return open_loop(o, std::move(scenario));
+}
+
+}  // namespace ffr::closedloop

@@ -1,0 +1,66 @@
+#include "closedloop/time_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sim/open_loop.hpp"
+
+namespace ffr::closedloop {
+namespace {
+
+// first + j period for j = 0.. while within the duration (the last clamped onto it).
+std::vector<double> instants(double first, double period, double duration) {
+  std::vector<double> out;
+  for (long j = 0;; ++j) {
+    const double t = first + static_cast<double>(j) * period;
+    if (t > duration + 1e-9) break;
+    out.push_back(std::min(t, duration));
+  }
+  return out;
+}
+
+}  // namespace
+
+TimeGrid make_time_grid(const sim::Scenario& s, const Disturbance& dist, double scada_period_s,
+                        double move_period_s) {
+  TimeGrid g;
+  const double first = s.control.first_instant_s;
+  if (scada_period_s > 0.0) {
+    g.scada = instants(first, scada_period_s, s.duration_s);
+    g.moves = move_period_s > 0.0 ? instants(first, move_period_s, s.duration_s) : g.scada;
+  }
+  std::vector<double>& t = g.t;
+  t = sim::sample_times(s);
+  const double step = sim::metrics_step_s(s);
+  g.tolerance = 1e-9 * step;
+  std::vector<double> extra = dist.change_times;
+  extra.insert(extra.end(), g.moves.begin(), g.moves.end());
+  for (double te : extra) {
+    // Snap a grid point within the tolerance onto the breakpoint, else insert it.
+    const auto it = std::lower_bound(t.begin(), t.end(), te - g.tolerance);
+    if (it != t.end() && std::abs(*it - te) <= g.tolerance)
+      *it = te;
+    else if (te <= s.duration_s)
+      t.insert(it, te);
+  }
+  std::sort(t.begin(), t.end());
+  t.erase(std::unique(t.begin(), t.end()), t.end());
+  auto snap = [&](std::vector<double>& v) {
+    for (double& x : v) {
+      const auto it = std::lower_bound(t.begin(), t.end(), x - g.tolerance);
+      if (it != t.end() && std::abs(*it - x) <= g.tolerance) x = *it;
+    }
+  };
+  snap(g.scada);
+  snap(g.moves);
+  g.in_output.resize(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const double q = t[i] / s.output.step_s;
+    bool on = std::abs(q - std::round(q)) <= 1e-9 * std::max(1.0, q) || i + 1 == t.size();
+    for (const auto& e : s.events) on = on || e.time_s == t[i];
+    g.in_output[i] = on;
+  }
+  return g;
+}
+
+}  // namespace ffr::closedloop

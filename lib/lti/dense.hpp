@@ -1,0 +1,38 @@
+#pragma once
+/// @file dense.hpp
+/// The dense kernels every stage shares: the matrix exponential, the zero-order hold and the
+/// eigenvalues of a general real matrix. They are compiled once, in lti/dense.cpp (Eigen's
+/// MatrixFunctions and EigenSolver are heavy templates: one instantiation instead of one per
+/// file that needs them), and belong to the runtime libraries (Eigen only).
+#include <Eigen/Core>
+
+namespace ffr::lti {
+
+/// e^M by scaling and squaring with a Padé approximant (Higham 2005; Eigen's MatrixFunctions).
+/// @param M  square
+Eigen::MatrixXd expm(const Eigen::MatrixXd& M);
+/// The same for a complex matrix (the primary design's complex-step derivatives).
+Eigen::MatrixXcd expm(const Eigen::MatrixXcd& M);
+/// The same for a matrix expression (evaluated first).
+template <class Derived>
+typename Derived::PlainObject expm(const Eigen::MatrixBase<Derived>& M) {
+  return expm(typename Derived::PlainObject(M));
+}
+
+/// The exact discretisation of x' = A x + B w with w held constant over tau:
+///   x(t + tau) = Phi x(t) + Gamma w,   Phi = e^{A tau},   Gamma = ∫_0^tau e^{A s} ds B,
+/// both read off one exponential of the augmented matrix [[A tau, B tau], [0, 0]] (Van Loan
+/// 1978), which needs no inverse of A (A is singular on meshed grids).
+struct ZeroOrderHold {
+  Eigen::MatrixXd Phi;    ///< num_states x num_states
+  Eigen::MatrixXd Gamma;  ///< num_states x num_inputs
+};
+/// @param A  num_states x num_states
+/// @param B  num_states x num_inputs
+/// @param tau  the hold interval (s), > 0
+ZeroOrderHold zero_order_hold(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double tau);
+
+/// The eigenvalues of a square real matrix (Hessenberg reduction and shifted QR; no eigenvectors).
+Eigen::VectorXcd eigenvalues(const Eigen::MatrixXd& A);
+
+}  // namespace ffr::lti

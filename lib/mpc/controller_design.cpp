@@ -1,0 +1,266 @@
+#include "mpc/controller_design.hpp"
+
+#include <cstdio>
+#include <memory>
+
+#include "io/errors.hpp"
+#include "io/json_matrix.hpp"
+#include "io/json_reader.hpp"
+#include "lti/dense.hpp"
+#include "mpc/condense.hpp"
+#include "mpc/lifted_qp.hpp"
+#include "mpc/prediction.hpp"
+#include "qp/ipopt_qp.hpp"
+
+namespace ffr::mpc {
+namespace {
+
+using io::Json;
+
+const char* embedding_name(PrimaryEmbedding e) {
+  return e == PrimaryEmbedding::kTustin ? "tustin" : "exact";
+}
+
+Json qp_result_json(const TestSolve& t) {
+  const qp::QpResult& r = t.result;
+  return Json{{"backend", t.backend},
+              {"status", qp::to_string(r.status)},
+              {"iterations", r.iterations},
+              {"objective", r.objective},
+              {"primal_residual", r.primal_residual},
+              {"dual_residual", r.dual_residual},
+              {"active_constraints", r.active.rows.size()}};  // no time: the file is reproducible
+}
+
+}  // namespace
+
+void check_same_grid(const reduce::ReducedArtifact& r, const primary::PrimaryArtifact& p) {
+  if (r.grid_hash != p.grid_hash) {
+    throw InputError(p.file + ": /source/grid_hash_fnv1a64: got \"" + p.grid_hash +
+                     "\" (grid \"" + p.grid_name + "\"); expected \"" + r.grid_hash +
+                     "\", the grid " + r.file +
+                     " was reduced from (re-run design-primary or reduce-model on the same grid)");
+  }
+}
+
+namespace {
+
+std::string join_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+}  // namespace
+
+void check_artifacts_agree(const reduce::ReducedArtifact& r, const primary::PrimaryArtifact& p) {
+  io::check_grid_not_stale(r, "ffr reduce-model " + r.grid_file + " -o " + r.file +
+                              " with the settings it was made with");
+  io::check_grid_not_stale(p, "ffr design-primary " + p.grid_file + " -o " + p.file +
+                              " with the settings it was made with");
+  check_same_grid(r, p);
+  if (r.region_names != p.region_names) {
+    throw InputError(p.file + ": /regions: got " + join_names(p.region_names) +
+                     "; expected the regions of " + r.file + " (" + join_names(r.region_names) +
+                     ") in that order (the file was edited or truncated: re-run ffr "
+                     "design-primary " + (p.grid_file.empty() ? "GRID" : p.grid_file) + " -o " +
+                     p.file + ")");
+  }
+}
+
+ControllerDesign design_controller(const reduce::ReducedArtifact& red,
+                                   const primary::PrimaryArtifact& prim_in, const MpcConfig& cfg,
+                                   bool reference_solve) {
+  check_artifacts_agree(red, prim_in);
+  cfg.Validate(red.region_names);
+  const MpcSettings& s = cfg.mpc;
+  const Eigen::Index N = red.num_regions();
+  // Without primary in the prediction, F_i = 0 (θ = 0): the MPC acts alone.
+  primary::PrimaryArtifact prim_used = prim_in;
+  if (!s.primary_in_prediction)
+    for (auto& t : prim_used.theta) t = primary::PrimaryParameters{};
+  const primary::PrimaryArtifact& prim = prim_used;
+  {
+    // Fail at once, before the observer design, if the dense QP cannot be built.
+    const QpSize size = condensed_size(s, static_cast<int>(N), red.num_tie_lines());
+    if (static_cast<double>(size.variables) * static_cast<double>(size.constraints) >
+        kMaxDenseQpEntries)
+      (void)condense(PredictionModel{PrimaryEmbedding::kExact, s.dt_s, Eigen::MatrixXd::Zero(1, 1),
+                                     Eigen::MatrixXd::Zero(1, N), Eigen::MatrixXd::Zero(1, N),
+                                     Eigen::MatrixXd::Zero(N, 1), Eigen::MatrixXd::Zero(red.num_tie_lines(), 1),
+                                     Eigen::MatrixXd::Zero(N, 1), 1},
+                     s, red.ibr_share, red.f0_hz);
+  }
+  ControllerDesign d;
+  Controller& c = d.controller;
+  c.grid_name = red.grid_name;
+  c.grid_hash = red.grid_hash;
+  c.reduced = {red.file, red.hash};
+  c.primary = {prim.file, prim.hash};
+  c.settings_file = {cfg.file, cfg.hash};
+  c.f0_hz = red.f0_hz;
+  c.region_names = red.region_names;
+  c.tie_names.assign(red.output_names.begin() + N, red.output_names.end());
+  c.ibr_share = red.ibr_share;
+  c.settings = s;
+  c.observer_settings = cfg.observer;
+  c.qp_settings = cfg.qp;
+  c.converter = prim.converter;
+  c.theta = prim.theta;
+
+  // Observer.
+  observer::ObserverModel om{red.A,           red.B_disturbance,  red.B_ibr,       red.C,
+                             red.state_names, red.output_names, red.region_names};
+  d.observer = observer::design_kalman_bucy(om, cfg.observer);
+  c.observer_A = d.observer.A;
+  c.observer_B_ibr = d.observer.B_ibr;
+  c.observer_C = d.observer.C;
+  c.observer_gain = d.observer.gain;
+  c.observer_error_eigenvalues = d.observer.error_eigenvalues;
+  c.observer_state_names = d.observer.state_names;
+  c.detectable = d.observer.certificate.detectable;
+
+  // Prediction: both embeddings measured against the continuous loop (0.02 pu steps, the
+  // horizon), the configured one kept.
+  const int steps = s.horizon_steps;
+  const PredictionModel exact = make_prediction_model(red, prim, s.dt_s, PrimaryEmbedding::kExact);
+  const PredictionModel tustin =
+      make_prediction_model(red, prim, s.dt_s, PrimaryEmbedding::kTustin);
+  c.prediction_error_exact_hz = prediction_error_hz(red, prim, exact, -0.02, steps);
+  c.prediction_error_tustin_hz = prediction_error_hz(red, prim, tustin, -0.02, steps);
+  c.prediction = s.embedding == PrimaryEmbedding::kExact ? exact : tustin;
+  c.qp = condense(c.prediction, s, red.ibr_share, red.f0_hz);
+
+  // Test solve: 1 s after a 0.02 pu load step in the first region (continuous loop, matrix
+  // exponential), the estimate 90 % of the true step, no setpoint yet.
+  const ContinuousLoop cl = continuous_loop(red, prim);
+  const Eigen::Index n = cl.A.rows(), nxi = c.prediction.Phi.rows();
+  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  aug.topLeftCorner(n, n) = cl.A;
+  aug.topRightCorner(n, 1) = cl.B_d.col(0) * -0.02;
+  const Eigen::VectorXd x1 = lti::expm(aug).topRightCorner(n, 1);
+  d.test_parameter = Eigen::VectorXd::Zero(c.qp.num_parameters());
+  // Exact: ξ = [x̂; z] is the continuous loop's state. Tustin: [x̂; w], w the discrete filter
+  // states; w is taken as zero (the filter state at rest), x̂ the same.
+  if (s.embedding == PrimaryEmbedding::kExact)
+    d.test_parameter.head(n) = x1;
+  else
+    d.test_parameter.head(red.A.rows()) = x1.head(red.A.rows());
+  d.test_parameter(nxi) = -0.018;
+  d.test_parameter_description = "1 s after a -0.02 pu step in " + red.region_names[0] +
+                                 ", estimate -0.018 pu, no setpoint yet";
+  const qp::QpProblem problem = c.qp.instantiate(d.test_parameter);
+  auto gi = qp::make_goldfarb_idnani_solver();
+  d.test_solves.push_back({gi->name(), gi->solve(problem, cfg.qp)});
+  // The Ipopt reference on the lifted QP, when its (dense-stored) matrices stay moderate: the
+  // lifted form has Ω n_ξ more variables and rows, and is only a check.
+  const double lifted_entries =
+      static_cast<double>(c.qp.num_constraints() + s.horizon_steps * (nxi + N)) *
+      static_cast<double>(c.qp.num_variables() + s.horizon_steps * (nxi + N));
+  if (!reference_solve) {
+    d.skipped_reference = "Ipopt reference skipped (--no-reference-solve)";
+  } else if (lifted_entries <= kMaxDenseQpEntries) {
+    const LiftedQp lifted = lift(c.prediction, s, red.ibr_share, red.f0_hz, d.test_parameter);
+    auto ip = qp::make_ipopt_qp_solver();
+    TestSolve ipopt{ip->name() + " (lifted QP)", ip->solve(lifted.problem, cfg.qp)};
+    ipopt.result.objective -= lifted.free_response_cost;  // the condensed objective
+    d.test_solves.push_back(ipopt);
+  } else {
+    d.skipped_reference = "Ipopt reference skipped: the lifted QP would have " +
+                          format_number(lifted_entries) + " dense entries (limit " +
+                          format_number(kMaxDenseQpEntries) + ")";
+  }
+  for (const TestSolve& t : d.test_solves) {
+    if (t.result.status != qp::QpStatus::kSolved) {
+      const char* cause =
+          t.result.status == qp::QpStatus::kMaxIterations
+              ? "raise qp.max_iterations in "
+              : (t.result.status == qp::QpStatus::kInfeasible
+                     ? "the hard rows (headroom, slew) contradict each other: check p_star and "
+                       "slew_pu_per_step in "
+                     : "check the weights' scaling in ");
+      throw NumericalError("design-controller: the test solve with " + t.backend + " ended " +
+                           qp::to_string(t.result.status) + " after " +
+                           std::to_string(t.result.iterations) + " iterations (" +
+                           t.result.message + "; limit " +
+                           std::to_string(cfg.qp.max_iterations) + "); " + cause + cfg.file);
+    }
+  }
+  // The design record controller.json keeps beside what the runner reads.
+  const observer::KalmanBucyObserver& o = d.observer;
+  Json modes = Json::array();
+  for (const auto& m : o.certificate.modes) {
+    modes.push_back({{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
+                     {"sigma_min_relative", m.sigma_min_relative},
+                     {"detectable", m.detectable}});
+  }
+  Json tests = Json::array();
+  for (const auto& t : d.test_solves) tests.push_back(qp_result_json(t));
+  c.record = std::make_shared<const Json>(Json{
+      {"observer",
+       {{"Q", io::matrix_to_json(o.Q)},
+        {"R", io::matrix_to_json(o.R)},
+        {"Sigma", io::matrix_to_json(o.Sigma)},
+        {"riccati_relative_residual", o.riccati_relative_residual},
+        {"certificate",
+         {{"message", o.certificate.message},
+          {"hautus_modes", modes},
+          {"rosenbrock_rank_at_zero", o.certificate.rosenbrock_rank_at_zero},
+          {"rosenbrock_full_rank", o.certificate.rosenbrock_full_rank}}}}},
+      {"test_solves", {{"parameter", d.test_parameter_description}, {"results", tests}}}});
+  return d;
+}
+
+std::string format_controller_report(const ControllerDesign& d) {
+  const Controller& c = d.controller;
+  const observer::KalmanBucyObserver& o = d.observer;
+  std::string out;
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "Observer: continuous Kalman-Bucy filter on %d states (%d reduced + %d "
+                "disturbances), %d outputs\n",
+                static_cast<int>(o.A.rows()), c.num_reduced_states(), c.num_regions(),
+                static_cast<int>(o.C.rows()));
+  out += line;
+  out += "  certificate: " + o.certificate.message + "\n";
+  std::snprintf(line, sizeof line, "  Riccati relative residual %.2e\n",
+                o.riccati_relative_residual);
+  out += line;
+  out += "  error eigenvalues (1/s):";
+  for (Eigen::Index i = 0; i < o.error_eigenvalues.size(); ++i) {
+    const auto e = o.error_eigenvalues(i);
+    if (e.imag() < 0) continue;
+    if (e.imag() > 0)
+      std::snprintf(line, sizeof line, " %.4g±%.4gj", e.real(), e.imag());
+    else
+      std::snprintf(line, sizeof line, " %.4g", e.real());
+    out += line;
+  }
+  out += "\n";
+  std::snprintf(line, sizeof line,
+                "Prediction (dt %.3g s, horizon %d, %d applied): %s embedding, %d states; "
+                "prediction error vs the continuous loop: exact %.2e Hz, Tustin %.2e Hz\n",
+                c.settings.dt_s, c.settings.horizon_steps, c.settings.applied_steps,
+                embedding_name(c.prediction.embedding), static_cast<int>(c.prediction.Phi.rows()),
+                c.prediction_error_exact_hz, c.prediction_error_tustin_hz);
+  out += line;
+  std::snprintf(line, sizeof line,
+                "QP: %d variables (%d moves, %d slacks), %d constraints, %d parameters\n",
+                c.qp.num_variables(), c.qp.num_moves, c.qp.num_slacks, c.qp.num_constraints(),
+                c.qp.num_parameters());
+  out += line;
+  out += "Test solve (" + d.test_parameter_description + "):\n";
+  if (!d.skipped_reference.empty()) out += "  " + d.skipped_reference + "\n";
+  for (const auto& t : d.test_solves) {
+    std::snprintf(line, sizeof line,
+                  "  %-22s %-8s %4d iterations  objective %.10g  primal %.1e  dual %.1e  "
+                  "%.3f ms\n",
+                  t.backend.c_str(), qp::to_string(t.result.status).c_str(), t.result.iterations,
+                  t.result.objective, t.result.primal_residual, t.result.dual_residual,
+                  1e3 * t.result.solve_time_s);
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace ffr::mpc
