@@ -16,7 +16,7 @@ def main():
     ap.add_argument("models", nargs="+")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
-    lines = ["### Regional inertia H_i = Σ S_m H_m / S_T (paper eq. CoI H, Table II)", "",
+    lines = ["### Regional inertia H_i = Σ S_m H_m / S_T (paper eq. (5), Table II)", "",
              "| grid | region | S_T [GW] | H_i [s] | paper H_i [s] | λ_i (IBR share) | β_i [pu] |",
              "|---|---|---|---|---|---|---|"]
     for path in args.models:

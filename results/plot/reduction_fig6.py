@@ -54,7 +54,7 @@ def main():
     top.legend(fontsize=8)
     orders = list(range(1, reg["order_minimal"] + 1))
     left = fig.add_subplot(2, 2, 3)
-    left.plot(orders, [100 * x for x in reg["rho_by_order"]], "o-", label="Σσ (paper eq. rho)")
+    left.plot(orders, [100 * x for x in reg["rho_by_order"]], "o-", label="Σσ (paper eq. (61))")
     left.plot(orders, [100 * x for x in reg["rho_squared_by_order"]], "s--", label="Σσ²")
     left.set_xlabel("order r")
     left.set_ylabel("ρ(r) [%]")
