@@ -7,7 +7,7 @@ Usage: table4.py --run LABEL=OUTDIR[:REGION,...] [--run ...] --damping D=OUTDIR 
 Each --run is one row group: the regions listed (default: the region with the deepest nadir)
 with nadir, instantaneous and 0.5 s RoCoF, settling time (2 % of |nadir|), the control effort
 (∫0-30 s Σ|λ_i μ_i|) and the violated constraints, read from OUTDIR/metrics.json. The paper's
-column is its Table IV (the numbers in ../shared/case/ksa-2030.md), for comparison only.
+column is its Table IV (the numbers in docs/ksa-case.md), for comparison only.
 """
 import argparse
 import csv
