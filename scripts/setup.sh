@@ -13,6 +13,7 @@ packages=(
   catch2               # unit tests (Catch2 2.x)
   clang libclang-rt-14-dev ninja-build  # the sanitizer build (scripts/sanitize.sh) and the fuzz targets
   python3-matplotlib python3-numpy  # figures in results/
+  python3-scipy python3-cvxopt  # only to REGENERATE tests/reference/ksa-references.json (scripts/reference/make_references.py); the tests read the committed file
   slurm-wlm munge      # studies as Slurm job arrays; the single-node test cluster (scripts/slurm-local.sh)
 )
 missing=()
