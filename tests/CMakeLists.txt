@@ -216,3 +216,4 @@ ffr_test(mpc_test mpc/mpc_test.cpp)
 add_test(NAME cli.cross-artifact
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cross_artifact.sh $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-cross)
+ffr_test(reference_test reference/reference_test.cpp)
