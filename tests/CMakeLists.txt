@@ -15,6 +15,7 @@ ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
 ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp)
 ffr_test(closedloop_test closedloop/closed_loop_test.cpp)
+ffr_test(study_test study/study_test.cpp)
 
 # Malformed-input corpus: each file must be refused with exit code 2 and exactly the message in
 # its .expected file (first line of stderr), leaving no output behind.
