@@ -177,6 +177,10 @@ foreach(scenario ${FFR_CONFIG_SCENARIOS})
 endforeach()
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
+# The full architecture against primary control alone on scenario 4 (Central nadir, settling).
+add_test(NAME cli.s4-improvement
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/s4_improvement.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
+set_tests_properties(cli.s4-improvement PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # Studies on a real single-node Slurm cluster, started and stopped by the test itself
 # (scripts/slurm-local.sh; needs root and slurm-wlm + munge); exit 77 = skipped, reason printed.
 add_test(NAME cli.study.slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_test.sh $<TARGET_FILE:ffr>
