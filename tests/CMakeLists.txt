@@ -168,11 +168,22 @@ add_test(NAME fixture.ksa-artifacts
 set_tests_properties(fixture.ksa-artifacts PROPERTIES FIXTURES_SETUP ksa_artifacts)
 file(GLOB FFR_CONFIG_SCENARIOS RELATIVE ${PROJECT_SOURCE_DIR}/configs/scenarios
      ${PROJECT_SOURCE_DIR}/configs/scenarios/*.json)
+# A scenario with an answer file (tests/data/answers/<stem>.metrics.json: the Table IV runs) must
+# also reproduce its metrics.json within the tolerances of tests/data/answers/tolerances.json
+# (tests/data/answers/README.md); the others only have to run.
+set(FFR_ANSWERS ${CMAKE_CURRENT_SOURCE_DIR}/data/answers)
 foreach(scenario ${FFR_CONFIG_SCENARIOS})
   get_filename_component(stem ${scenario} NAME_WLE)
-  add_test(NAME cli.simulate.${stem}
-           COMMAND $<TARGET_FILE:ffr> simulate ${FFR_KSA_WORK}/configs/scenarios/${scenario} -q
-                   -o ${CMAKE_BINARY_DIR}/cli-run-${stem})
+  if(EXISTS ${FFR_ANSWERS}/${stem}.metrics.json)
+    add_test(NAME cli.simulate.${stem}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_and_compare.sh $<TARGET_FILE:ffr>
+                     ${FFR_KSA_WORK}/configs/scenarios/${scenario} ${CMAKE_BINARY_DIR}/cli-run-${stem}
+                     ${FFR_ANSWERS}/${stem}.metrics.json ${FFR_ANSWERS}/tolerances.json)
+  else()
+    add_test(NAME cli.simulate.${stem}
+             COMMAND $<TARGET_FILE:ffr> simulate ${FFR_KSA_WORK}/configs/scenarios/${scenario} -q
+                     -o ${CMAKE_BINARY_DIR}/cli-run-${stem})
+  endif()
   set_tests_properties(cli.simulate.${stem} PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 endforeach()
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
