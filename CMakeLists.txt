@@ -6,6 +6,7 @@ option(FFR_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(FFR_SANITIZE "Build every target with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FFR_BUILD_BENCH "Build the benchmark programs in bench/ (the bench target)" ON)
 option(FFR_FUZZ "Build the libFuzzer targets in fuzz/ (clang++; sanitized libraries)" OFF)
+option(FFR_PRECOMPILED_HEADERS "Precompile Eigen, nlohmann-json, CLI11 and Catch2 (build time)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -49,6 +50,22 @@ if(FFR_FUZZ)
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+
+# ffr_use_pch(target owner headers...): precompiled headers, built once by `owner` and reused by
+# every target of its kind (the front end of Eigen, nlohmann-json, CLI11 and Catch2 is most of
+# the build's CPU time; docs/architecture.md gives the measured figures).
+function(ffr_use_pch target owner)
+  if(NOT FFR_PRECOMPILED_HEADERS)
+    return()
+  endif()
+  if(target STREQUAL owner)
+    target_precompile_headers(${target} PRIVATE ${ARGN})
+  else()
+    target_precompile_headers(${target} REUSE_FROM ${owner})
+  endif()
+endfunction()
+set(FFR_PCH_LIB <algorithm> <cmath> <functional> <map> <memory> <string> <vector> <Eigen/Dense>
+    <nlohmann/json.hpp>)
 
 configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp @ONLY)
 

@@ -11,6 +11,7 @@ function(ffr_library name)
   add_library(${name} STATIC ${ARG_SOURCES})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/lib ${CMAKE_BINARY_DIR}/generated)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ffr_warnings)
+  ffr_use_pch(${name} ffr_io ${FFR_PCH_LIB})
 endfunction()
 
 # --- runtime -------------------------------------------------------------------------------

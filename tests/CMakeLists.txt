@@ -1,6 +1,12 @@
 include(Catch)
 add_library(ffr_test_main OBJECT test_main.cpp)
 target_link_libraries(ffr_test_main PUBLIC Catch2::Catch2)
+# The tests' precompiled header (Catch2 and the library's common headers); test_main.cpp defines
+# CATCH_CONFIG_MAIN itself, so it is built without it.
+add_library(ffr_test_pch OBJECT pch.cpp)
+target_link_libraries(ffr_test_pch PUBLIC Catch2::Catch2 ffr_io PRIVATE ffr_warnings)
+target_compile_definitions(ffr_test_pch PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ffr_use_pch(ffr_test_pch ffr_test_pch ${FFR_PCH_LIB} <catch2/catch.hpp>)
 
 # ffr_test(name source...): one Catch2 executable, its cases registered with CTest.
 function(ffr_test name)
@@ -8,6 +14,7 @@ function(ffr_test name)
   target_link_libraries(${name} PRIVATE ffr_lib Catch2::Catch2 ffr_warnings)
   target_compile_definitions(${name} PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  ffr_use_pch(${name} ffr_test_pch)
   # --warn NoTests: a test whose name matches no case fails (Catch2 v2 exits 0 on "No tests
   # ran" otherwise); tests.registered below checks that every TEST_CASE is a CTest test.
   catch_discover_tests(${name} EXTRA_ARGS --warn NoTests)
@@ -21,6 +28,7 @@ ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
 ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp)
 ffr_test(closedloop_test closedloop/closed_loop_test.cpp closedloop/pi_agc_test.cpp)
+ffr_test(study_test study/study_test.cpp)
 
 # Malformed-input corpus: each file must be refused with exit code 2 and exactly the message in
 # its .expected file (first line of stderr), leaving no output behind.
@@ -173,11 +181,22 @@ add_test(NAME fixture.ksa-artifacts
 set_tests_properties(fixture.ksa-artifacts PROPERTIES FIXTURES_SETUP ksa_artifacts)
 file(GLOB FFR_CONFIG_SCENARIOS RELATIVE ${PROJECT_SOURCE_DIR}/configs/scenarios
      ${PROJECT_SOURCE_DIR}/configs/scenarios/*.json)
+# A scenario with an answer file (tests/data/answers/<stem>.metrics.json: the Table IV runs) must
+# also reproduce its metrics.json within the tolerances of tests/data/answers/tolerances.json
+# (tests/data/answers/README.md); the others only have to run.
+set(FFR_ANSWERS ${CMAKE_CURRENT_SOURCE_DIR}/data/answers)
 foreach(scenario ${FFR_CONFIG_SCENARIOS})
   get_filename_component(stem ${scenario} NAME_WLE)
-  add_test(NAME cli.simulate.${stem}
-           COMMAND $<TARGET_FILE:ffr> simulate ${FFR_KSA_WORK}/configs/scenarios/${scenario} -q
-                   -o ${CMAKE_BINARY_DIR}/cli-run-${stem})
+  if(EXISTS ${FFR_ANSWERS}/${stem}.metrics.json)
+    add_test(NAME cli.simulate.${stem}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_and_compare.sh $<TARGET_FILE:ffr>
+                     ${FFR_KSA_WORK}/configs/scenarios/${scenario} ${CMAKE_BINARY_DIR}/cli-run-${stem}
+                     ${FFR_ANSWERS}/${stem}.metrics.json ${FFR_ANSWERS}/tolerances.json)
+  else()
+    add_test(NAME cli.simulate.${stem}
+             COMMAND $<TARGET_FILE:ffr> simulate ${FFR_KSA_WORK}/configs/scenarios/${scenario} -q
+                     -o ${CMAKE_BINARY_DIR}/cli-run-${stem})
+  endif()
   set_tests_properties(cli.simulate.${stem} PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 endforeach()
 # The separate runner: built from the runtime libraries only, and the same outputs as ffr
@@ -186,10 +205,14 @@ add_test(NAME runner.links-runtime-only
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/runner_links.sh $<TARGET_FILE:ffr-run>)
 add_test(NAME runner.same-outputs
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/runner_same_outputs.sh $<TARGET_FILE:ffr>
-                 $<TARGET_FILE:ffr-run> ${FFR_KSA_WORK})
+                 $<TARGET_FILE:ffr-run> ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
 set_tests_properties(runner.same-outputs PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
+# The full architecture against primary control alone on scenario 4 (Central nadir, settling).
+add_test(NAME cli.s4-improvement
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/s4_improvement.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
+set_tests_properties(cli.s4-improvement PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # Studies on a real single-node Slurm cluster, started and stopped by the test itself
 # (scripts/slurm-local.sh; needs root and slurm-wlm + munge); exit 77 = skipped, reason printed.
 add_test(NAME cli.study.slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_test.sh $<TARGET_FILE:ffr>

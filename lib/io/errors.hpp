@@ -1,6 +1,6 @@
 #pragma once
 /// @file errors.hpp
-/// The two error channels of ffr (see DESIGN.md, "Exit codes").
+/// The two error channels of ffr (see docs/conventions.md, "Exit codes").
 ///  - InputError: bad usage or bad input (a file, a JSON pointer, a value, what was expected).
 ///    The command line maps it to exit code 2.
 ///  - NumericalError: a numerical or runtime failure (an integrator that stops, a singular

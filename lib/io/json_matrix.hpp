@@ -1,6 +1,6 @@
 #pragma once
 /// @file json_matrix.hpp
-/// Matrices in JSON are arrays of rows (DESIGN.md, Conventions); vectors are flat arrays. Large
+/// Matrices in JSON are arrays of rows (docs/conventions.md); vectors are flat arrays. Large
 /// frozen matrices (the controller's QP data) may instead be stored packed:
 ///   {"rows": m, "cols": n, "encoding": "base64-f64le-rowmajor", "data": "..."}
 /// the IEEE-754 doubles, little-endian, row after row, in base64 (RFC 4648): an exact round trip,

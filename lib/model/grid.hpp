@@ -2,7 +2,7 @@
 /// @file grid.hpp
 /// The grid description `ffr.grid/1` once loaded and validated (docs/grid.md documents every
 /// field). All quantities keep the units of their JSON keys; derived per-region quantities
-/// follow the paper's CoI formulas (eqs. CoI H, kappa, Renewable Share).
+/// follow the paper's CoI formulas (eqs. (5), (13), (22)).
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,9 +32,9 @@ struct Region {
 
   /// S_T(i) = Σ unit capacities + IBR capacity, GW.
   double base_gw() const;
-  /// H_i = Σ S_m H_m / S_T (paper eq. CoI H), s.
+  /// H_i = Σ S_m H_m / S_T (paper eq. (5)), s.
   double inertia_h_s() const;
-  /// λ_i = S_IBR / S_T (paper eq. Renewable Share).
+  /// λ_i = S_IBR / S_T (paper eq. (22)).
   double ibr_share() const;
 };
 

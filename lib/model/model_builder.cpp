@@ -9,7 +9,7 @@ namespace {
 
 constexpr double kTwoPi = 6.28318530717958647692;
 
-// One aggregated machine per unit type (eq. ASM).
+// One aggregated machine per unit type (eq. (23)).
 std::vector<MachineSummary> aggregate_machines(const Region& region) {
   std::vector<MachineSummary> out;
   const double base = region.base_gw();

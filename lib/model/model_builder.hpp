@@ -4,8 +4,8 @@
 ///
 ///   x' = A x + B_d ΔP + B_u u,    y = C x
 ///
-/// per region i (paper eqs. swing eq, x_f, u_SG, TieLinePower, with the sign convention of
-/// case/ksa-2030.md, u = IBR injection increase):
+/// per region i (paper eqs. (3), (8), (12), (18), with the sign convention of
+/// docs/conventions.md, u = IBR injection increase):
 ///
 ///   2 H_i Δf_i' = -D_i Δf_i + Σ_m κ_m ΔP_m,m + ΔP_i + λ_i u_i - ΔP_TL,i
 ///   x_m' = A_m x_m + B_m (-Δf_i),  ΔP_m,m = C_m x_m       (one aggregated machine per type)
@@ -17,10 +17,10 @@
 /// its machines in unit-type registry order (steam, gas, ccgt, hydro), then the tie-lines in the
 /// grid's order. Outputs: the N frequencies, then the L tie flows.
 ///
-/// Aggregation (paper eq. ASM): the units of one type in a region (with governor) form one
+/// Aggregation (paper eq. (23)): the units of one type in a region (with governor) form one
 /// machine of capacity Σ S_m and parameters Σ S_m χ_m / Σ S_m; κ = Σ S_m / S_T. Droops (R of
 /// steam, R_p and R_t of hydro) are averaged as gains, 1/R = Σ S_m (1/R_m) / Σ S_m, so that the
-/// machine keeps the units' total static gain (the physically right reading of eq. ASM for a
+/// machine keeps the units' total static gain (the physically right reading of eq. (23) for a
 /// parameter that enters as its inverse; the gas model's W is already a gain).
 #include <Eigen/Dense>
 #include <string>

@@ -6,7 +6,7 @@
 /// hydro) names the model it uses: CCGT uses the gas (Rowen) model for its gas part only.
 ///
 /// Convention for every block: input e = -Δf (speed error, pu of f0), output ΔP_m in pu of the
-/// unit's own rating, so that the region sees κ_m · ΔP_m (paper eq. u_SG).
+/// unit's own rating, so that the region sees κ_m · ΔP_m (paper eq. (12)).
 #include <Eigen/Dense>
 #include <complex>
 #include <map>
@@ -25,7 +25,7 @@ struct ParameterSpec {
   double default_value;  ///< typical literature value (see each model's source)
   io::Range range;       ///< admissible values
   std::string meaning;
-  /// Aggregation (eq. ASM) averages this parameter's inverse: true for droops, so that the
+  /// Aggregation (eq. (23)) averages this parameter's inverse: true for droops, so that the
   /// aggregated machine keeps the units' total static gain Σ κ_m / R_m.
   bool average_inverse = false;
 };

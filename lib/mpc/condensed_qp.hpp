@@ -1,6 +1,6 @@
 #pragma once
 /// @file condensed_qp.hpp
-/// The MPC problem of paper eqs. (MPC Cost Function)-(MPC relaxation), condensed into a dense
+/// The MPC problem of paper eqs. (32)-(42), condensed into a dense
 /// parametric QP in the moves and slacks:
 ///
 ///   v = [Δu_0 .. Δu_{Ω-1} (N Ω); ε_f (N); ε_r (N); ε_t (L); ε_u (N)],   p = [ξ_0; ΔP̂; u_{-1}]

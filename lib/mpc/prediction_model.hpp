@@ -1,6 +1,6 @@
 #pragma once
 /// @file prediction_model.hpp
-/// The MPC prediction model (paper eqs. MPC dynamics, MPC plus prim): the reduced model with the
+/// The MPC prediction model (paper eqs. (33), (35)): the reduced model with the
 /// primary control of every region inside, discretised at Δt, in one of two ways:
 ///
 ///  - exact: the continuous primary F_i(s) closed around the reduced model, then a zero-order

@@ -1,6 +1,6 @@
 #pragma once
 /// @file primary_controller.hpp
-/// The IBR primary controller of paper Sec. IV-A (eq. primaryTF), acting on e = -Δf_i with
+/// The IBR primary controller of paper Sec. IV-A (eq. (44)), acting on e = -Δf_i with
 /// output u_prim,i (pu of the region's IBR rating):
 ///
 ///   F_i(s) = (1 - γ) K̄_d / (1 + T_d s) + γ (2 H_c s + D_c) / (1 + T_c s)

@@ -1,6 +1,6 @@
 #pragma once
 /// @file primary_cost.hpp
-/// The per-region design cost of paper eq. (cost function primary), region isolated:
+/// The per-region design cost of paper eq. (26), region isolated:
 ///
 ///   J(θ) = (1/T) ∫_0^T μ1 Δf² + μ2 (dΔf/dt)² + μ3 u_prim² dt
 ///

@@ -1,7 +1,7 @@
 #pragma once
 /// @file primary_design.hpp
-/// The per-region primary design of paper Sec. IV-A, eqs. (cost function primary)-(Primary
-/// gamma): minimise J(θ) over θ = (H_c, D_c, K̄_d, γ) within bounds, each region isolated, by
+/// The per-region primary design of paper Sec. IV-A, eqs. (26)-(30):
+/// minimise J(θ) over θ = (H_c, D_c, K̄_d, γ) within bounds, each region isolated, by
 /// N seeded random starts (uniform in the bounds) of a local gradient solver (NLopt SLSQP or
 /// Ipopt), keeping the best feasible end point. Optionally (beyond the paper) subject to the
 /// isolated design-event nadir staying above the UFLS limit plus a margin.

@@ -1,9 +1,9 @@
 #pragma once
 /// @file reduction.hpp
-/// Model reduction of paper Sec. IV-C: per region, on the single-area model G_i(s) (eq. Gi, the
+/// Model reduction of paper Sec. IV-C: per region, on the single-area model G_i(s) (eq. (17), the
 /// region alone: input ΔP_i - λ_i u_i - ΔP_TL,i through B^(i), output Δf_i), a minimal
 /// realisation, then balanced truncation to r_i; then the reduced regions are assembled with the
-/// tie-lines exactly as in the full model (eqs. reduced order x, y; Remark 4).
+/// tie-lines exactly as in the full model (eqs. (53), (54); Remark 4).
 ///
 /// Reduced model, with b̂_i, ĉ_i the reduced region's input and output vectors:
 ///   x̂_i' = Â_i x̂_i + b̂_i (ΔP_i + λ_i u_i - Σ_l ±(S_base / S_T(i)) ΔP_l)

@@ -3,7 +3,7 @@
 /// CVODE (SUNDIALS 6.x, BDF, dense direct linear solver with the exact Jacobian) for the
 /// piecewise-forced linear system x' = A x + b, with b constant between discontinuities. The
 /// caller re-initialises at every discontinuity (event, setpoint update, noise sample), as
-/// DESIGN.md requires; CVODE never steps across one.
+/// docs/conventions.md requires; CVODE never steps across one.
 #include <Eigen/Dense>
 #include <memory>
 #include <string>

@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
-# runner_same_outputs.sh FFR FFR_RUN WORK_DIR: every committed scenario (a copy of configs/ with
-# the design artifacts in WORK_DIR, tests/cli/ksa_artifacts.sh) run by `ffr simulate` and by
-# `ffr-run` gives byte-identical files (they call the same library function): every file byte for
-# byte, except mpc_log.csv's solve_time_s column, a wall-clock measurement that differs between
-# any two runs (compared with that column removed, byte for byte).
+# runner_same_outputs.sh FFR FFR_RUN SOURCE_DIR WORK_DIR: every committed scenario (the names in
+# SOURCE_DIR/configs/scenarios, run from the copy of configs/ in WORK_DIR that has the design
+# artifacts, tests/cli/ksa_artifacts.sh; other tests add scenarios of their own to the copy), run
+# by `ffr simulate` and by `ffr-run`, gives the same files (both call closedloop::simulate):
+# every file byte for byte, except mpc_log.csv's solve_time_s column, a wall-clock measurement
+# that differs between any two runs (compared with that column removed, byte for byte).
 set -u
-ffr=$1; run=$2; work=$3
+ffr=$1; run=$2; src=$3; work=$4
 out=$work/runner-same
 rm -rf "$out"; mkdir -p "$out"
 status=0; n=0
-for scenario in "$work"/configs/scenarios/*.json; do
-  stem=$(basename "$scenario" .json)
+for committed in "$src"/configs/scenarios/*.json; do
+  stem=$(basename "$committed" .json)
+  scenario=$work/configs/scenarios/$stem.json
   "$ffr" simulate "$scenario" -q -o "$out/$stem.ffr" || { echo "$stem: ffr simulate failed"; status=1; continue; }
   "$run" "$scenario" -q -o "$out/$stem.run" || { echo "$stem: ffr-run failed"; status=1; continue; }
   same=1
@@ -29,7 +31,7 @@ for scenario in "$work"/configs/scenarios/*.json; do
   done
   if [ "$same" = 1 ]; then n=$((n + 1)); else status=1; fi
 done
-total=$(ls "$work"/configs/scenarios/*.json | wc -l)
+total=$(ls "$src"/configs/scenarios/*.json | wc -l)
 echo "$n of $total scenarios: ffr simulate and ffr-run wrote identical files"
 [ "$n" -eq "$total" ] || status=1
 exit $status

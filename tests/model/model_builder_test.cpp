@@ -87,7 +87,7 @@ TEST_CASE("KSA 2030: 42 states in the paper's Appendix A order", "[model][ksa]")
 
 TEST_CASE("KSA 2030 inertia, IBR shares and kappa from the case data", "[model][ksa]") {
   const Model m = build_model(test::load_config("ksa-2030.json"));
-  // Oracle: eq. CoI H by hand from Table II, H = 5 s for every unit.
+  // Oracle: eq. (5) by hand from Table II, H = 5 s for every unit.
   // Central 5*(3.8+1.3)/31.1, Eastern 5*(15.3+4.2+3.0)/30.5, Southern 5*2.7/10.7,
   // Western 5*(9.9+2.8+2.0)/47.7; the paper prints 0.82, 3.69, 1.23 (sic), 1.54.
   CHECK(m.regions[0].inertia_h_s == Approx(5.0 * 5.1 / 31.1).epsilon(1e-14));
@@ -109,7 +109,7 @@ TEST_CASE("KSA 2030 inertia, IBR shares and kappa from the case data", "[model][
   CHECK(m.B_disturbance.col(3).cwiseAbs().sum() == Approx(m.B_disturbance(f, 3)));
 }
 
-TEST_CASE("tie-line couplings: literal eq. TieLinePower, flows in pu of the system base",
+TEST_CASE("tie-line couplings: literal eq. (18), flows in pu of the system base",
           "[model][tie]") {
   const Model m = build_model(test::load_config("ksa-2030.json"));
   const double two_pi = 2.0 * 3.14159265358979323846;
@@ -153,7 +153,7 @@ TEST_CASE("one zero eigenvalue per independent loop of the tie-line graph", "[mo
   }
 }
 
-TEST_CASE("units of one type are aggregated by capacity (eq. ASM)", "[model]") {
+TEST_CASE("units of one type are aggregated by capacity (eq. (23))", "[model]") {
   const Model m = build_model(test::load_config("chain3-hydro.json"));
   const RegionSummary& north = m.regions[0];
   REQUIRE(north.machines.size() == 2);  // steam and hydro, in registry order

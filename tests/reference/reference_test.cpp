@@ -13,11 +13,13 @@
 
 #include "io/json_reader.hpp"
 #include "model/model_builder.hpp"
-#include "mpc/controller.hpp"
+#include "mpc/controller_design.hpp"
 #include "mpc/mpc_settings.hpp"
 #include "observer/kalman_bucy.hpp"
 #include "qp/qp.hpp"
+#include "primary/primary_artifact.hpp"
 #include "reduce/reduction.hpp"
+#include "reduce/reduction_io.hpp"
 #include "test_support.hpp"
 
 using namespace ffr;
@@ -109,32 +111,11 @@ const reduce::ReducedModel& ksa_reduced() {
   return rm;
 }
 
-// The reduced model as design-controller reads it from reduced.json, filled in memory.
-mpc::ReducedArtifact reduced_artifact(const reduce::ReducedModel& rm) {
-  mpc::ReducedArtifact a;
-  a.file = "(in memory: reduce_model of configs/ksa-2030.json)";
-  a.grid_name = rm.grid_name;
-  a.grid_hash = rm.grid_hash;
-  a.grid_file = rm.grid_file;
-  a.f0_hz = rm.f0_hz;
-  a.A = rm.A;
-  a.B_disturbance = rm.B_disturbance;
-  a.B_ibr = rm.B_ibr;
-  a.C = rm.C;
-  a.state_names = rm.state_names;
-  a.output_names = rm.output_names;
-  for (const auto& r : rm.regions) {
-    a.region_names.push_back(r.name);
-    a.ibr_share.push_back(r.ibr_share);
-  }
-  return a;
-}
-
 // The primary design with the θ the answer file records (primary.json's), so that the primary
 // optimisation is not rerun here.
-mpc::PrimaryArtifact primary_artifact(const reduce::ReducedModel& rm) {
+primary::PrimaryArtifact primary_artifact(const reduce::ReducedModel& rm) {
   const io::Json& t = references().at("primary_theta");
-  mpc::PrimaryArtifact a;
+  primary::PrimaryArtifact a;
   a.file = "(in memory: theta of tests/reference/ksa-references.json)";
   a.grid_name = rm.grid_name;
   a.grid_hash = rm.grid_hash;
@@ -162,8 +143,8 @@ struct ControllerFixture {
 const ControllerFixture& ksa_controller() {
   static const ControllerFixture f = [] {
     const reduce::ReducedModel& rm = ksa_reduced();
-    const mpc::ReducedArtifact ra = reduced_artifact(rm);
-    const mpc::PrimaryArtifact pa = primary_artifact(rm);
+    const reduce::ReducedArtifact ra = reduce::to_artifact(rm);
+    const primary::PrimaryArtifact pa = primary_artifact(rm);
     ControllerFixture out;
     out.config = mpc::load_mpc_config(test::source_path("configs/mpc/ksa-2030.json"), ra.region_names);
     out.design = mpc::design_controller(ra, pa, out.config, /*reference_solve=*/false);
