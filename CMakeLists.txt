@@ -6,7 +6,14 @@ option(FFR_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(FFR_SANITIZE "Build every target with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FFR_BUILD_BENCH "Build the benchmark programs in bench/ (the bench target)" ON)
 option(FFR_FUZZ "Build the libFuzzer targets in fuzz/ (clang++; sanitized libraries)" OFF)
-option(FFR_PRECOMPILED_HEADERS "Precompile Eigen, nlohmann-json, CLI11 and Catch2 (build time)" ON)
+option(FFR_PRECOMPILED_HEADERS "Precompile Eigen and nlohmann-json (and Catch2 for the tests)" ON)
+option(FFR_UNITY_BUILD "Compile each library's sources as a few unity files (build time)" ON)
+if(FFR_UNITY_BUILD AND NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  if(NOT DEFINED CMAKE_UNITY_BUILD_BATCH_SIZE)
+    set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
+  endif()
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -52,8 +59,8 @@ if(FFR_FUZZ)
 endif()
 
 # ffr_use_pch(target owner headers...): precompiled headers, built once by `owner` and reused by
-# every target of its kind (the front end of Eigen, nlohmann-json, CLI11 and Catch2 is most of
-# the build's CPU time; docs/architecture.md gives the measured figures).
+# every target of its kind: the libraries (Eigen, nlohmann-json) and the tests (also Catch2);
+# docs/architecture.md gives the measured figures.
 function(ffr_use_pch target owner)
   if(NOT FFR_PRECOMPILED_HEADERS)
     return()

@@ -5,8 +5,7 @@ add_executable(ffr_bench bench_pipeline.cpp)
 target_link_libraries(ffr_bench PRIVATE ffr_lib ffr_warnings)
 add_executable(ffr_bench_closed_loop bench_closed_loop.cpp)
 target_link_libraries(ffr_bench_closed_loop PRIVATE ffr_lib ffr_warnings)
-ffr_use_pch(ffr_bench ffr_io)
-ffr_use_pch(ffr_bench_closed_loop ffr_io)
+
 set(FFR_SCEN ${PROJECT_SOURCE_DIR}/configs/scenarios)
 add_custom_target(bench
   COMMAND ffr_bench ${PROJECT_SOURCE_DIR}/configs/ksa-2030.json

@@ -1,11 +1,15 @@
 include(Catch)
 add_library(ffr_test_main OBJECT test_main.cpp)
 target_link_libraries(ffr_test_main PUBLIC Catch2::Catch2)
-# The tests' precompiled header (Catch2 and the library's common headers); test_main.cpp defines
-# CATCH_CONFIG_MAIN itself, so it is built without it.
+# Catch2's own implementation: no numerics, so -O0 (a third of its compile time).
+target_compile_options(ffr_test_main PRIVATE -O0)
+# The tests' precompiled header (Catch2 and the library's common headers), made with exactly the
+# tests' flags (a precompiled header is only used by a compile with the same macros);
+# test_main.cpp defines CATCH_CONFIG_MAIN itself, so it is built without it.
 add_library(ffr_test_pch OBJECT pch.cpp)
-target_link_libraries(ffr_test_pch PUBLIC Catch2::Catch2 ffr_io PRIVATE ffr_warnings)
+target_link_libraries(ffr_test_pch PRIVATE ffr_lib Catch2::Catch2 ffr_warnings)
 target_compile_definitions(ffr_test_pch PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(ffr_test_pch PRIVATE -O1)
 ffr_use_pch(ffr_test_pch ffr_test_pch ${FFR_PCH_LIB} <catch2/catch.hpp>)
 
 # ffr_test(name source...): one Catch2 executable, its cases registered with CTest.
@@ -14,6 +18,10 @@ function(ffr_test name)
   target_link_libraries(${name} PRIVATE ffr_lib Catch2::Catch2 ffr_warnings)
   target_compile_definitions(${name} PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # The tests' own code (fixtures, oracles, Catch2's expression templates) at -O1: a fifth less
+  # compile time; the code under test is the libraries', built -O3. Without -ffast-math GCC keeps
+  # IEEE results at every -O level.
+  target_compile_options(${name} PRIVATE -O1)
   ffr_use_pch(${name} ffr_test_pch)
   # --warn NoTests: a test whose name matches no case fails (Catch2 v2 exits 0 on "No tests
   # ran" otherwise); tests.registered below checks that every TEST_CASE is a CTest test.

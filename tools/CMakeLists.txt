@@ -8,7 +8,3 @@ target_link_libraries(ffr PRIVATE ffr_lib ffr_cli_main CLI11::CLI11 ffr_warnings
 # The separate runner: the runtime libraries only.
 add_executable(ffr-run ffr_run.cpp)
 target_link_libraries(ffr-run PRIVATE ffr_runtime ffr_cli_main CLI11::CLI11 ffr_warnings)
-# One precompiled header for the three (CLI11 and the library's common headers).
-ffr_use_pch(ffr_cli_main ffr_cli_main ${FFR_PCH_LIB} <CLI/CLI.hpp>)
-ffr_use_pch(ffr ffr_cli_main)
-ffr_use_pch(ffr-run ffr_cli_main)

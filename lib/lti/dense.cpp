@@ -1,6 +1,7 @@
 #include "lti/dense.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
@@ -18,6 +19,19 @@ ZeroOrderHold zero_order_hold(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B
   aug.topRightCorner(n, m) = B * tau;
   const Eigen::MatrixXd E = aug.exp();
   return {E.topLeftCorner(n, n), E.topRightCorner(n, m)};
+}
+
+Eigen::VectorXd singular_values(const Eigen::MatrixXd& M) {
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(M).singularValues();
+}
+
+Eigen::VectorXd singular_values(const Eigen::MatrixXcd& M) {
+  return Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues();
+}
+
+ComplexSvd svd_with_right_vectors(const Eigen::MatrixXcd& M) {
+  const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(M, Eigen::ComputeFullV);
+  return {svd.singularValues(), svd.matrixV()};
 }
 
 Eigen::VectorXcd eigenvalues(const Eigen::MatrixXd& A) {

@@ -1,9 +1,10 @@
 #pragma once
 /// @file dense.hpp
-/// The dense kernels every stage shares: the matrix exponential, the zero-order hold and the
-/// eigenvalues of a general real matrix. They are compiled once, in lti/dense.cpp (Eigen's
-/// MatrixFunctions and EigenSolver are heavy templates: one instantiation instead of one per
-/// file that needs them), and belong to the runtime libraries (Eigen only).
+/// The dense kernels every stage shares: the matrix exponential, the zero-order hold, the
+/// singular values and the eigenvalues of a general real matrix. They are compiled once, in
+/// lti/dense.cpp (Eigen's MatrixFunctions, JacobiSVD and EigenSolver are heavy templates: one
+/// instantiation instead of one per file that needs them), and belong to the runtime libraries
+/// (Eigen only).
 #include <Eigen/Core>
 
 namespace ffr::lti {
@@ -31,6 +32,16 @@ struct ZeroOrderHold {
 /// @param B  num_states x num_inputs
 /// @param tau  the hold interval (s), > 0
 ZeroOrderHold zero_order_hold(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double tau);
+
+/// The singular values of M, decreasing (two-sided Jacobi SVD, Eigen's JacobiSVD).
+Eigen::VectorXd singular_values(const Eigen::MatrixXd& M);
+Eigen::VectorXd singular_values(const Eigen::MatrixXcd& M);
+/// The same with the right singular vectors (columns of V, in the singular values' order).
+struct ComplexSvd {
+  Eigen::VectorXd values;
+  Eigen::MatrixXcd V;
+};
+ComplexSvd svd_with_right_vectors(const Eigen::MatrixXcd& M);
 
 /// The eigenvalues of a square real matrix (Hessenberg reduction and shifted QR; no eigenvectors).
 Eigen::VectorXcd eigenvalues(const Eigen::MatrixXd& A);

@@ -6,7 +6,6 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 
 #include "io/errors.hpp"
 #include "lti/dense.hpp"
@@ -40,7 +39,7 @@ CareSolution solve_continuous_care(const Eigen::MatrixXd& A, const Eigen::Matrix
       M.leftCols(n) = A.cast<std::complex<double>>() -
                       lambda(i) * Eigen::MatrixXcd::Identity(n, n);
       M.rightCols(m) = B.cast<std::complex<double>>();
-      const double sigma = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues()(n - 1) / scale;
+      const double sigma = singular_values(M)(n - 1) / scale;
       if (sigma <= 1e-10) {
         const double re = std::abs(lambda(i).real()) <= 1e-12 * scale ? 0.0 : lambda(i).real();
         throw NumericalError(

@@ -55,13 +55,13 @@ DetectabilityCertificate certify_detectability(const Eigen::MatrixXd& A, const E
     Eigen::MatrixXcd H(n + p, n);
     H.topRows(n) = A.cast<Complex>() - l * Eigen::MatrixXcd::Identity(n, n);
     H.bottomRows(p) = C.cast<Complex>();
-    Eigen::JacobiSVD<Eigen::MatrixXcd> svd(H, Eigen::ComputeFullV);
+    const lti::ComplexSvd svd = lti::svd_with_right_vectors(H);
     HautusMode mode;
     mode.eigenvalue = l;
-    mode.sigma_min_relative = svd.singularValues()(n - 1) / scale;
+    mode.sigma_min_relative = svd.values(n - 1) / scale;
     mode.detectable = mode.sigma_min_relative > tolerance;
     if (!mode.detectable && failure.empty()) {
-      const Eigen::VectorXcd v = svd.matrixV().col(n - 1);
+      const Eigen::VectorXcd v = svd.V.col(n - 1);
       // Which outputs would see it if measured: none of the given ones do; name the output
       // family by the states involved.
       failure = "the mode at lambda = " + format_number(l.real()) +
@@ -79,13 +79,11 @@ DetectabilityCertificate certify_detectability(const Eigen::MatrixXd& A, const E
   Eigen::MatrixXd ros(r + p, n);
   ros.topRows(r) = A.topRows(r);
   ros.bottomRows(p) = C;
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd0(ros);
+  const Eigen::VectorXd sv0 = lti::singular_values(ros);
   cert.rosenbrock_full_rank = static_cast<int>(n);
   cert.rosenbrock_rank_at_zero = 0;
-  for (Eigen::Index i = 0; i < svd0.singularValues().size(); ++i) {
-    cert.rosenbrock_rank_at_zero +=
-        svd0.singularValues()(i) > tolerance * std::max(1.0, ros.norm());
-  }
+  for (Eigen::Index i = 0; i < sv0.size(); ++i)
+    cert.rosenbrock_rank_at_zero += sv0(i) > tolerance * std::max(1.0, ros.norm());
   std::string list;
   for (const auto& m : cert.modes) {
     list += (list.empty() ? "" : ", ") + format_number(m.eigenvalue.real()) +

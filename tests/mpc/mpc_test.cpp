@@ -323,3 +323,29 @@ TEST_CASE("controller.json: design, write, load round-trips every frozen number"
   CHECK(d.test_solves[1].result.objective ==
         Approx(d.test_solves[0].result.objective).epsilon(1e-6));
 }
+
+TEST_CASE("MPC settings: one rule for ffr.mpc/1 files, controller.json and Validate", "[mpc][settings]") {
+  // The rules are read_mpc_config's; Validate applies them to settings made in code (the
+  // corpus cases mpc/03 and controller/18-19 show the same messages for the two files).
+  mpc::MpcSettings s;  // defaults: horizon 30
+  CHECK_NOTHROW(s.Validate());
+  s.rocof_window_steps = 500;
+  REQUIRE_THROWS_WITH(s.Validate(), Catch::Contains("/rocof_window_steps: got 500; expected an "
+                                                    "integer in [1, 29]"));
+  s.rocof_window_steps = 3;
+  s.applied_steps = 30;
+  REQUIRE_THROWS_WITH(s.Validate(),
+                      Catch::Contains("/applied_steps: got 30; expected an integer in [1, 29]"));
+  s.applied_steps = 20;
+  s.slew_pu_per_step = 0.0;
+  REQUIRE_THROWS_WITH(s.Validate(), Catch::Contains("/slew_pu_per_step: got 0.0; expected a number "
+                                                    "in (0, 10] (pu per step)"));
+  s.slew_pu_per_step = 0.005;
+  s.q_diag = {15, 15, 75};  // three weights, four regions
+  REQUIRE_THROWS_WITH(s.Validate(), Catch::Contains("expected one per region"));
+  mpc::MpcConfig c;
+  c.file = "my.mpc.json";
+  c.mpc.dt_s = 0.0;
+  REQUIRE_THROWS_WITH(c.Validate({"A", "B", "C", "D"}),
+                      Catch::StartsWith("my.mpc.json: /dt_s: got 0.0; expected a number in (0, 60]"));
+}
