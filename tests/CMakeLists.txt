@@ -12,20 +12,12 @@ target_compile_definitions(ffr_test_pch PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE
 target_compile_options(ffr_test_pch PRIVATE -O1)
 ffr_use_pch(ffr_test_pch ffr_test_pch ${FFR_PCH_LIB} <catch2/catch.hpp>)
 
-# ffr_test(name source...): one Catch2 executable, its cases registered with CTest.
-function(ffr_test name)
-  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:ffr_test_main>)
-  target_link_libraries(${name} PRIVATE ffr_lib Catch2::Catch2 ffr_warnings)
-  target_compile_definitions(${name} PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  # The tests' own code (fixtures, oracles, Catch2's expression templates) at -O1: a fifth less
-  # compile time; the code under test is the libraries', built -O3. Without -ffast-math GCC keeps
-  # IEEE results at every -O level.
-  target_compile_options(${name} PRIVATE -O1)
-  ffr_use_pch(${name} ffr_test_pch)
-  # --warn NoTests: a test whose name matches no case fails (Catch2 v2 exits 0 on "No tests
-  # ran" otherwise); tests.registered below checks that every TEST_CASE is a CTest test.
-  catch_discover_tests(${name} EXTRA_ARGS --warn NoTests)
+# ffr_test(area source...): the test sources of one area (tests/ mirrors lib/). All areas build
+# one Catch2 executable, ffr_tests (one link, and the unity build instantiates the common
+# templates once per batch instead of once per area), made at the end of this file; every case
+# is a CTest test by its name.
+function(ffr_test area)
+  set_property(GLOBAL APPEND PROPERTY FFR_TEST_SOURCES ${ARGN})
 endfunction()
 
 add_test(NAME tests.registered
@@ -262,3 +254,17 @@ add_test(NAME cli.cross-artifact
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cross_artifact.sh $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-cross)
 ffr_test(reference_test reference/reference_test.cpp)
+
+get_property(FFR_TEST_SOURCES GLOBAL PROPERTY FFR_TEST_SOURCES)
+add_executable(ffr_tests ${FFR_TEST_SOURCES} $<TARGET_OBJECTS:ffr_test_main>)
+target_link_libraries(ffr_tests PRIVATE ffr_lib Catch2::Catch2 ffr_warnings)
+target_compile_definitions(ffr_tests PRIVATE FFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(ffr_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The tests' own code (fixtures, oracles, Catch2's expression templates) at -O1: a fifth less
+# compile time; the code under test is the libraries', built -O3. Without -ffast-math GCC keeps
+# IEEE results at every -O level.
+target_compile_options(ffr_tests PRIVATE -O1)
+ffr_use_pch(ffr_tests ffr_test_pch)
+# --warn NoTests: a test whose name matches no case fails (Catch2 v2 exits 0 on "No tests ran"
+# otherwise); tests.registered checks that every TEST_CASE is a CTest test.
+catch_discover_tests(ffr_tests EXTRA_ARGS --warn NoTests)

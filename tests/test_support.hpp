@@ -1,5 +1,7 @@
 #pragma once
 // Helpers shared by the tests: paths of the committed configs and small grids built in code.
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "io/atomic_write.hpp"
@@ -20,6 +22,14 @@ inline model::Grid load_config(const std::string& name) {
 /// Parses grid JSON text (origin "test-grid").
 inline model::Grid grid_from_text(const std::string& text) {
   return model::parse_grid(io::parse_json_text(text, "test-grid"), "test-grid");
+}
+
+/// The bytes of a file ("" if it cannot be read).
+inline std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 /// Writes an artifact made in memory to `path` as the commands write it, and records the file

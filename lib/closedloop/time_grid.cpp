@@ -53,13 +53,7 @@ TimeGrid make_time_grid(const sim::Scenario& s, const Disturbance& dist, double 
   };
   snap(g.scada);
   snap(g.moves);
-  g.in_output.resize(t.size());
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    const double q = t[i] / s.output.step_s;
-    bool on = std::abs(q - std::round(q)) <= 1e-9 * std::max(1.0, q) || i + 1 == t.size();
-    for (const auto& e : s.events) on = on || e.time_s == t[i];
-    g.in_output[i] = on;
-  }
+  g.in_output = sim::output_rows(s, t);
   return g;
 }
 

@@ -33,6 +33,17 @@ std::vector<double> sample_times(const Scenario& scenario) {
   return t;
 }
 
+std::vector<bool> output_rows(const Scenario& scenario, const std::vector<double>& t) {
+  std::vector<bool> rows(t.size());
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const double q = t[k] / scenario.output.step_s;
+    bool on = std::abs(q - std::round(q)) <= 1e-9 * std::max(1.0, q) || k + 1 == t.size();
+    for (const auto& e : scenario.events) on = on || e.time_s == t[k];
+    rows[k] = on;
+  }
+  return rows;
+}
+
 OpenLoopResult simulate_open_loop(const model::Model& model, const Scenario& scenario,
                                   const ProgressFn& progress) {
   const int n = model.num_states(), nr = model.num_regions();
@@ -40,13 +51,7 @@ OpenLoopResult simulate_open_loop(const model::Model& model, const Scenario& sce
   OpenLoopResult result;
   Timeseries& ts = result.series;
   ts.t_s = t;
-  ts.in_output.resize(t.size());
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    const double q = t[k] / scenario.output.step_s;
-    bool on = std::abs(q - std::round(q)) <= 1e-9 * std::max(1.0, q) || k + 1 == t.size();
-    for (const auto& e : scenario.events) on = on || e.time_s == t[k];
-    ts.in_output[k] = on;
-  }
+  ts.in_output = output_rows(scenario, t);
   const Eigen::Index ns = static_cast<Eigen::Index>(t.size());
   ts.outputs.resize(ns, model.C.rows());
   ts.frequency_rate.resize(ns, nr);

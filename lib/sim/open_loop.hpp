@@ -41,6 +41,10 @@ double metrics_step_s(const Scenario& scenario);
 /// event time (a grid point within 1e-9 step of an event is replaced by the event time).
 std::vector<double> sample_times(const Scenario& scenario);
 
+/// Which of the samples `t` are written to timeseries.csv: those on the output grid
+/// (output.step_s, within 1e-9 relative), the event times and the last sample.
+std::vector<bool> output_rows(const Scenario& scenario, const std::vector<double>& t);
+
 /// Runs the scenario on the model (the scenario's events must be resolved). Throws
 /// NumericalError if CVODE fails.
 OpenLoopResult simulate_open_loop(const model::Model& model, const Scenario& scenario,

@@ -40,16 +40,16 @@ struct Ksa {
 };
 
 // Removes this process's scratch folder at exit.
-struct ScratchDir {
+struct ClosedLoopScratch {
   std::string path;
-  ~ScratchDir() {
+  ~ClosedLoopScratch() {
     std::error_code ec;
     if (!path.empty()) fs::remove_all(path, ec);
   }
 };
 
 const Ksa& ksa() {
-  static ScratchDir scratch;
+  static ClosedLoopScratch scratch;
   static const Ksa k = [] {
     Ksa a;
     const model::Grid g = test::load_config("ksa-2030.json");
@@ -104,12 +104,6 @@ double max_abs_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return (a - b).cwiseAbs().maxCoeff();
 }
 
-std::string read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 }  // namespace
 
@@ -289,8 +283,8 @@ TEST_CASE("the same seed gives the same files, byte for byte", "[closedloop][rep
   };
   run_to(dir + "/run-a");
   run_to(dir + "/run-b");
-  CHECK(read(dir + "/run-a/timeseries.csv") == read(dir + "/run-b/timeseries.csv"));
-  CHECK(read(dir + "/run-a/metrics.json") == read(dir + "/run-b/metrics.json"));
+  CHECK(test::read_file(dir + "/run-a/timeseries.csv") == test::read_file(dir + "/run-b/timeseries.csv"));
+  CHECK(test::read_file(dir + "/run-a/metrics.json") == test::read_file(dir + "/run-b/metrics.json"));
   // mpc_log.csv: identical but for the measured solve times (its last column).
   auto strip_time = [](const std::string& text) {
     std::string out;
@@ -299,8 +293,8 @@ TEST_CASE("the same seed gives the same files, byte for byte", "[closedloop][rep
     while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
     return out;
   };
-  CHECK(strip_time(read(dir + "/run-a/mpc_log.csv")) == strip_time(read(dir + "/run-b/mpc_log.csv")));
-  CHECK(read(dir + "/run-a/timeseries.csv").size() > 1000);
+  CHECK(strip_time(test::read_file(dir + "/run-a/mpc_log.csv")) == strip_time(test::read_file(dir + "/run-b/mpc_log.csv")));
+  CHECK(test::read_file(dir + "/run-a/timeseries.csv").size() > 1000);
 }
 
 TEST_CASE("event detectors re-initialise the disturbance estimate", "[closedloop][observer]") {
@@ -357,7 +351,7 @@ namespace {
 // Every field of every CSV line and the text of metrics.json: no "nan" or "inf" anywhere.
 void check_no_non_finite_text(const std::string& dir) {
   for (const auto& entry : fs::directory_iterator(dir)) {
-    const std::string text = read(entry.path().string());
+    const std::string text = test::read_file(entry.path().string());
     CAPTURE(entry.path().string());
     if (entry.path().extension() == ".csv") {
       std::istringstream lines(text);
@@ -445,7 +439,7 @@ TEST_CASE("a non-finite estimate holds the last applied plan and is logged and c
   // Written: logged as non_finite_estimate, counted in metrics.json, no NaN in any file.
   const std::string dir = ksa().dir + "/run-non-finite-estimate";
   closedloop::write_closed_loop_outputs(dir, in, r, closedloop::summarise(in, r));
-  const std::string log = read(dir + "/mpc_log.csv");
+  const std::string log = test::read_file(dir + "/mpc_log.csv");
   CHECK(count_lines_with(log, ",non_finite_estimate,0,") == 1);
   CHECK(io::parse_json_file(dir + "/metrics.json")["failed_qp_solves"] == 1);
   check_no_non_finite_text(dir);
@@ -499,7 +493,7 @@ TEST_CASE("QP solves stopped by an iteration limit of 1 are logged and counted, 
   if (!any_applied) CHECK(r.u_secondary.cwiseAbs().maxCoeff() == 0.0);
   const std::string dir = ksa().dir + "/run-iteration-limit";
   closedloop::write_closed_loop_outputs(dir, in, r, closedloop::summarise(in, r));
-  CHECK(count_lines_with(read(dir + "/mpc_log.csv"), ",max_iterations,0,") == failed);
+  CHECK(count_lines_with(test::read_file(dir + "/mpc_log.csv"), ",max_iterations,0,") == failed);
   CHECK(io::parse_json_file(dir + "/metrics.json")["failed_qp_solves"] == failed);
   check_no_non_finite_text(dir);
 }

@@ -16,13 +16,13 @@ using namespace ffr;
 using namespace ffr::io;
 
 namespace {
-const double kNan = std::numeric_limits<double>::quiet_NaN();
-const double kInf = std::numeric_limits<double>::infinity();
+const double kNotANumber = std::numeric_limits<double>::quiet_NaN();
+const double kInfinity = std::numeric_limits<double>::infinity();
 }  // namespace
 
 TEST_CASE("a JSON document with a non-finite number is refused with its pointer",
           "[io][writer]") {
-  Json doc = {{"a", {{"b", Json::array({1.0, 2.0, kNan})}}}, {"c/d", -kInf}};
+  Json doc = {{"a", {{"b", Json::array({1.0, 2.0, kNotANumber})}}}, {"c/d", -kInfinity}};
   CHECK(first_non_finite(doc) == std::optional<std::string>("/a/b/2"));
   REQUIRE_THROWS_WITH(checked_json_text("out/x.json", doc, 1),
                       "out/x.json: /a/b/2: got NaN; refusing to write a non-finite number (a "
@@ -41,7 +41,7 @@ TEST_CASE("write_json_atomic writes nothing when it refuses", "[io][writer]") {
   const fs::path dir = fs::temp_directory_path() / ("ffr-writer-test-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "m.json").string();
-  REQUIRE_THROWS_AS(write_json_atomic(path, Json{{"nadir_hz", kNan}}), NumericalError);
+  REQUIRE_THROWS_AS(write_json_atomic(path, Json{{"nadir_hz", kNotANumber}}), NumericalError);
   CHECK_FALSE(fs::exists(path));
   CHECK(fs::is_empty(dir));  // no temporary file left either
   write_json_atomic(path, Json{{"nadir_hz", 59.5}});
@@ -54,22 +54,22 @@ TEST_CASE("a CSV number that is not finite is refused, the file named by the wri
   std::string out;
   append_number(out, 0.25);
   CHECK(out == "0.25");
-  REQUIRE_THROWS_WITH(append_number(out, kNan),
+  REQUIRE_THROWS_WITH(append_number(out, kNotANumber),
                       "got NaN in a table; refusing to write a non-finite number (a numerical "
                       "failure upstream produced it)");
-  REQUIRE_THROWS_AS(append_number(out, kInf), NumericalError);
+  REQUIRE_THROWS_AS(append_number(out, kInfinity), NumericalError);
   CHECK(out == "0.25");  // nothing appended
   REQUIRE_THROWS_WITH(
       checked_table_text("run/timeseries.csv",
-                         [] { return uniform_columns_csv("t,x", 0.1, {{1.0, kNan}}); }),
+                         [] { return uniform_columns_csv("t,x", 0.1, {{1.0, kNotANumber}}); }),
       Catch::StartsWith("run/timeseries.csv: got NaN in a table; refusing"));
 }
 
 TEST_CASE("packed matrices keep infinite bounds and refuse NaN", "[io][writer]") {
   Eigen::MatrixXd m(2, 2);
-  m << 1.0, kInf, -kInf, 2.0;
+  m << 1.0, kInfinity, -kInfinity, 2.0;
   CHECK_NOTHROW(matrix_to_packed_json(m));
-  m(1, 0) = kNan;
+  m(1, 0) = kNotANumber;
   REQUIRE_THROWS_WITH(matrix_to_packed_json(m),
                       "a packed matrix has NaN at row 1, column 0; refusing to write it");
   // The array form goes through the document check, which refuses infinity too (row order).

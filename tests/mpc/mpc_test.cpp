@@ -33,14 +33,14 @@ struct Artifacts {
 };
 
 // Removes this process's scratch folder at exit.
-struct ScratchDir {
+struct MpcScratch {
   std::string path;
-  ~ScratchDir() {
+  ~MpcScratch() {
     std::error_code ec;
     if (!path.empty()) std::filesystem::remove_all(path, ec);
   }
 };
-ScratchDir g_scratch;
+MpcScratch g_scratch;
 
 const Artifacts& ksa_artifacts() {
   static const Artifacts a = [] {

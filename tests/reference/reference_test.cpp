@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "io/json_reader.hpp"
+#include "lti/dense.hpp"
 #include "model/model_builder.hpp"
 #include "mpc/controller_design.hpp"
 #include "mpc/mpc_settings.hpp"
@@ -185,7 +186,7 @@ TEST_CASE("KSA model eigenvalues match scipy (multiset, nearest pairing)", "[ref
   const io::Json& ref = references().at("model_eigenvalues");
   const model::Model m = model::build_model(ksa_grid());
   REQUIRE(m.num_states() == ref.at("num_states").get<int>());
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(m.A, false).eigenvalues();
+  const Eigen::VectorXcd ev = lti::eigenvalues(m.A);
   std::vector<std::complex<double>> mine(ev.data(), ev.data() + ev.size()), theirs;
   for (const auto& z : ref.at("values")) theirs.emplace_back(z[0].get<double>(), z[1].get<double>());
   REQUIRE(mine.size() == theirs.size());

@@ -34,20 +34,20 @@ namespace {
 namespace fs = std::filesystem;
 
 // This process's scratch folder, removed at exit.
-struct ScratchDir {
+struct StudyScratch {
   std::string path;
-  ScratchDir() {
+  StudyScratch() {
     path = (fs::temp_directory_path() / ("ffr-study-test-" + std::to_string(::getpid()))).string();
     fs::create_directories(path);
   }
-  ~ScratchDir() {
+  ~StudyScratch() {
     std::error_code ec;
     fs::remove_all(path, ec);
   }
 };
 
 const std::string& scratch() {
-  static ScratchDir d;
+  static StudyScratch d;
   return d.path;
 }
 
@@ -58,12 +58,6 @@ std::string write(const std::string& name, const std::string& text) {
   return p;
 }
 
-std::string read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 const std::string kFig2 = test::source_path("configs/scenarios/fig2-ksa-2030.json");
 // In the grid file's order.
@@ -393,7 +387,7 @@ TEST_CASE("a shard run alone gives the rows of the full run's slice, byte for by
   REQUIRE(f.shards == 3);
   study::run_shard(f, 1, 1);
   const std::vector<study::CaseRow> slice(all.begin() + 2, all.begin() + 4);
-  CHECK(read(f.shard_file(1)) == study::rows_csv_header(st, cases) + "\n" + study::rows_csv(slice));
+  CHECK(test::read_file(f.shard_file(1)) == study::rows_csv_header(st, cases) + "\n" + study::rows_csv(slice));
   CHECK_FALSE(fs::exists(f.shard_file(0)));
   // collect names the shards still missing and writes no summary.
   REQUIRE_THROWS_WITH(study::collect(f.study, f.dir),
