@@ -12,12 +12,11 @@
 ///
 ///   X = [x_plant; z_primary; z_observer; ∫ACE],   X' = A_cl X + B_d ΔP + B_u u
 ///
-/// (closedloop/loop_system.hpp). The parts: the disturbance and the event detectors
+/// (closedloop/loop_system.hpp), propagated exactly by a zero-order hold (a matrix exponential
+/// per distinct interval length, the default) or by CVODE (the reference; each checked against
+/// the other in the tests). The other parts: the disturbance and the event detectors
 /// (disturbance.hpp), the time grid (time_grid.hpp), the MPC runtime (mpc_runtime.hpp), the
 /// PI-AGC (pi_agc.hpp) and the propagation (propagation.hpp); run() composes them.
-///
-/// propagated exactly by a zero-order hold (matrix exponential per distinct interval length, the
-/// default) or by CVODE (the reference; each checked against the other in the tests).
 #include <Eigen/Core>
 #include <functional>
 #include <vector>
