@@ -14,19 +14,6 @@ using io::append_number;
 namespace {
 
 
-const char* mode_name(const sim::ControlSpec& c) {
-  if (!c.present) return "open_loop";
-  const bool p = c.primary;
-  switch (c.secondary) {
-    case sim::Secondary::kNone:
-      return p ? "primary_only" : "no_ibr_support";
-    case sim::Secondary::kMpc:
-      return p ? "primary_and_mpc" : "mpc_only";
-    case sim::Secondary::kPiAgc:
-      return p ? "primary_and_pi_agc" : "pi_agc_only";
-  }
-  return "unknown";
-}
 
 void worst(std::optional<Violation>& v, double excess, double t, const std::string& where) {
   if (!(excess > 0.0)) return;
@@ -40,6 +27,20 @@ io::Json violation_json(const std::optional<Violation>& v, const char* unit) {
 }
 
 }  // namespace
+
+const char* mode_name(const sim::ControlSpec& c) {
+  if (!c.present) return "open_loop";
+  const bool p = c.primary;
+  switch (c.secondary) {
+    case sim::Secondary::kNone:
+      return p ? "primary_only" : "no_ibr_support";
+    case sim::Secondary::kMpc:
+      return p ? "primary_and_mpc" : "mpc_only";
+    case sim::Secondary::kPiAgc:
+      return p ? "primary_and_pi_agc" : "pi_agc_only";
+  }
+  return "unknown";
+}
 
 sim::Timeseries as_timeseries(const RunInputs& in, const RunResult& r) {
   sim::Timeseries ts;

@@ -30,6 +30,9 @@ struct RunSummary {
 };
 
 /// The open-loop Timeseries view of a closed-loop result (for the shared metrics and tests).
+/// The run's mode as metrics.json names it ("primary_and_mpc", "pi_agc_only", ...).
+const char* mode_name(const sim::ControlSpec& control);
+
 sim::Timeseries as_timeseries(const RunInputs& inputs, const RunResult& result);
 
 RunSummary summarise(const RunInputs& inputs, const RunResult& result);

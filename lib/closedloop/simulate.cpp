@@ -45,7 +45,7 @@ std::string closed_loop(const SimulateOptions& o) {
   char line[512];
   std::snprintf(line, sizeof line, "Scenario %s on grid %s, %.1f s closed loop (%s), %zu samples, %.1f ms\n",
                 in.scenario.name.c_str(), in.model.grid_name.c_str(), in.scenario.duration_s,
-                closed_loop_metrics_json(in, r, summary)["mode"].get<std::string>().c_str(),
+                mode_name(in.scenario.control),
                 r.t_s.size(), 1e3 * run_s);
   std::string out = line;
   out += format_run_table(in, summary);
