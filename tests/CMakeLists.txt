@@ -26,7 +26,8 @@ add_test(NAME tests.registered
 
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
-ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp)
+ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp
+         io/output_guard_test.cpp)
 ffr_test(closedloop_test closedloop/closed_loop_test.cpp closedloop/pi_agc_test.cpp)
 ffr_test(study_test study/study_test.cpp)
 
@@ -219,6 +220,11 @@ add_test(NAME cli.study.slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_test
          ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
 set_tests_properties(cli.study.slurm PROPERTIES FIXTURES_REQUIRED ksa_artifacts SKIP_RETURN_CODE 77
                      TIMEOUT 900)
+# Output safety (docs/hardening.md section 5): special files, outputs that are inputs, two runs
+# into one folder, a full disk (a tmpfs, as root) and leftovers of killed runs.
+add_test(NAME cli.output-safety
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/output_safety.sh $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/output-safety-work)
 add_test(NAME cli.interrupt
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/interrupt_test.sh $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})

@@ -6,6 +6,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/interrupt.hpp"
+#include "io/output_guard.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
 #include "model/model_io.hpp"
@@ -17,9 +18,11 @@ struct BuildModelOptions {
   std::string grid;
   std::string output;
   bool quiet = false;
+  bool output_given = false;  ///< -o given, even as ""
 };
 
 void run(const BuildModelOptions& o) {
+  if (o.output_given) io::check_output_file("-o", o.output, {o.grid});
   io::set_interrupt_outputs(o.output.empty() ? "nothing" : o.output.c_str());
   model::Grid grid = model::load_grid(o.grid);
   model::Model m = model::build_model(grid);
@@ -43,7 +46,10 @@ void register_build_model(CLI::App& app) {
   sub->add_option("GRID", opts->grid, "grid description (ffr.grid/1 JSON)")->required();
   sub->add_option("-o,--output", opts->output, "model artifact to write (ffr.model/1 JSON)");
   sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
-  sub->callback([opts] { run(*opts); });
+  sub->callback([opts, sub] {
+    opts->output_given = sub->count("--output") > 0;
+    run(*opts);
+  });
 }
 
 }  // namespace ffr::tools

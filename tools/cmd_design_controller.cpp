@@ -7,6 +7,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/interrupt.hpp"
+#include "io/output_guard.hpp"
 #include "mpc/controller_design.hpp"
 #include "primary/primary_artifact.hpp"
 #include "reduce/reduced_artifact.hpp"
@@ -21,6 +22,7 @@ struct DesignControllerOptions {
 };
 
 void run(const DesignControllerOptions& o) {
+  io::check_output_file("-o", o.output, {o.reduced, o.primary, o.mpc});
   io::set_interrupt_outputs(o.output.c_str());
   const reduce::ReducedArtifact reduced = reduce::read_reduced(o.reduced);
   const primary::PrimaryArtifact primary = primary::read_primary(o.primary);

@@ -5,8 +5,10 @@
 
 #include "commands.hpp"
 #include "io/atomic_write.hpp"
+#include "io/errors.hpp"
 #include "io/json_writer.hpp"
 #include "io/interrupt.hpp"
+#include "io/output_guard.hpp"
 #include "model/grid.hpp"
 #include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
@@ -24,6 +26,12 @@ struct DesignPrimaryOptions {
 };
 
 void run(const DesignPrimaryOptions& o) {
+  io::check_output_file("-o", o.output, {o.grid, o.settings});
+  if (!o.responses.empty()) {
+    io::check_output_file("--responses", o.responses, {o.grid, o.settings});
+    if (io::same_file(o.output, o.responses) || o.output == o.responses)
+      throw InputError("--responses " + o.responses + ": is the -o file too; expected two different files");
+  }
   io::set_interrupt_outputs(o.responses.empty() ? o.output.c_str()
                                                  : (o.output + " and " + o.responses).c_str());
   primary::DesignSettings s;

@@ -9,6 +9,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/interrupt.hpp"
+#include "io/output_guard.hpp"
 #include "io/json_reader.hpp"
 #include "io/random.hpp"
 #include "model/grid.hpp"
@@ -93,6 +94,7 @@ io::Json make_grid(const MakeGridOptions& o) {
 }
 
 void run(const MakeGridOptions& o) {
+  io::check_output_file("-o", o.output, {});
   io::set_interrupt_outputs(o.output.c_str());
   const io::Json g = make_grid(o);
   (void)model::parse_grid(g, o.output);  // validated like any grid before it is written

@@ -10,6 +10,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/interrupt.hpp"
+#include "io/output_guard.hpp"
 #include "model/grid.hpp"
 #include "reduce/reduction.hpp"
 #include "reduce/reduction_io.hpp"
@@ -26,6 +27,8 @@ struct ReduceModelOptions {
 };
 
 void run(const ReduceModelOptions& o) {
+  io::check_output_file("-o", o.output, {o.grid, o.settings});
+  if (!o.responses_dir.empty()) io::check_output_folder("--responses", o.responses_dir);
   io::set_interrupt_outputs(o.responses_dir.empty() ? o.output.c_str()
                                                      : (o.output + " and " + o.responses_dir).c_str());
   reduce::ReductionOptions options;

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "io/atomic_write.hpp"
+#include "io/output_guard.hpp"
 #include "io/json_writer.hpp"
 #include "io/csv.hpp"
 #include "io/interrupt.hpp"
@@ -239,31 +240,28 @@ std::string format_run_table(const RunInputs& in, const RunSummary& s) {
   return out;
 }
 
+std::vector<std::pair<std::string, std::string>> closed_loop_files(const std::string& dir,
+                                                                   const RunInputs& in,
+                                                                   const RunResult& r,
+                                                                   const RunSummary& s) {
+  const bool mpc = in.scenario.control.secondary == sim::Secondary::kMpc;
+  std::vector<std::pair<std::string, std::string>> files;
+  files.emplace_back("timeseries.csv", io::checked_table_text(dir + "/timeseries.csv",
+                                                              [&] { return closed_loop_csv(in, r); }));
+  if (mpc)
+    files.emplace_back("mpc_log.csv", io::checked_table_text(dir + "/mpc_log.csv",
+                                                             [&] { return mpc_log_csv(in, r); }));
+  files.emplace_back("metrics.json",
+                     io::checked_json_text(dir + "/metrics.json", closed_loop_metrics_json(in, r, s), 1));
+  return files;
+}
+
 void write_closed_loop_outputs(const std::string& dir, const RunInputs& in, const RunResult& r,
                                const RunSummary& s) {
-  // Every text is formed and checked (no non-finite number) before the folder is made: a refused
-  // run leaves nothing behind.
-  const bool mpc = in.scenario.control.secondary == sim::Secondary::kMpc;
-  const std::string series =
-      io::checked_table_text(dir + "/timeseries.csv", [&] { return closed_loop_csv(in, r); });
-  const std::string log =
-      mpc ? io::checked_table_text(dir + "/mpc_log.csv", [&] { return mpc_log_csv(in, r); })
-          : std::string();
-  const std::string metrics =
-      io::checked_json_text(dir + "/metrics.json", closed_loop_metrics_json(in, r, s), 1);
-  io::ensure_directory(dir);
-  // One group (docs/hardening.md): SIGINT/SIGTERM are held until all of it is in place;
-  // metrics.json goes first and comes back last, so that a folder with metrics.json holds one
-  // complete run even after a crash in between; a previous run's mpc_log.csv is not left beside
-  // a run without MPC.
-  const io::InterruptDeferral hold;
-  io::remove_file_if_exists(dir + "/metrics.json");
-  io::write_file_atomic(dir + "/timeseries.csv", series);
-  if (mpc)
-    io::write_file_atomic(dir + "/mpc_log.csv", log);
-  else
-    io::remove_file_if_exists(dir + "/mpc_log.csv");
-  io::write_file_atomic(dir + "/metrics.json", metrics);
+  // Every text is formed and checked before the folder is touched: a refused run leaves nothing.
+  const auto files = closed_loop_files(dir, in, r, s);
+  io::RunFolder folder("-o", dir, sim::run_file_names());
+  folder.commit(files);
 }
 
 }  // namespace ffr::closedloop

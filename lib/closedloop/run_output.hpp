@@ -45,7 +45,15 @@ io::Json closed_loop_metrics_json(const RunInputs& inputs, const RunResult& resu
                                   const RunSummary& summary);
 std::string format_run_table(const RunInputs& inputs, const RunSummary& summary);
 
-/// Writes the run's files into out_dir atomically (mpc_log.csv only with an MPC).
+/// The run's files (mpc_log.csv only with an MPC), each formed and checked (no non-finite
+/// number) before anything is written: (name, content) for io::RunFolder::commit. `out_dir`
+/// names the files in messages.
+std::vector<std::pair<std::string, std::string>> closed_loop_files(const std::string& out_dir,
+                                                                   const RunInputs& inputs,
+                                                                   const RunResult& result,
+                                                                   const RunSummary& summary);
+
+/// Writes the run's files as the run folder out_dir (io::RunFolder: replaced in one step).
 void write_closed_loop_outputs(const std::string& out_dir, const RunInputs& inputs,
                                const RunResult& result, const RunSummary& summary);
 

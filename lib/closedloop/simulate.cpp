@@ -6,6 +6,7 @@
 #include "closedloop/closed_loop.hpp"
 #include "closedloop/run_output.hpp"
 #include "io/json_writer.hpp"
+#include "io/output_guard.hpp"
 #include "model/grid.hpp"
 #include "model/model_builder.hpp"
 #include "sim/open_loop.hpp"
@@ -36,12 +37,16 @@ class Progress {
 
 std::string closed_loop(const SimulateOptions& o) {
   const RunInputs in = load_run(o.scenario);
+  // The folder is checked and locked before the work: a second run into it fails at once.
+  io::RunFolder folder("-o", o.output_dir, sim::run_file_names());
+  folder.check_inputs({o.scenario, in.scenario.grid_path, in.scenario.control.primary_path,
+                       in.scenario.control.controller_path});
   Progress progress(o.progress);
   const auto t0 = std::chrono::steady_clock::now();
   const RunResult r = run(in, [&progress](double t, double t_end) { progress(t, t_end); });
   const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const RunSummary summary = summarise(in, r);
-  write_closed_loop_outputs(o.output_dir, in, r, summary);
+  folder.commit(closed_loop_files(o.output_dir, in, r, summary));
   char line[512];
   std::snprintf(line, sizeof line, "Scenario %s on grid %s, %.1f s closed loop (%s), %zu samples, %.1f ms\n",
                 in.scenario.name.c_str(), in.model.grid_name.c_str(), in.scenario.duration_s,
@@ -60,14 +65,17 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
   for (const auto& r : grid.regions) names.push_back(r.name);
   sim::resolve_events(scenario, names);
   model::Model m = model::build_model(grid);
+  io::RunFolder folder("-o", o.output_dir, sim::run_file_names());
+  folder.check_inputs({o.scenario, scenario.grid_path});
   Progress progress(o.progress);
   sim::OpenLoopResult result = sim::simulate_open_loop(
       m, scenario, [&progress](double t, double t_end) { progress(t, t_end); });
   sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
-  sim::write_run_outputs(o.output_dir,
-                         io::checked_table_text(o.output_dir + "/timeseries.csv",
-                                                [&] { return sim::timeseries_csv(m, result.series); }),
-                         sim::metrics_to_json(m, scenario, metrics, result.stats));
+  folder.commit(sim::run_files(
+      o.output_dir,
+      io::checked_table_text(o.output_dir + "/timeseries.csv",
+                             [&] { return sim::timeseries_csv(m, result.series); }),
+      sim::metrics_to_json(m, scenario, metrics, result.stats)));
   std::size_t rows = 0;
   for (bool b : result.series.in_output) rows += b;
   char line[512];

@@ -21,6 +21,9 @@ static_assert(std::atomic<unsigned>::is_always_lock_free && std::atomic<int>::is
 
 char g_outputs[1024] = "the previous outputs";
 std::atomic<bool> g_outputs_set{false};
+std::atomic<bool> g_committed{false};
+char g_cleanup[4096] = "";
+std::atomic<bool> g_cleanup_set{false};
 
 void put(const char* s) {
   std::size_t n = std::strlen(s);  // strlen is async-signal-safe (POSIX.1-2016)
@@ -42,11 +45,17 @@ void exit_if_pending() {
     if (s != 0) return;  // a deferral is open, or another thread is already exiting
     if (g_state.compare_exchange_weak(s, kExiting)) break;
   }
+  if (g_cleanup_set.load()) ::unlink(g_cleanup);  // unlink is async-signal-safe
   put("error: interrupted by ");
   put(sig == SIGINT ? "SIGINT" : "SIGTERM");
   put("; ");
   put(g_outputs_set.load() ? g_outputs : "the previous outputs");
-  put(" left as it was\n");
+  // What is on disk: nothing of the new outputs was put in place (every write checks for a
+  // held signal before its rename), or all of them were (the signal came during the last step,
+  // and the group was completed).
+  put(g_committed.load() ? " written in full (the signal came while the new outputs were being "
+                           "put in place; they are complete)\n"
+                         : " left as it was\n");
   ::_exit(128 + sig);
 }
 
@@ -82,6 +91,20 @@ void set_interrupt_outputs(const char* what) {
   g_outputs_set.store(true);
 }
 
+void note_outputs_committed() { g_committed.store(true); }
+
+bool outputs_committed() { return g_committed.load(); }
+
+void set_interrupt_cleanup(const char* path) {
+  g_cleanup_set.store(false);
+  if (path == nullptr || *path == '\0') return;
+  std::size_t n = std::strlen(path);
+  if (n >= sizeof g_cleanup) return;  // too long to keep: left for the next run to take over
+  std::memcpy(g_cleanup, path, n);
+  g_cleanup[n] = '\0';
+  g_cleanup_set.store(true);
+}
+
 InterruptDeferral::InterruptDeferral() {
   unsigned s = g_state.load();
   for (;;) {
@@ -94,8 +117,11 @@ InterruptDeferral::InterruptDeferral() {
 }
 
 InterruptDeferral::~InterruptDeferral() {
-  g_state.fetch_sub(1);
+  const unsigned before = g_state.fetch_sub(1);
   exit_if_pending();
+  // The outermost deferral closed and the process goes on: what it committed is complete, and
+  // an interrupt from now on ends the command with nothing of the next group written.
+  if (before == 1) g_committed.store(false);
 }
 
 int pending_interrupt() { return g_pending.load(); }

@@ -18,9 +18,21 @@ namespace ffr::io {
 void install_interrupt_handlers();
 
 /// Names what an interrupt leaves as it was, for the stderr line
-/// "error: interrupted by SIGINT; <what> left as it was". Call before the work starts (copies at
+/// "error: interrupted by SIGINT; <what> left as it was" (or, when the signal came while the new
+/// outputs were being put in place, "<what> written in full ..."). Call before the work starts (copies at
 /// most 1000 bytes; not thread-safe against itself, safe against the handler).
 void set_interrupt_outputs(const char* what);
+
+/// Records that a new output was put in place (a rename); from then on an interrupt's line says
+/// the outputs were written in full instead of "left as it was". write_file_atomic and
+/// RunFolder::commit call it; a write that finds a held signal before anything was committed
+/// discards its temporary file instead, so a group is either all old or all new.
+void note_outputs_committed();
+bool outputs_committed();
+
+/// A file the interrupt handler removes before it exits (a run folder's lock file); empty or
+/// nullptr clears it.
+void set_interrupt_cleanup(const char* path);
 
 /// While one of these exists (in any thread), SIGINT and SIGTERM are held; the last one to close
 /// acts on a held signal. Nests. Not copyable.

@@ -5,6 +5,7 @@
 
 #include "ffr/version.hpp"
 #include "io/atomic_write.hpp"
+#include "io/output_guard.hpp"
 #include "io/json_writer.hpp"
 #include "io/csv.hpp"
 #include "io/interrupt.hpp"
@@ -159,19 +160,23 @@ std::string format_metrics_table(const model::Model& model, const RunMetrics& rm
   return out;
 }
 
+const std::vector<std::string>& run_file_names() {
+  static const std::vector<std::string> names = {"timeseries.csv", "mpc_log.csv", "metrics.json"};
+  return names;
+}
+
+std::vector<std::pair<std::string, std::string>> run_files(const std::string& out_dir,
+                                                           const std::string& csv,
+                                                           const io::Json& metrics) {
+  return {{"timeseries.csv", csv},
+          {"metrics.json", io::checked_json_text(out_dir + "/metrics.json", metrics, 2)}};
+}
+
 void write_run_outputs(const std::string& out_dir, const std::string& csv,
                        const io::Json& metrics) {
-  // Both texts checked before the folder is made: a refused number leaves nothing behind.
-  const std::string metrics_text = io::checked_json_text(out_dir + "/metrics.json", metrics, 2);
-  io::ensure_directory(out_dir);
-  // One group (docs/hardening.md): metrics.json goes first and comes back last, so a folder with
-  // metrics.json holds a complete run; a closed-loop run's mpc_log.csv is not left beside an
-  // open-loop one. SIGINT/SIGTERM are held until the group is in place.
-  const io::InterruptDeferral hold;
-  io::remove_file_if_exists(out_dir + "/metrics.json");
-  io::remove_file_if_exists(out_dir + "/mpc_log.csv");
-  io::write_file_atomic(out_dir + "/timeseries.csv", csv);
-  io::write_file_atomic(out_dir + "/metrics.json", metrics_text);
+  const auto files = run_files(out_dir, csv, metrics);  // checked before anything is written
+  io::RunFolder folder("-o", out_dir, run_file_names());
+  folder.commit(files);
 }
 
 }  // namespace ffr::sim

@@ -3,6 +3,7 @@
 /// The output folder of `ffr simulate` (docs/outputs.md): timeseries.csv and metrics.json, each
 /// written atomically, and the metrics table printed to the terminal.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/json_reader.hpp"
@@ -39,7 +40,18 @@ io::Json metrics_to_json(const model::Model& model, const Scenario& scenario,
 /// Fixed-width table of the region metrics.
 std::string format_metrics_table(const model::Model& model, const RunMetrics& metrics);
 
-/// Writes timeseries.csv and metrics.json into `out_dir` (created if missing), atomically.
+/// The files a run folder may hold (open or closed loop): a run replaces its whole folder
+/// (io::RunFolder), so a folder with anything else in it is refused.
+const std::vector<std::string>& run_file_names();
+
+/// The files of an open-loop run, each checked (no non-finite number) before anything is
+/// written: (name, content) for io::RunFolder::commit.
+std::vector<std::pair<std::string, std::string>> run_files(const std::string& out_dir,
+                                                           const std::string& csv,
+                                                           const io::Json& metrics);
+
+/// Writes timeseries.csv and metrics.json as the run folder `out_dir` (io::RunFolder: replaced
+/// in one step, locked while it is written).
 void write_run_outputs(const std::string& out_dir, const std::string& csv, const io::Json& metrics);
 
 }  // namespace ffr::sim

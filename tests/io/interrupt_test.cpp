@@ -10,12 +10,15 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <vector>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "io/atomic_write.hpp"
+#include "io/output_guard.hpp"
 
 namespace fs = std::filesystem;
 using namespace ffr;
@@ -104,7 +107,57 @@ TEST_CASE("a signal inside a group of writes is held until the whole group is in
   CHECK(code == 143);
   CHECK(slurp(a) == "new a\n");
   CHECK(slurp(b) == "new b\n");
-  CHECK(slurp(err) == "error: interrupted by SIGTERM; " + d.path + " left as it was\n");
+  // The message says what is on disk (issue: it said "left as it was" with every file new).
+  CHECK(slurp(err) == "error: interrupted by SIGTERM; " + d.path +
+                          " written in full (the signal came while the new outputs were being put "
+                          "in place; they are complete)\n");
+}
+
+TEST_CASE("a signal held before any file of a group is in place leaves the whole group as it was",
+          "[io][interrupt]") {
+  Folder d;
+  const std::string err = d.path + "/err", a = d.path + "/a.csv", b = d.path + "/b.json";
+  io::write_file_atomic(a, "old a\n");
+  io::write_file_atomic(b, "old b\n");
+  const int code = in_child(err, [&] {
+    io::set_interrupt_outputs(d.path.c_str());
+    const io::InterruptDeferral hold;
+    ::raise(SIGINT);  // held: nothing of the group is written yet
+    io::write_file_atomic(a, "new a\n");  // discarded: a signal is held and nothing is in place
+    io::write_file_atomic(b, "new b\n");
+  });
+  CHECK(code == 130);
+  CHECK(slurp(a) == "old a\n");
+  CHECK(slurp(b) == "old b\n");
+  CHECK(slurp(err) == "error: interrupted by SIGINT; " + d.path + " left as it was\n");
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(d.path)) files += e.is_regular_file();
+  CHECK(files == 3);  // a, b and err: the discarded temporary files are gone
+}
+
+TEST_CASE("a run folder interrupted while it is written stays the previous run, without leftovers",
+          "[io][interrupt]") {
+  Folder d;
+  const std::string err = d.path + "/err", run = d.path + "/run";
+  {
+    io::RunFolder f("-o", run, {"x.csv", "y.json"});
+    f.commit({{"x.csv", "old x\n"}, {"y.json", "old y\n"}});
+  }
+  const int code = in_child(err, [&] {
+    io::set_interrupt_outputs(run.c_str());
+    io::RunFolder f("-o", run, {"x.csv", "y.json"});
+    const io::InterruptDeferral hold;
+    ::raise(SIGTERM);  // held, as if it came while the files were written
+    f.commit({{"x.csv", "new x\n"}, {"y.json", "new y\n"}});
+  });
+  CHECK(code == 143);
+  CHECK(slurp(run + "/x.csv") == "old x\n");
+  CHECK(slurp(run + "/y.json") == "old y\n");
+  CHECK(slurp(err) == "error: interrupted by SIGTERM; " + run + " left as it was\n");
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(d.path)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  CHECK(names == std::vector<std::string>{"err", "run"});  // no staging folder, no lock file
 }
 
 TEST_CASE("a signal ignored at start stays ignored", "[io][interrupt]") {
