@@ -32,19 +32,20 @@ int default_threads() {
 
 void plan_cmd(const StudyOptions& o) {
   const study::Study st = study::load_study(o.study);
-  const auto cases = study::plan(st);
+  // The count without the cases: each case is planned on its own (by its index), so a study of
+  // 1e7 cases is counted at once and only the first cases shown are planned.
+  const std::size_t n = study::num_cases(st);
   std::printf("Study %s: %zu cases x %zu variants = %zu runs, %d shards of %d cases (seed %llu)\n",
-              st.name.c_str(), cases.size(), st.variants.size(), cases.size() * st.variants.size(),
-              study::num_shards(st, cases.size()), st.shard_size,
-              static_cast<unsigned long long>(st.seed));
-  const std::size_t show = std::min<std::size_t>(cases.size(), 5);
-  for (std::size_t i = 0; i < show; ++i) {
-    std::string line = "  case " + std::to_string(cases[i].index) + ":";
-    for (std::size_t k = 0; k < cases[i].labels.size(); ++k)
-      if (!cases[i].values[k].empty()) line += " " + cases[i].labels[k] + "=" + cases[i].values[k];
+              st.name.c_str(), n, st.variants.size(), n * st.variants.size(),
+              study::num_shards(st, n), st.shard_size, static_cast<unsigned long long>(st.seed));
+  const auto cases = study::plan(st, 0, 5);
+  for (const auto& c : cases) {
+    std::string line = "  case " + std::to_string(c.index) + ":";
+    for (std::size_t k = 0; k < c.labels.size(); ++k)
+      if (!c.values[k].empty()) line += " " + c.labels[k] + "=" + c.values[k];
     std::printf("%s\n", line.c_str());
   }
-  if (cases.size() > show) std::printf("  ... (%zu more)\n", cases.size() - show);
+  if (n > cases.size()) std::printf("  ... (%zu more)\n", n - cases.size());
 }
 
 std::string read_all(const std::string& path) {

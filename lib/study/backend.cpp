@@ -173,7 +173,7 @@ std::string sbatch_script(const StudyFolder& f) {
   std::string s;
   s += "#!/bin/bash\n";
   s += "# Written by ffr study submit: one array task per shard of study '" + f.study.name + "'\n";
-  s += "# (" + std::to_string(f.cases.size()) + " cases in " + std::to_string(f.shards) +
+  s += "# (" + std::to_string(f.num_cases) + " cases in " + std::to_string(f.shards) +
        " shards of " + std::to_string(f.study.shard_size) +
        "). The array index is the shard; ffr study resubmit passes --array itself.\n";
   s += "#SBATCH --job-name=ffr-" + f.study.name + "\n";
@@ -310,11 +310,10 @@ class SlurmBackend final : public Backend {
 
 }  // namespace
 
-std::size_t StudyFolder::first_case(int shard) const {
-  return std::min(cases.size(), static_cast<std::size_t>(shard) * static_cast<std::size_t>(study.shard_size));
-}
-std::size_t StudyFolder::end_case(int shard) const {
-  return std::min(cases.size(), first_case(shard) + static_cast<std::size_t>(study.shard_size));
+std::size_t StudyFolder::first_case(int shard) const { return shard_range(study, num_cases, shard).first; }
+std::size_t StudyFolder::end_case(int shard) const { return shard_range(study, num_cases, shard).second; }
+std::vector<Case> StudyFolder::shard_cases(int shard) const {
+  return plan(study, first_case(shard), end_case(shard));
 }
 std::string StudyFolder::shard_file(int shard) const {
   char name[64];
@@ -325,6 +324,48 @@ std::string StudyFolder::error_file(int shard) const {
   char name[64];
   std::snprintf(name, sizeof name, "/shards/shard-%05d.error", shard);
   return dir + name;
+}
+
+long parse_max_array_size(const std::string& text) {
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    std::string key = line.substr(0, eq);
+    while (!key.empty() && key.back() == ' ') key.pop_back();
+    if (key != "MaxArraySize") continue;
+    try {
+      const long v = std::stol(line.substr(eq + 1));
+      return v > 0 ? v : 0;
+    } catch (const std::exception&) {
+      return 0;
+    }
+  }
+  return 0;
+}
+
+long slurm_max_array_size() {
+  std::string out;
+  if (run_program({"scontrol", "show", "config"}, &out) != 0) return 0;
+  return parse_max_array_size(out);
+}
+
+void check_array_size(const Study& st, std::size_t n, int max_index, long limit, const std::string& dir) {
+  if (limit <= 0 || max_index < limit) return;
+  const int shards = num_shards(st, n);
+  const std::size_t fit = (n + static_cast<std::size_t>(limit) - 1) / static_cast<std::size_t>(limit);
+  std::string msg = "study " + st.name + ": " + std::to_string(shards) + " shards of " +
+                    std::to_string(st.shard_size) + " cases need Slurm array indices up to " +
+                    std::to_string(max_index) + "; the cluster's MaxArraySize is " + std::to_string(limit) +
+                    " (indices 0-" + std::to_string(limit - 1) + ", scontrol show config): ";
+  if (dir.empty())
+    msg += "use --shard-size " + std::to_string(fit) + " or more (at most " + std::to_string(limit) +
+           " shards for " + std::to_string(n) + " cases), or ask for a larger MaxArraySize; nothing was submitted";
+  else
+    msg += dir + " cannot be run on this cluster as planned: submit the study again into a new folder with --shard-size " +
+           std::to_string(fit) + " or more; nothing was submitted";
+  throw InputError(msg);
 }
 
 std::string shell_quote(const std::string& s) {
@@ -393,8 +434,8 @@ StudyFolder open_study_folder(const std::string& dir_in) {
     f.slurm.cpus_per_task = static_cast<int>(s->integer_or("cpus_per_task", 1, 1, 1024));
     f.slurm.ffr_executable = s->string("ffr", "the ffr executable");
   }
-  f.cases = plan(f.study);
-  f.shards = num_shards(f.study, f.cases.size());
+  f.num_cases = num_cases(f.study);
+  f.shards = num_shards(f.study, f.num_cases);
   return f;
 }
 
@@ -405,12 +446,18 @@ StudyFolder submit(const std::string& study_path, const std::string& dir, const 
   auto backend = make_backend(o.backend, o.threads);
   if (!overwrite && is_file(dir + "/plan.json")) {
     throw InputError(dir + ": already holds a submitted study (plan.json): use ffr study status, resubmit or collect " +
-                     dir + ", or submit into a new folder");
+                     dir + " (resubmit also completes a submission that failed), or submit into a new folder");
   }
   if (o.backend == "slurm" && o.slurm.ffr_executable.empty())
     throw InputError("the Slurm backend needs the path of the ffr executable");
+  const std::size_t ncases = num_cases(st);
+  if (o.backend == "slurm") {
+    // Before anything is written or queued: an array above the cluster's MaxArraySize would be
+    // refused by sbatch only after the folder is made.
+    const long limit = o.max_array_size >= 0 ? o.max_array_size : slurm_max_array_size();
+    check_array_size(st, ncases, num_shards(st, ncases) - 1, limit, "");
+  }
   const auto inputs = input_hashes(st);
-  const std::vector<Case> cases = plan(st);
   io::ensure_directory(dir);
   io::ensure_directory(dir + "/shards");
   // A folder planned for this very study (same hash and shard size) keeps its shards and summary
@@ -431,7 +478,7 @@ StudyFolder submit(const std::string& study_path, const std::string& dir, const 
     }
     for (const auto& p : stale) io::remove_file_if_exists(p);
   }
-  write_plan(st, dir, o, inputs, cases.size());
+  write_plan(st, dir, o, inputs, ncases);
   StudyFolder f = open_study_folder(dir);
   f.slurm = o.slurm;
   std::vector<int> all(static_cast<std::size_t>(f.shards));
@@ -456,11 +503,12 @@ void run_shard(const StudyFolder& f, int shard, int threads) {
   }
   const std::size_t a = f.first_case(shard), b = f.end_case(shard);
   try {
-    const auto rows = run_cases(f.study, f.cases, a, b, threads);
+    const std::vector<Case> cases = f.shard_cases(shard);
+    const auto rows = run_cases(f.study, cases, 0, cases.size(), threads);
+    const std::string text = io::checked_table_text(
+        f.shard_file(shard), [&] { return shard_text(f.study, shard, a, b, rows); });
     io::ensure_directory(f.dir + "/shards");
-    io::write_file_atomic(f.shard_file(shard),
-                          rows_csv_header(f.study, f.cases) + "\n" +
-                              io::checked_table_text(f.shard_file(shard), [&] { return rows_csv(rows); }));
+    io::write_file_atomic(f.shard_file(shard), text);
     std::error_code ec;
     fs::remove(f.error_file(shard), ec);
   } catch (const std::exception& e) {
@@ -478,13 +526,29 @@ std::vector<ShardStatus> status(const StudyFolder& f) {
     s.shard = k;
     const auto q = sched.find(k);
     if (q != sched.end()) s.job = q->second.job;
+    // A shard file is done only if it passes its checks (footer, hash, cases): a truncated,
+    // empty, edited or foreign file is a failed shard, to resubmit.
+    std::string invalid;
     if (is_file(f.shard_file(k))) {
+      try {
+        (void)read_shard(f.study, k, f.first_case(k), f.end_case(k), f.shard_file(k));
+      } catch (const InputError& e) {
+        invalid = e.what();
+        if (invalid.rfind(f.dir + "/", 0) == 0) invalid = invalid.substr(f.dir.size() + 1);
+        const auto paren = invalid.find(" (a truncated, edited or foreign shard file");
+        if (paren != std::string::npos) invalid = invalid.substr(0, paren);
+      }
+    }
+    if (is_file(f.shard_file(k)) && invalid.empty()) {
       s.state = ShardState::kDone;
       s.detail = fs::relative(f.shard_file(k), f.dir).string();
     } else if (q != sched.end() &&
                (q->second.state == ShardState::kPending || q->second.state == ShardState::kRunning)) {
       s.state = q->second.state;
       s.detail = q->second.detail;
+    } else if (!invalid.empty()) {
+      s.state = ShardState::kFailed;
+      s.detail = "invalid shard file: " + invalid;
     } else if (is_file(f.error_file(k))) {
       s.state = ShardState::kFailed;
       s.detail = first_line(read_text(f.error_file(k)));
@@ -526,7 +590,7 @@ std::string format_status(const StudyFolder& f, const std::vector<ShardStatus>& 
     else missing_cases.push_back(std::to_string(f.first_case(s.shard)) + "-" + std::to_string(f.end_case(s.shard) - 1));
   }
   std::string out = "Study " + f.study.name + " in " + f.dir + " (" + f.backend + "): " +
-                    std::to_string(f.cases.size()) + " cases x " + std::to_string(f.study.variants.size()) +
+                    std::to_string(f.num_cases) + " cases x " + std::to_string(f.study.variants.size()) +
                     " variants in " + std::to_string(f.shards) + " shards: " + std::to_string(done) +
                     " done, " + std::to_string(live) + " pending or running, " +
                     std::to_string(missing_cases.size()) + " failed or missing\n" + body;
@@ -546,9 +610,12 @@ std::vector<int> resubmit(const StudyFolder& f, int threads, bool quiet) {
     if (s.state != ShardState::kDone && s.state != ShardState::kPending && s.state != ShardState::kRunning)
       todo.push_back(s.shard);
   if (todo.empty()) return todo;
+  if (f.backend == "slurm") check_array_size(f.study, f.num_cases, todo.back(), slurm_max_array_size(), f.dir);
   for (int k : todo) {
     std::error_code ec;
     fs::remove(f.error_file(k), ec);
+    // An invalid shard file is kept beside, for inspection, not merged: the rerun writes anew.
+    if (is_file(f.shard_file(k))) fs::rename(f.shard_file(k), f.shard_file(k) + ".rejected", ec);
   }
   make_backend(f.backend, threads)->submit(f, todo, quiet);
   if (f.backend == "local") collect(f.study, f.dir);

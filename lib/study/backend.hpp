@@ -35,17 +35,34 @@ struct SubmitOptions {
   SlurmOptions slurm;
   bool dry_run = false;  ///< slurm: write the script and plan, do not call sbatch
   bool quiet = false;
+  /// slurm: the cluster's MaxArraySize (array indices 0 to MaxArraySize - 1); -1: read it from
+  /// `scontrol show config`; 0: unknown, not checked.
+  long max_array_size = -1;
 };
 
-/// An opened study folder: the study as planned (the shard size of plan.json), its cases, and
-/// the backend recorded at submission.
+/// MaxArraySize from the text `scontrol show config` prints ("MaxArraySize = 1001"); 0 if the
+/// text has none.
+long parse_max_array_size(const std::string& scontrol_show_config);
+/// The cluster's MaxArraySize by `scontrol show config`; 0 if scontrol cannot tell.
+long slurm_max_array_size();
+/// Refuses (InputError, nothing submitted) an array whose highest index, `max_index`, is not
+/// below the cluster's MaxArraySize `limit` (0: no check), naming the shards, the limit and the
+/// shard size that would fit.
+void check_array_size(const Study& study, std::size_t num_cases, int max_index, long limit,
+                      const std::string& what);
+
+/// An opened study folder: the study as planned (the shard size of plan.json), its number of
+/// cases (each shard plans its own: a folder of 1e7 cases opens at once), and the backend
+/// recorded at submission.
 struct StudyFolder {
   std::string dir;
   std::string backend;
   Study study;
-  std::vector<Case> cases;
+  std::size_t num_cases = 0;
   int shards = 0;
   SlurmOptions slurm;
+
+  std::vector<Case> shard_cases(int shard) const;  ///< the cases of the shard, planned now
 
   std::size_t first_case(int shard) const;
   std::size_t end_case(int shard) const;  ///< one past the last case of the shard

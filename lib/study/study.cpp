@@ -167,80 +167,92 @@ Study load_study(const std::string& path) {
   return st;
 }
 
-std::vector<Case> plan(const Study& st) {
-  std::vector<Case> cases;
+std::size_t num_cases(const Study& st) {
+  if (st.kind == Study::Kind::kMonteCarlo) return static_cast<std::size_t>(std::max(0, st.count));
+  std::size_t n = 1;
+  for (const auto& a : st.axes) n *= a.values.size();
+  return n;
+}
+
+Case plan_case(const Study& st, std::size_t i) {
+  Case c;
+  c.index = static_cast<int>(i);
+  c.seed = io::derive_seed(st.seed, static_cast<std::uint64_t>(i));
   if (st.kind == Study::Kind::kSweep) {
-    std::size_t n = 1;
-    for (const auto& a : st.axes) n *= a.values.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      Case c;
-      c.index = static_cast<int>(i);
-      c.seed = io::derive_seed(st.seed, i);
-      std::size_t rest = i;
-      Json grid_set = Json::array();
-      // The last axis varies fastest.
-      std::vector<std::size_t> pick(st.axes.size());
-      for (std::size_t k = st.axes.size(); k-- > 0;) {
-        pick[k] = rest % st.axes[k].values.size();
-        rest /= st.axes[k].values.size();
-      }
-      for (std::size_t k = 0; k < st.axes.size(); ++k) {
-        const Axis& a = st.axes[k];
-        const Json& v = a.values[pick[k]];
-        c.labels.push_back(a.name);
-        c.values.push_back(value_text(v));
-        for (const auto& [where, ptr] : a.targets) {
-          if (where == "grid")
-            grid_set.push_back({{"pointer", ptr}, {"value", v}});
-          else
-            c.scenario_edits.emplace_back(ptr, v);
-        }
-      }
-      if (!grid_set.empty()) c.scenario_edits.emplace_back("/grid_set", grid_set);
-      cases.push_back(std::move(c));
+    std::size_t rest = i;
+    Json grid_set = Json::array();
+    // The last axis varies fastest.
+    std::vector<std::size_t> pick(st.axes.size());
+    for (std::size_t k = st.axes.size(); k-- > 0;) {
+      pick[k] = rest % st.axes[k].values.size();
+      rest /= st.axes[k].values.size();
     }
-    return cases;
+    for (std::size_t k = 0; k < st.axes.size(); ++k) {
+      const Axis& a = st.axes[k];
+      const Json& v = a.values[pick[k]];
+      c.labels.push_back(a.name);
+      c.values.push_back(value_text(v));
+      for (const auto& [where, ptr] : a.targets) {
+        if (where == "grid")
+          grid_set.push_back({{"pointer", ptr}, {"value", v}});
+        else
+          c.scenario_edits.emplace_back(ptr, v);
+      }
+    }
+    if (!grid_set.empty()) c.scenario_edits.emplace_back("/grid_set", grid_set);
+    return c;
   }
   const MonteCarlo& m = st.monte_carlo;
   const std::vector<std::string>& regions = m.regions.empty() ? st.region_names : m.regions;
-  for (int i = 0; i < st.count; ++i) {
-    Case c;
-    c.index = i;
-    c.seed = io::derive_seed(st.seed, static_cast<std::uint64_t>(i));
-    io::SplitMix64 rng(c.seed);
-    auto draw_event = [&](double t_lo, double t_hi) {
-      const std::size_t r = std::min(regions.size() - 1,
-                                     static_cast<std::size_t>(rng.uniform() * static_cast<double>(regions.size())));
-      const double t = rng.uniform(t_lo, t_hi);
-      const double mag = rng.uniform(m.magnitude_min_pu, m.magnitude_max_pu);
-      return Json{{"region", regions[r]}, {"time_s", t}, {"magnitude_pu", -mag}};
-    };
-    Json events = Json::array();
-    events.push_back(draw_event(m.time_min_s, m.time_max_s));
-    const bool second = rng.uniform() < m.second_event_probability;
-    const double t1 = events[0]["time_s"].get<double>();
-    if (second) events.push_back(draw_event(t1 + m.second_delay_min_s, t1 + m.second_delay_max_s));
-    for (int k = 0; k < 2; ++k) {
-      const std::string p = "event" + std::to_string(k + 1) + "_";
-      c.labels.insert(c.labels.end(), {p + "region", p + "time_s", p + "pu"});
-      if (k < static_cast<int>(events.size())) {
-        c.values.push_back(events[static_cast<std::size_t>(k)]["region"].get<std::string>());
-        c.values.push_back(number_text(events[static_cast<std::size_t>(k)]["time_s"].get<double>()));
-        c.values.push_back(number_text(events[static_cast<std::size_t>(k)]["magnitude_pu"].get<double>()));
-      } else {
-        c.values.insert(c.values.end(), {"", "", ""});
-      }
+  io::SplitMix64 rng(c.seed);
+  auto draw_event = [&](double t_lo, double t_hi) {
+    const std::size_t r = std::min(regions.size() - 1,
+                                   static_cast<std::size_t>(rng.uniform() * static_cast<double>(regions.size())));
+    const double t = rng.uniform(t_lo, t_hi);
+    const double mag = rng.uniform(m.magnitude_min_pu, m.magnitude_max_pu);
+    return Json{{"region", regions[r]}, {"time_s", t}, {"magnitude_pu", -mag}};
+  };
+  Json events = Json::array();
+  events.push_back(draw_event(m.time_min_s, m.time_max_s));
+  const bool second = rng.uniform() < m.second_event_probability;
+  const double t1 = events[0]["time_s"].get<double>();
+  if (second) events.push_back(draw_event(t1 + m.second_delay_min_s, t1 + m.second_delay_max_s));
+  for (int k = 0; k < 2; ++k) {
+    const std::string p = "event" + std::to_string(k + 1) + "_";
+    c.labels.insert(c.labels.end(), {p + "region", p + "time_s", p + "pu"});
+    if (k < static_cast<int>(events.size())) {
+      c.values.push_back(events[static_cast<std::size_t>(k)]["region"].get<std::string>());
+      c.values.push_back(number_text(events[static_cast<std::size_t>(k)]["time_s"].get<double>()));
+      c.values.push_back(number_text(events[static_cast<std::size_t>(k)]["magnitude_pu"].get<double>()));
+    } else {
+      c.values.insert(c.values.end(), {"", "", ""});
     }
-    c.scenario_edits.emplace_back("/events", events);
-    c.scenario_edits.emplace_back("/control/initial_disturbance_pu", Json::object());
-    if (m.reinitialize) {
-      c.scenario_edits.emplace_back(
-          "/control/reinitialize_on_event",
-          Json{{"detector", "oracle"}, {"seed", static_cast<std::int64_t>(c.seed >> 11)}});
-    }
-    cases.push_back(std::move(c));
   }
+  c.scenario_edits.emplace_back("/events", events);
+  c.scenario_edits.emplace_back("/control/initial_disturbance_pu", Json::object());
+  if (m.reinitialize) {
+    c.scenario_edits.emplace_back(
+        "/control/reinitialize_on_event",
+        Json{{"detector", "oracle"}, {"seed", static_cast<std::int64_t>(c.seed >> 11)}});
+  }
+  return c;
+}
+
+std::vector<Case> plan(const Study& st, std::size_t first, std::size_t last) {
+  last = std::min(last, num_cases(st));
+  std::vector<Case> cases;
+  if (first >= last) return cases;
+  cases.reserve(last - first);
+  for (std::size_t i = first; i < last; ++i) cases.push_back(plan_case(st, i));
   return cases;
+}
+
+std::vector<Case> plan(const Study& st) { return plan(st, 0, num_cases(st)); }
+
+std::pair<std::size_t, std::size_t> shard_range(const Study& st, std::size_t n, int shard) {
+  const std::size_t size = static_cast<std::size_t>(st.shard_size);
+  const std::size_t a = std::min(n, static_cast<std::size_t>(std::max(0, shard)) * size);
+  return {a, std::min(n, a + size)};
 }
 
 int num_shards(const Study& st, std::size_t n) {
@@ -330,12 +342,22 @@ std::vector<CaseRow> run_cases(const Study& st, const std::vector<Case>& cases, 
   return rows;
 }
 
-std::string rows_csv_header(const Study& st, const std::vector<Case>& cases) {
+std::string rows_csv_header(const Study& st) {
   std::string h = "case,variant";
-  if (!cases.empty())
-    for (const auto& l : cases[0].labels) h += "," + l;
-  else if (st.kind == Study::Kind::kSweep)
+  if (st.kind == Study::Kind::kSweep)
     for (const auto& a : st.axes) h += "," + a.name;
+  else
+    for (int k = 1; k <= 2; ++k)
+      for (const char* l : {"region", "time_s", "pu"}) h += ",event" + std::to_string(k) + "_" + l;
+  h += ",worst_region,worst_nadir_hz,max_rocof_hz_per_s,settling_time_s,effort,effort_squared,"
+       "above_ufls,scheduled_power,headroom,slew,tie_line,failed_qp_solves";
+  return h;
+}
+
+std::string rows_csv_header(const Study& st, const std::vector<Case>& cases) {
+  if (cases.empty()) return rows_csv_header(st);
+  std::string h = "case,variant";
+  for (const auto& l : cases[0].labels) h += "," + l;
   h += ",worst_region,worst_nadir_hz,max_rocof_hz_per_s,settling_time_s,effort,effort_squared,"
        "above_ufls,scheduled_power,headroom,slew,tie_line,failed_qp_solves";
   return h;
@@ -407,6 +429,88 @@ std::vector<CaseRow> parse_rows_csv(const std::string& text, const std::string& 
     } catch (const std::logic_error&) {
       throw InputError(origin + ": line " + std::to_string(line_no) + ": not a result row");
     }
+  }
+  return rows;
+}
+
+namespace {
+
+std::string shard_footer(const Study& st, int shard, std::size_t first, std::size_t last,
+                         std::size_t rows, const std::string& body_hash) {
+  return "#ffr-shard study=" + st.hash + " shard=" + std::to_string(shard) + " cases=" +
+         std::to_string(first) + "-" + std::to_string(last == 0 ? 0 : last - 1) +
+         " rows=" + std::to_string(rows) + " fnv1a64=" + body_hash;
+}
+
+std::string slurp_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The value of "key=" in a footer ("" if absent).
+std::string footer_field(const std::string& footer, const std::string& key) {
+  const std::string k = " " + key + "=";
+  const auto at = footer.find(k);
+  if (at == std::string::npos) return "";
+  const auto from = at + k.size();
+  return footer.substr(from, footer.find(' ', from) - from);
+}
+
+}  // namespace
+
+std::string shard_text(const Study& st, int shard, std::size_t first, std::size_t last,
+                       const std::vector<CaseRow>& rows) {
+  const std::string body = rows_csv_header(st) + "\n" + rows_csv(rows);
+  return body + shard_footer(st, shard, first, last, rows.size(), io::fnv1a64_hex(body)) + "\n";
+}
+
+std::vector<CaseRow> read_shard(const Study& st, int shard, std::size_t first, std::size_t last,
+                                const std::string& path) {
+  const std::string text = slurp_file(path);
+  const std::string fix = " (a truncated, edited or foreign shard file: ffr study resubmit runs the shard again)";
+  if (text.empty()) throw InputError(path + ": empty; expected a shard file with its footer" + fix);
+  // The footer: the last line, which ends the file.
+  if (text.back() != '\n')
+    throw InputError(path + ": no footer line (#ffr-shard ...) at the end: the file was cut short" + fix);
+  const auto cut = text.rfind('\n', text.size() - 2);
+  const std::string body = cut == std::string::npos ? "" : text.substr(0, cut + 1);
+  const std::string footer = text.substr(cut == std::string::npos ? 0 : cut + 1);
+  const std::string footer_line = footer.substr(0, footer.size() - 1);
+  if (footer_line.rfind("#ffr-shard ", 0) != 0)
+    throw InputError(path + ": no footer line (#ffr-shard ...) at the end: the file was cut short or is not a shard file" + fix);
+  const std::size_t want_rows = (last - first) * st.variants.size();
+  auto mismatch = [&](const std::string& key, const std::string& want) {
+    const std::string got = footer_field(footer_line, key);
+    if (got != want)
+      throw InputError(path + ": footer " + key + "=" + (got.empty() ? "(none)" : got) + "; expected " +
+                       want + fix);
+  };
+  mismatch("study", st.hash);
+  mismatch("shard", std::to_string(shard));
+  mismatch("cases", std::to_string(first) + "-" + std::to_string(last == 0 ? 0 : last - 1));
+  mismatch("rows", std::to_string(want_rows));
+  const std::string got_hash = io::fnv1a64_hex(body);
+  if (footer_field(footer_line, "fnv1a64") != got_hash)
+    throw InputError(path + ": footer fnv1a64=" + footer_field(footer_line, "fnv1a64") +
+                     " but the rows hash to " + got_hash + ": the file was edited or damaged" + fix);
+  std::string header;
+  auto rows = parse_rows_csv(body, path, &header);
+  if (header != rows_csv_header(st))
+    throw InputError(path + ": header does not match the study's plan" + fix);
+  if (rows.size() != want_rows)
+    throw InputError(path + ": " + std::to_string(rows.size()) + " rows; expected " +
+                     std::to_string(want_rows) + fix);
+  const std::size_t nv = st.variants.size();
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    const std::size_t want_case = first + r / nv;
+    const std::string& want_variant = st.variants[r % nv].name;
+    if (rows[r].case_index != static_cast<int>(want_case) || rows[r].variant != want_variant)
+      throw InputError(path + ": line " + std::to_string(r + 2) + ": case " +
+                       std::to_string(rows[r].case_index) + ", variant " + rows[r].variant +
+                       "; expected case " + std::to_string(want_case) + ", variant " + want_variant + fix);
   }
   return rows;
 }
@@ -534,47 +638,42 @@ std::string shard_path(const std::string& dir, int k) {
   return dir + name;
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-
 }  // namespace
 
 void collect(const Study& st, const std::string& dir) {
-  const std::vector<Case> cases = plan(st);
-  const int shards = num_shards(st, cases.size());
-  const std::string header = rows_csv_header(st, cases);
+  const std::size_t n = num_cases(st);
+  const int shards = num_shards(st, n);
+  const std::string header = rows_csv_header(st);
   std::vector<CaseRow> rows;
   std::vector<std::string> missing;
+  std::size_t invalid = 0;
   for (int k = 0; k < shards; ++k) {
     const std::string path = shard_path(dir, k);
-    const std::size_t a = static_cast<std::size_t>(k) * static_cast<std::size_t>(st.shard_size);
-    const std::size_t b = std::min(cases.size(), a + static_cast<std::size_t>(st.shard_size));
+    const auto [a, b] = shard_range(st, n, k);
+    const std::string name = "shard " + std::to_string(k) + " (cases " + std::to_string(a) + "-" +
+                             std::to_string(b - 1) + ")";
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) {
-      missing.push_back("shard " + std::to_string(k) + " (cases " + std::to_string(a) + "-" +
-                        std::to_string(b - 1) + ")");
+      missing.push_back(name);
       continue;
     }
-    std::string got;
-    auto part = parse_rows_csv(read_file(path), path, &got);
-    if (got != header) throw InputError(path + ": header does not match the study's plan (re-run the shard)");
-    if (part.size() != (b - a) * st.variants.size()) {
-      throw InputError(path + ": " + std::to_string(part.size()) + " rows; expected " +
-                       std::to_string((b - a) * st.variants.size()) + " (re-run the shard)");
+    try {
+      auto part = read_shard(st, k, a, b, path);
+      rows.insert(rows.end(), std::make_move_iterator(part.begin()), std::make_move_iterator(part.end()));
+    } catch (const InputError& e) {
+      ++invalid;
+      std::string why = e.what();
+      const auto paren = why.find(" (a truncated, edited or foreign shard file");
+      if (paren != std::string::npos) why = why.substr(0, paren);
+      missing.push_back(name + " invalid: " + why);
     }
-    rows.insert(rows.end(), part.begin(), part.end());
   }
   if (!missing.empty()) {
     std::string list;
     for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
     throw InputError(dir + ": the study is incomplete: " + std::to_string(missing.size()) + " of " +
-                     std::to_string(shards) + " shards missing: " + list +
-                     "; no summary written (run or resubmit them, then collect)");
+                     std::to_string(shards) + " shards " + (invalid ? "missing or invalid" : "missing") +
+                     ": " + list + "; no summary written (run or resubmit them, then collect)");
   }
   const std::string cases_text =
       header + "\n" + io::checked_table_text(dir + "/cases.csv", [&] { return rows_csv(rows); });

@@ -60,8 +60,18 @@ struct Case {
   std::vector<std::pair<std::string, io::Json>> scenario_edits;
 };
 
+/// The number of cases, without planning them (a sweep's product, a Monte Carlo count).
+std::size_t num_cases(const Study& study);
+/// Case i alone (each case depends only on the study and its index): a shard, or the first
+/// cases `study plan` prints, never needs the whole list (docs/study.md, "Limits").
+Case plan_case(const Study& study, std::size_t i);
+/// Cases [first, last) (clamped to the study's cases).
+std::vector<Case> plan(const Study& study, std::size_t first, std::size_t last);
+/// Every case.
 std::vector<Case> plan(const Study& study);
 int num_shards(const Study& study, std::size_t num_cases);
+/// The cases [first, last) of shard k of a study of n cases.
+std::pair<std::size_t, std::size_t> shard_range(const Study& study, std::size_t n, int shard);
 
 /// The per-variant result row of a case (one line of cases.csv).
 struct CaseRow {
@@ -80,11 +90,26 @@ struct CaseRow {
 std::vector<CaseRow> run_cases(const Study& study, const std::vector<Case>& cases,
                                std::size_t first, std::size_t last, int threads);
 
+/// The header of cases.csv and of every shard file (the case columns from the study itself).
+std::string rows_csv_header(const Study& study);
 std::string rows_csv_header(const Study& study, const std::vector<Case>& cases);
 std::string rows_csv(const std::vector<CaseRow>& rows);
 /// Parses rows written by rows_csv (a shard file), checking the header; InputError otherwise.
 std::vector<CaseRow> parse_rows_csv(const std::string& text, const std::string& origin,
                                     std::string* header);
+
+/// Shard files (docs/study.md, "Shard files"): the header, the rows of cases [first, last) with
+/// every variant, and a footer line
+///   #ffr-shard study=HASH shard=K cases=FIRST-LAST rows=N fnv1a64=HASH
+/// with the study's hash, the shard, its cases, the row count and the FNV-1a hash of every byte
+/// before the footer. A file cut short has no footer; an edited value changes the hash; a file
+/// of another study, shard or sharding names other values.
+std::string shard_text(const Study& study, int shard, std::size_t first, std::size_t last,
+                       const std::vector<CaseRow>& rows);
+/// Reads and checks the shard file `path` against the footer, the study's header and the
+/// cases and variants it must hold, in order; InputError naming the file and what is wrong.
+std::vector<CaseRow> read_shard(const Study& study, int shard, std::size_t first, std::size_t last,
+                                const std::string& path);
 
 /// The summary over every case: per variant the share above UFLS, nadir, settling and effort
 /// distributions and the violation counts (markdown text and JSON).
@@ -92,7 +117,8 @@ std::string summary_markdown(const Study& study, const std::vector<CaseRow>& row
 io::Json summary_json(const Study& study, const std::vector<CaseRow>& rows);
 
 /// Merges out_dir/shards/*.csv into out_dir/cases.csv, summary.md and summary.json. Throws
-/// InputError naming the missing cases if a shard is missing: a partial summary is never written.
+/// InputError naming the missing cases if a shard is missing or invalid (read_shard): a partial
+/// summary is never written.
 void collect(const Study& study, const std::string& out_dir);
 
 }  // namespace ffr::study
