@@ -4,6 +4,9 @@
 # of configs/ (WORK, made by ksa_artifacts.sh).
 #  1. configs/studies/monte-carlo-40.json (40 cases x 3 variants, 4 shards) on Slurm and locally:
 #     cases.csv, summary.md and summary.json identical byte for byte.
+#  1b. MaxArraySize (set to 4 here, in the test's slurm.conf): a study of more shards is refused
+#     by submit before anything is written or queued, naming the limit and the shard size that
+#     fits; a submission whose sbatch fails leaves a folder that resubmit completes.
 #  2. A slower 40-case study (one variant, 600 s runs, 4 shards): one running array task is
 #     cancelled with scancel; status reports it CANCELLED with its cases, collect refuses naming
 #     them, resubmit reruns only that shard, and the summary then equals the local run's.
@@ -21,6 +24,10 @@ if ! reason=$(FFR_SLURM_PORT=${FFR_SLURM_PORT:-16817} bash "$src/scripts/slurm-l
 fi
 echo "$reason"
 export SLURM_CONF=$cluster/slurm.conf
+# Array indices 0-3 only: the 4-shard studies below fit, more shards do not.
+echo "MaxArraySize=4" >> "$cluster/slurm.conf"
+scontrol reconfigure || fail "scontrol reconfigure"
+scontrol show config | grep -Eq '^MaxArraySize +=  *4$' || fail "MaxArraySize is not 4: $(scontrol show config | grep MaxArraySize)"
 
 now() { date +%s.%N; }
 elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; }
@@ -64,6 +71,35 @@ grep -q "array 1,3 (2 shards)" "$out/resubmit.txt" || fail "resubmit should send
 wait_status "$out/slurm" 0 300
 "$ffr" study collect "$out/slurm" -q || fail "collect after resubmit"
 same_summary "$out/local" "$out/slurm"
+
+# 1b. MaxArraySize = 4: 8 shards of 5 cases are refused before anything is written or queued.
+msg=$("$ffr" study submit "$study" --backend slurm --shard-size 5 -q -o "$out/too-many" 2>&1); rc=$?
+echo "--- submit of 8 shards with MaxArraySize 4 (exit $rc): $msg"
+[ $rc -eq 2 ] || fail "submit above MaxArraySize: exit $rc, expected 2"
+echo "$msg" | grep -qxF "error: study monte-carlo-40: 8 shards of 5 cases need Slurm array indices up to 7; the cluster's MaxArraySize is 4 (indices 0-3, scontrol show config): use --shard-size 10 or more (at most 4 shards for 40 cases), or ask for a larger MaxArraySize; nothing was submitted" \
+  || fail "submit above MaxArraySize: $msg"
+[ ! -e "$out/too-many" ] || fail "a refused submission left a folder: $(ls -R "$out/too-many")"
+"$ffr" study submit "$study" --backend slurm --shard-size 10 --dry-run -q -o "$out/fits" || fail "the shard size the message names"
+# A submission whose sbatch fails (a controller that does not answer, here a stand-in sbatch):
+# exit 1, and the folder it leaves is completed by resubmit.
+sed 's|"count": [0-9]*|"count": 8|; s|"shard_size": [0-9]*|"shard_size": 4|; s|"name": "monte-carlo-40"|"name": "mc-8"|' \
+  "$study" > "$work/configs/studies/mc-8.json"
+mkdir -p "$out/fakebin"
+printf '#!/bin/sh\necho "sbatch: error: Batch job submission failed: Unable to contact slurm controller (connect failure)" >&2\nexit 1\n' > "$out/fakebin/sbatch"
+chmod +x "$out/fakebin/sbatch"
+msg=$(PATH="$out/fakebin:$PATH" "$ffr" study submit "$work/configs/studies/mc-8.json" --backend slurm -q -o "$out/failed" 2>&1); rc=$?
+echo "--- submit whose sbatch fails (exit $rc): $msg"
+[ $rc -eq 1 ] || fail "submit with a failing sbatch: exit $rc, expected 1"
+echo "$msg" | grep -q "Unable to contact slurm controller" || fail "the sbatch error is not passed on: $msg"
+"$ffr" study status "$out/failed" > "$out/failed.status"; rc=$?
+[ $rc -eq 4 ] || fail "status after a failed submission: exit $rc, expected 4"
+grep -q "2 shards: 0 done, 0 pending or running, 2 failed or missing" "$out/failed.status" || fail "status after a failed submission: $(cat "$out/failed.status")"
+"$ffr" study resubmit "$out/failed" 2>&1 | tee "$out/resubmit-failed.txt"
+grep -q "array 0-1 (2 shards)" "$out/resubmit-failed.txt" || fail "resubmit should send array 0-1"
+wait_status "$out/failed" 0 300
+"$ffr" study collect "$out/failed" -q || fail "collect after the resubmitted failed submission"
+"$ffr" study submit "$work/configs/studies/mc-8.json" --backend local -j 2 -q -o "$out/failed-local" || fail "local mc-8"
+same_summary "$out/failed-local" "$out/failed"
 
 # A task that fails is reported by its case and error: a sweep whose second case is an
 # out-of-range load step (refused when the case is loaded, inside the array task).

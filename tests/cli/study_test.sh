@@ -49,6 +49,59 @@ cmp "$out/local/summary.json" "$out/submit/summary.json" || fail "resubmitted su
 msg=$("$ffr" study submit "$study" -q -o "$out/submit" 2>&1); rc=$?
 [ $rc -eq 2 ] || fail "submit into a used folder: exit $rc, expected 2"
 echo "$msg" | grep -q "already holds a submitted study" || fail "submit into a used folder: $msg"
+# Bad shard files (docs/study.md, "Shard files"): each is FAILED in status (exit 4), named by
+# collect (exit 2, no summary), and resubmit reruns it; the summary is then the local run's.
+sed 's|"seed": [0-9]*|"seed": 7|' "$study" > "$work/configs/studies/mc-small-other.json"
+"$ffr" study run-shard "$work/configs/studies/mc-small-other.json" --shard 1 -q -o "$out/other" || fail "run-shard of another study"
+shard=$out/submit/shards/shard-00001.csv
+cp "$shard" "$out/good1.csv"
+for bad in truncated empty garbage edited foreign-study foreign-shard; do
+  case $bad in
+    truncated) head -c $(( $(wc -c < "$out/good1.csv") * 2 / 3 )) "$out/good1.csv" > "$shard"; why="no footer line (#ffr-shard ...) at the end" ;;
+    empty) : > "$shard"; why="empty; expected a shard file with its footer" ;;
+    garbage) printf '\177ELF\002\001\001\000garbage' > "$shard"; why="no footer line (#ffr-shard ...) at the end" ;;
+    edited)  # one digit of the first row's worst_nadir_hz
+      /usr/bin/python3 - "$out/good1.csv" "$shard" <<'PY'
+import sys
+lines = open(sys.argv[1]).read().split("\n")
+f = lines[1].split(","); v = f[9]
+f[9] = v[:-1] + ("8" if v[-1] == "9" else str(int(v[-1]) + 1))
+lines[1] = ",".join(f); open(sys.argv[2], "w").write("\n".join(lines))
+PY
+      why="footer fnv1a64=" ;;
+    foreign-study) cp "$out/other/shards/shard-00001.csv" "$shard"; why="footer study=" ;;
+    foreign-shard) cp "$out/submit/shards/shard-00000.csv" "$shard"; why="footer shard=0; expected 1" ;;
+  esac
+  cmp -s "$shard" "$out/good1.csv" && fail "$bad: the shard file was not changed"
+  "$ffr" study status "$out/submit" > "$out/status.txt"; rc=$?
+  [ $rc -eq 4 ] || fail "status with a $bad shard file: exit $rc, expected 4"
+  grep -qF "shard 1 (cases 4-7): FAILED: invalid shard file: shards/shard-00001.csv: $why" "$out/status.txt" \
+    || fail "status should report the $bad shard 1 FAILED ($why): $(cat "$out/status.txt")"
+  [ $bad != edited ] || grep -Eq "footer fnv1a64=[0-9a-f]{16} but the rows hash to [0-9a-f]{16}: the file was edited or damaged$" "$out/status.txt" \
+    || fail "status should say the edited shard's hash does not match: $(cat "$out/status.txt")"
+  grep -q "1 failed or missing" "$out/status.txt" || fail "$bad: status summary line: $(head -1 "$out/status.txt")"
+  rm -f "$out/submit/summary.json"
+  msg=$("$ffr" study collect "$out/submit" 2>&1); rc=$?
+  [ $rc -eq 2 ] || fail "collect with a $bad shard file: exit $rc, expected 2"
+  echo "$msg" | grep -qF "incomplete: 1 of 2 shards missing or invalid: shard 1 (cases 4-7) invalid: $out/submit/shards/shard-00001.csv: $why" \
+    || fail "collect with a $bad shard: $msg"
+  [ ! -e "$out/submit/summary.json" ] || fail "$bad: a summary was written"
+  msg=$("$ffr" study resubmit "$out/submit" -j 2 2>&1) || fail "resubmit of the $bad shard: $msg"
+  echo "$msg" | grep -q "resubmitted 1 shard (1) of study" || fail "resubmit should rerun shard 1 ($bad): $msg"
+  cmp "$shard" "$out/good1.csv" || fail "$bad: the rerun shard differs"
+  [ -e "$shard.rejected" ] || fail "$bad: the rejected file was not kept"
+  cmp "$out/local/summary.json" "$out/submit/summary.json" || fail "$bad: the summary after resubmit differs"
+done
+
+# The largest allowed study (monte_carlo count 1e7, 400000 shards) is counted and planned at
+# once: only the cases shown are planned (docs/study.md, "Limits"). Under 1 GB of address space,
+# which the whole list of 1e7 planned cases would not fit in.
+sed 's|"count": [0-9]*|"count": 10000000|' "$study" > "$work/configs/studies/mc-max.json"
+msg=$( (ulimit -v 1000000; "$ffr" study plan "$work/configs/studies/mc-max.json") 2>&1); rc=$?
+[ $rc -eq 0 ] || fail "study plan of 1e7 cases: exit $rc: $(echo "$msg" | tail -n 1)"
+echo "$msg" | grep -q "10000000 cases x 3 variants = 30000000 runs, 2500000 shards of 4 cases" || fail "plan of 1e7 cases: $msg"
+echo "$msg" | grep -q "(9999995 more)" || fail "plan of 1e7 cases: $msg"
+
 # An input changed after submission: refused, naming the file.
 cp -r "$out/submit" "$out/stale"
 /usr/bin/python3 - "$out/stale/plan.json" <<'PY'

@@ -28,6 +28,7 @@ using namespace ffr;
 using io::Json;
 using Catch::Contains;
 using Catch::Matches;
+using Catch::StartsWith;
 
 namespace {
 
@@ -325,12 +326,15 @@ TEST_CASE("the case list of a study folder is the plan, and each shard is its sl
   const study::StudyFolder f = study::open_study_folder(scratch() + "/folder/out");
   CHECK(f.study.shard_size == 4);
   REQUIRE(f.shards == 6);  // ceil(23 / 4)
-  REQUIRE(f.cases.size() == full.size());
+  REQUIRE(f.num_cases == full.size());
   for (int k = 0; k < f.shards; ++k) {
     INFO("shard " << k);
     CHECK(f.first_case(k) == static_cast<std::size_t>(4 * k));
     CHECK(f.end_case(k) == std::min<std::size_t>(23, static_cast<std::size_t>(4 * k + 4)));
-    for (std::size_t i = f.first_case(k); i < f.end_case(k); ++i) CHECK(same_case(f.cases[i], full[i]));
+    const auto slice = f.shard_cases(k);
+    REQUIRE(slice.size() == f.end_case(k) - f.first_case(k));
+    for (std::size_t i = f.first_case(k); i < f.end_case(k); ++i)
+      CHECK(same_case(slice[i - f.first_case(k)], full[i]));
   }
 }
 
@@ -343,7 +347,7 @@ TEST_CASE("shards cover every case exactly once, in order, none empty or oversiz
       INFO("n = " << n << ", shard size = " << size);
       study::StudyFolder f;
       f.study.shard_size = size;
-      f.cases.resize(n);
+      f.num_cases = n;
       f.shards = study::num_shards(f.study, n);
       CHECK(f.shards == static_cast<int>((n + static_cast<std::size_t>(size) - 1) / static_cast<std::size_t>(size)));
       std::vector<int> hits(n, 0);
@@ -387,7 +391,10 @@ TEST_CASE("a shard run alone gives the rows of the full run's slice, byte for by
   REQUIRE(f.shards == 3);
   study::run_shard(f, 1, 1);
   const std::vector<study::CaseRow> slice(all.begin() + 2, all.begin() + 4);
-  CHECK(test::read_file(f.shard_file(1)) == study::rows_csv_header(st, cases) + "\n" + study::rows_csv(slice));
+  CHECK(test::read_file(f.shard_file(1)) == study::shard_text(st, 1, 2, 4, slice));
+  CHECK_THAT(test::read_file(f.shard_file(1)),
+             StartsWith(study::rows_csv_header(st, cases) + "\n" + study::rows_csv(slice) + "#ffr-shard study=" + st.hash +
+                        " shard=1 cases=2-3 rows=2 fnv1a64="));
   CHECK_FALSE(fs::exists(f.shard_file(0)));
   // collect names the shards still missing and writes no summary.
   REQUIRE_THROWS_WITH(study::collect(f.study, f.dir),
@@ -785,4 +792,158 @@ TEST_CASE("study folders and backends refuse what does not belong", "[study]") {
   REQUIRE_THROWS_WITH(study::open_study_folder(scratch() + "/edited/out"),
                       Contains(scratch() + "/edited/out/plan.json: /study_hash_fnv1a64: " + path +
                                " changed since the study was submitted"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shard files are checked (footer, hash, cases): a bad one is a failed shard, never merged.
+
+namespace {
+
+// The text of shard 1 of the study with one value of its first row changed by one digit.
+std::string edit_one_value(const std::string& text) {
+  std::string out = text;
+  const auto row = out.find('\n') + 1;                // the first row
+  std::size_t comma = row;
+  for (int k = 0; k < 9; ++k) comma = out.find(',', comma) + 1;  // worst_nadir_hz is field 9
+  const std::size_t digit = out.find(',', comma) - 1;             // its last digit
+  out[digit] = out[digit] == '9' ? '8' : static_cast<char>(out[digit] + 1);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a truncated, empty, garbage, edited or foreign shard file is a failed shard that resubmit reruns",
+          "[study]") {
+  Json doc = monte_carlo_study(4, short_open_loop(), 23);
+  doc["monte_carlo"]["time_s"] = {0.0, 1.0};
+  doc["monte_carlo"]["second_event"] = {{"probability", 0.0}};
+  doc["shard_size"] = 2;
+  const std::string path = study_file("badshard/mc.json", doc);
+  study::SubmitOptions o;
+  o.quiet = true;
+  o.threads = 2;
+  const study::StudyFolder f = study::submit(path, scratch() + "/badshard/out", o, false);
+  const std::string good0 = test::read_file(f.shard_file(0)), good1 = test::read_file(f.shard_file(1));
+  const std::string cases_csv = test::read_file(f.dir + "/cases.csv");
+  REQUIRE(study::status(f)[1].state == study::ShardState::kDone);
+  // Another study (another seed: another hash and other values), its shard 1.
+  Json other = doc;
+  other["seed"] = 24;
+  const std::string other_path = study_file("badshard/other.json", other);
+  o.dry_run = true;
+  study::submit(other_path, scratch() + "/badshard/other", o, false);
+  const study::StudyFolder g = study::open_study_folder(scratch() + "/badshard/other");
+  study::run_shard(g, 1, 1);
+  const std::string foreign = test::read_file(g.shard_file(1));
+
+  const std::string body = good1.substr(0, good1.rfind("#ffr-shard"));
+  const std::vector<std::pair<std::string, std::pair<std::string, std::string>>> bad = {
+      {"empty", {"", "shards/shard-00001.csv: empty; expected a shard file with its footer"}},
+      {"cut in a row", {good1.substr(0, good1.size() / 2), "shards/shard-00001.csv: no footer line (#ffr-shard ...) at the end"}},
+      {"cut before the footer (or written without one)", {body, "shards/shard-00001.csv: no footer line (#ffr-shard ...) at the end"}},
+      {"garbage", {std::string("\x7f" "ELF\x01\x02\n\x00\x03", 9), "shards/shard-00001.csv: no footer line"}},
+      {"a value edited by hand", {edit_one_value(good1), "but the rows hash to"}},
+      {"shard 0's file", {good0, "shards/shard-00001.csv: footer shard=0; expected 1"}},
+      {"another study's shard 1", {foreign, "shards/shard-00001.csv: footer study=" + g.study.hash + "; expected " + f.study.hash}},
+  };
+  for (const auto& [what, text_and_message] : bad) {
+    INFO(what);
+    const auto& [text, message] = text_and_message;
+    REQUIRE(text != good1);
+    io::write_file_atomic(f.shard_file(1), text);
+    const auto st = study::status(f);
+    CHECK(st[0].state == study::ShardState::kDone);
+    CHECK(st[1].state == study::ShardState::kFailed);
+    CHECK_THAT(st[1].detail, StartsWith("invalid shard file: ") && Contains(message));
+    REQUIRE_THROWS_AS(study::collect(f.study, f.dir), InputError);
+    REQUIRE_THROWS_WITH(study::collect(f.study, f.dir),
+                        Contains(f.dir + ": the study is incomplete: 1 of 2 shards missing or invalid: shard 1 (cases 2-3) invalid: ") &&
+                            Contains(message) && Contains("no summary written"));
+    CHECK(study::resubmit(f, 1, true) == std::vector<int>{1});
+    CHECK(test::read_file(f.shard_file(1)) == good1);
+    CHECK(test::read_file(f.shard_file(1) + ".rejected") == text);  // kept for inspection
+    CHECK(study::status(f)[1].state == study::ShardState::kDone);
+    CHECK(test::read_file(f.dir + "/cases.csv") == cases_csv);
+  }
+}
+
+TEST_CASE("read_shard accepts what shard_text writes and checks the footer's every field", "[study]") {
+  const std::string path = study_file("footer/mc.json", monte_carlo_study(3, short_open_loop(), 5));
+  study::Study st = study::load_study(path);
+  st.shard_size = 2;
+  std::vector<study::CaseRow> rows = {row(2, "open", -0.25, 10.0, 0.5)};
+  rows[0].values = {"Central", "0.5", "-0.02", "", "", ""};
+  const std::string file = write("footer/shard.csv", study::shard_text(st, 1, 2, 3, rows));
+  const auto back = study::read_shard(st, 1, 2, 3, file);
+  REQUIRE(back.size() == 1);
+  CHECK(back[0].values == rows[0].values);
+  CHECK(study::rows_csv(back) == study::rows_csv(rows));
+  // Read as another shard or range, or with a row of another case or variant.
+  REQUIRE_THROWS_WITH(study::read_shard(st, 0, 0, 2, file), Contains(file + ": footer shard=1; expected 0"));
+  REQUIRE_THROWS_WITH(study::read_shard(st, 1, 2, 4, file), Contains(file + ": footer cases=2-2; expected 2-3"));
+  rows[0].case_index = 1;
+  write("footer/shard.csv", study::shard_text(st, 1, 2, 3, rows));
+  REQUIRE_THROWS_WITH(study::read_shard(st, 1, 2, 3, file),
+                      Contains(file + ": line 2: case 1, variant open; expected case 2, variant open"));
+  rows[0].case_index = 2;
+  rows[0].variant = "full";
+  write("footer/shard.csv", study::shard_text(st, 1, 2, 3, rows));
+  REQUIRE_THROWS_WITH(study::read_shard(st, 1, 2, 3, file),
+                      Contains(file + ": line 2: case 2, variant full; expected case 2, variant open"));
+  REQUIRE_THROWS_WITH(study::read_shard(st, 1, 2, 3, scratch() + "/footer/none.csv"), Contains("none.csv: cannot be read"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Slurm's MaxArraySize: an array above it is refused before anything is written or queued.
+
+TEST_CASE("MaxArraySize is read from scontrol show config, and a larger array is refused before submission",
+          "[study]") {
+  CHECK(study::parse_max_array_size("Configuration data as of 2026-01-01T00:00:00\nMaxArraySize            = 1001\n"
+                                    "MaxJobCount             = 10000\n") == 1001);
+  CHECK(study::parse_max_array_size("MaxArraySize = 5\n") == 5);
+  CHECK(study::parse_max_array_size("MaxJobCount = 10000\n") == 0);
+  CHECK(study::parse_max_array_size("") == 0);
+  CHECK(study::parse_max_array_size("MaxArraySize = x\n") == 0);
+
+  Json doc = monte_carlo_study(40, short_open_loop());
+  doc["shard_size"] = 10;
+  const std::string path = study_file("maxarray/mc.json", doc);
+  const study::Study st = study::load_study(path);
+  CHECK_NOTHROW(study::check_array_size(st, 40, 3, 4, ""));  // indices 0-3 fit in 4
+  CHECK_NOTHROW(study::check_array_size(st, 40, 3, 0, ""));  // unknown: not checked
+  REQUIRE_THROWS_WITH(study::check_array_size(st, 40, 3, 3, ""),
+                      "study mc: 4 shards of 10 cases need Slurm array indices up to 3; the cluster's MaxArraySize "
+                      "is 3 (indices 0-2, scontrol show config): use --shard-size 14 or more (at most 3 shards "
+                      "for 40 cases), or ask for a larger MaxArraySize; nothing was submitted");
+  study::SubmitOptions o;
+  o.backend = "slurm";
+  o.quiet = true;
+  o.max_array_size = 3;
+  o.slurm.ffr_executable = "/bin/false";  // never reached
+  const std::string dir = scratch() + "/maxarray/out";
+  REQUIRE_THROWS_AS(study::submit(path, dir, o, false), InputError);
+  CHECK_FALSE(fs::exists(dir));  // nothing written
+  o.shard_size = 14;             // the fix the message names
+  o.dry_run = true;
+  CHECK(study::submit(path, dir, o, false).shards == 3);
+}
+
+TEST_CASE("a study's size is known without planning its cases, and case i is planned alone", "[study]") {
+  const std::string path = study_file("lazy/mc.json", monte_carlo_study(10000000, kFig2));
+  const study::Study st = study::load_study(path);
+  CHECK(study::num_cases(st) == 10000000u);
+  CHECK(study::num_shards(st, study::num_cases(st)) == 400000);
+  const auto head = study::plan(st, 0, 3);
+  REQUIRE(head.size() == 3);
+  const auto last = study::plan(st, 9999998, 20000000);  // clamped
+  REQUIRE(last.size() == 2);
+  CHECK(last[1].index == 9999999);
+  // The same case as in a short study of the same seed (a prefix), planned alone.
+  const auto small = study::plan(study::load_study(study_file("lazy/mc3.json", monte_carlo_study(3, kFig2))));
+  for (std::size_t i = 0; i < 3; ++i) CHECK(same_case(head[i], small[i]));
+  CHECK(same_case(study::plan_case(st, 2), small[2]));
+  const study::Study sw = study::load_study(study_file("lazy/sweep.json", sweep_study()));
+  const auto all = study::plan(sw);
+  REQUIRE(study::num_cases(sw) == all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) CHECK(same_case(study::plan_case(sw, i), all[i]));
 }
