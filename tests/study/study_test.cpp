@@ -915,6 +915,11 @@ TEST_CASE("MaxArraySize is read from scontrol show config, and a larger array is
                       "study mc: 4 shards of 10 cases need Slurm array indices up to 3; the cluster's MaxArraySize "
                       "is 3 (indices 0-2, scontrol show config): use --shard-size 14 or more (at most 3 shards "
                       "for 40 cases), or ask for a larger MaxArraySize; nothing was submitted");
+  // resubmit of a folder planned elsewhere (or by an ffr without the check): the same limit.
+  REQUIRE_THROWS_WITH(study::check_array_size(st, 40, 3, 3, "/scratch/mc"),
+                      Contains("the cluster's MaxArraySize is 3 (indices 0-2, scontrol show config): /scratch/mc "
+                               "cannot be run on this cluster as planned: submit the study again into a new folder "
+                               "with --shard-size 14 or more; nothing was submitted"));
   study::SubmitOptions o;
   o.backend = "slurm";
   o.quiet = true;
