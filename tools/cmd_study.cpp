@@ -8,6 +8,7 @@
 #include "io/atomic_write.hpp"
 #include "io/errors.hpp"
 #include "io/interrupt.hpp"
+#include "io/output_guard.hpp"
 #include "io/json_reader.hpp"
 #include "study/backend.hpp"
 #include "study/study.hpp"
@@ -90,6 +91,7 @@ study::SubmitOptions submit_options(const StudyOptions& o) {
 }
 
 void run_cmd(const StudyOptions& o) {
+  io::check_output_folder("-o", o.dir);
   io::set_interrupt_outputs(o.dir.c_str());
   StudyOptions local = o;
   local.backend = "local";
@@ -97,6 +99,7 @@ void run_cmd(const StudyOptions& o) {
 }
 
 void submit_cmd(const StudyOptions& o) {
+  io::check_output_folder("-o", o.dir);
   io::set_interrupt_outputs(o.dir.c_str());
   const study::StudyFolder f = study::submit(o.study, o.dir, submit_options(o), /*overwrite=*/false);
   if (o.backend == "local") {

@@ -61,6 +61,7 @@ refused "1 symlink" "-o $out/link.json: is a symbolic link" build-model "$grid" 
 [ -L "$out/link.json" ] || fail "1 symlink: no longer a link"
 refused "1 empty" "-o: got an empty path" build-model "$grid" -q -o ""
 refused "1 empty folder" "-o: got an empty path" simulate "$out/quick.json" -q -o ""
+refused "1 study folder onto a FIFO" "-o $out/fifo: is a FIFO; expected a new path or a folder" study run "$out/quick.json" -q -o "$out/fifo"
 refused "1 run folder onto a FIFO" "-o $out/fifo: is a FIFO" simulate "$out/quick.json" -q -o "$out/fifo"
 if [ "$(id -u)" -eq 0 ]; then
   mknod "$out/null" c 1 3  # a null device of the test's own: never the system's /dev/null
