@@ -18,15 +18,26 @@ struct DesignControllerOptions {
   std::string reduced, primary, mpc, output;
   bool quiet = false;
   bool no_reference = false;
+  bool accept_edited = false;
 };
 
 void run(const DesignControllerOptions& o) {
   io::set_interrupt_outputs(o.output.c_str());
-  const reduce::ReducedArtifact reduced = reduce::read_reduced(o.reduced);
-  const primary::PrimaryArtifact primary = primary::read_primary(o.primary);
+  io::ReadOptions read;
+  read.accept_edited = o.accept_edited;
+  const reduce::ReducedArtifact reduced = reduce::read_reduced(o.reduced, read);
+  const primary::PrimaryArtifact primary = primary::read_primary(o.primary, read);
+  for (const io::Provenance* a : {static_cast<const io::Provenance*>(&reduced),
+                                  static_cast<const io::Provenance*>(&primary)}) {
+    if (a->edited)
+      std::fprintf(stderr, "warning: %s was edited after ffr wrote it; used as it is "
+                           "(--accept-edited; recorded in the controller's source)\n",
+                   a->file.c_str());
+  }
   mpc::check_same_grid(reduced, primary);
   const mpc::MpcConfig config = mpc::load_mpc_config(o.mpc, reduced.region_names);
-  const mpc::ControllerDesign design = mpc::design_controller(reduced, primary, config, !o.no_reference);
+  mpc::ControllerDesign design = mpc::design_controller(reduced, primary, config, !o.no_reference);
+  design.controller.file = o.output;  // the inputs' paths are recorded relative to its folder
   io::write_json_atomic(o.output, mpc::to_json(design.controller));
   if (!o.quiet) {
     std::printf("Controller for grid %s (%s, %s, %s)\n", reduced.grid_name.c_str(),
@@ -52,6 +63,9 @@ void register_design_controller(CLI::App& app) {
       ->required();
   sub->add_flag("--no-reference-solve", opts->no_reference,
                 "skip the test solve with the Ipopt reference (about 1 s on KSA)");
+  sub->add_flag("--accept-edited", opts->accept_edited,
+                "use a reduced.json or primary.json whose content no longer matches its recorded "
+                "payload hash (edited by hand); the controller records that it was");
   sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
   sub->callback([opts] { run(*opts); });
 }

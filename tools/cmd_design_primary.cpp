@@ -7,6 +7,7 @@
 #include "io/atomic_write.hpp"
 #include "io/json_writer.hpp"
 #include "io/interrupt.hpp"
+#include "io/provenance.hpp"
 #include "model/grid.hpp"
 #include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
@@ -54,7 +55,15 @@ void run(const DesignPrimaryOptions& o) {
   const std::string responses =
       o.responses.empty() ? ""
                           : io::checked_table_text(o.responses, [&] { return primary::isolated_responses_csv(grid, d); });
-  const std::string text = io::checked_json_text(o.output, primary::to_json(primary::to_artifact(d)), 1);
+  primary::PrimaryArtifact artifact = primary::to_artifact(d);
+  artifact.file = o.output;  // the grid's path is recorded relative to the artifact's folder
+  if (artifact.record && artifact.record->contains("source")) {  // and so is the settings file's
+    io::Json record = *artifact.record;
+    io::Json& settings = record["source"]["settings_file"];
+    if (settings.is_string()) settings = io::record_path(settings.get<std::string>(), o.output);
+    artifact.record = std::make_shared<const io::Json>(std::move(record));
+  }
+  const std::string text = io::checked_json_text(o.output, primary::to_json(artifact), 1);
   {
     const io::InterruptDeferral hold;  // the responses and primary.json land together
     if (!o.responses.empty()) io::write_file_atomic(o.responses, responses);

@@ -54,7 +54,9 @@ void run(const ReduceModelOptions& o) {
                              }));
     }
   }
-  const std::string text = io::checked_json_text(o.output, reduce::to_json(reduce::to_artifact(rm)), 1);
+  reduce::ReducedArtifact artifact = reduce::to_artifact(rm);
+  artifact.file = o.output;  // the grid's path is recorded relative to the artifact's folder
+  const std::string text = io::checked_json_text(o.output, reduce::to_json(artifact), 1);
   {
     const io::InterruptDeferral hold;  // the responses and reduced.json land together
     if (!o.responses_dir.empty()) io::ensure_directory(o.responses_dir);

@@ -20,6 +20,9 @@ void register_simulate(CLI::App& app) {
   sub->add_option("SCENARIO", opts->scenario, "scenario (ffr.scenario/1 JSON)")->required();
   sub->add_option("-o,--output", opts->output_dir, "output folder (created if missing)")
       ->required();
+  sub->add_flag("--accept-edited", opts->accept_edited,
+                "run a primary.json or controller.json whose content no longer matches its recorded "
+                "payload hash (edited by hand); metrics.json records that it did");
   sub->add_flag("-q,--quiet", *quiet, "no progress and no table");
   sub->callback([opts, quiet] {
     io::set_interrupt_outputs(opts->output_dir.c_str());

@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   app.add_option("SCENARIO", options.scenario, "scenario (ffr.scenario/1 JSON)")->required();
   app.add_option("-o,--output", options.output_dir, "output folder (created if missing)")
       ->required();
+  app.add_flag("--accept-edited", options.accept_edited,
+               "run a primary.json or controller.json whose content no longer matches its recorded "
+                "payload hash (edited by hand); metrics.json records that it did");
   app.add_flag("-q,--quiet", quiet, "no progress and no table");
   app.callback([&] {
     ffr::io::set_interrupt_outputs(options.output_dir.c_str());

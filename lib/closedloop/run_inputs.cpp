@@ -1,6 +1,7 @@
 #include "closedloop/run_inputs.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "io/errors.hpp"
 #include "io/hash.hpp"
@@ -20,12 +21,35 @@ std::string list_names(const std::vector<std::string>& v) {
 
 }  // namespace
 
-RunInputs load_run(const std::string& scenario_path) {
-  return load_run(sim::load_scenario(scenario_path), nullptr);
+RunInputs load_run(const std::string& scenario_path, const io::ReadOptions& options) {
+  return load_run(sim::load_scenario(scenario_path), nullptr, options);
 }
 
-RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
+io::Json artifacts_json(const RunInputs& in) {
+  io::Json artifacts = io::Json::object();
+  if (in.primary)
+    artifacts["primary"] = {{"file", in.primary->file},
+                            {"hash_fnv1a64", in.primary->hash},
+                            {"payload_hash_fnv1a64", in.primary->payload_hash},
+                            {"edited", in.primary->edited}};
+  if (in.controller) {
+    const mpc::Controller& k = *in.controller;
+    io::Json inputs = io::Json::array();
+    for (const mpc::InputRecord* r : {&k.reduced, &k.primary})
+      if (r->edited) inputs.push_back(r->file);
+    artifacts["controller"] = {{"file", k.file},
+                               {"hash_fnv1a64", k.hash},
+                               {"payload_hash_fnv1a64", k.payload_hash},
+                               {"edited", k.edited},
+                               {"designed_from_edited", inputs}};
+  }
+  artifacts["accept_edited"] = in.accept_edited;
+  return artifacts;
+}
+
+RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache, const io::ReadOptions& options) {
   RunInputs in;
+  in.accept_edited = options.accept_edited;
   in.scenario = std::move(scenario);
   sim::Scenario& s = in.scenario;
   std::string grid_hash;
@@ -47,10 +71,10 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
     if (cache) {
       auto it = cache->primary.find(c.primary_path);
       if (it == cache->primary.end())
-        it = cache->primary.emplace(c.primary_path, primary::read_primary(c.primary_path)).first;
+        it = cache->primary.emplace(c.primary_path, primary::read_primary(c.primary_path, options)).first;
       in.primary = it->second;
     } else {
-      in.primary = primary::read_primary(c.primary_path);
+      in.primary = primary::read_primary(c.primary_path, options);
     }
     if (in.primary->grid_hash != grid_hash) {
       throw InputError(c.primary_path + ": /source/grid_hash_fnv1a64: got \"" +
@@ -58,6 +82,10 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
                        s.grid_path + " (stale or made for another grid: re-run ffr design-primary " +
                        s.grid_path + " -o " + c.primary_path + ")");
     }
+    if (in.primary->edited)
+      std::fprintf(stderr, "warning: %s was edited after ffr wrote it; used as it is "
+                           "(--accept-edited; recorded in metrics.json)\n",
+                   in.primary->file.c_str());
     if (in.primary->region_names != names) {
       throw InputError(c.primary_path + ": /regions: got " + list_names(in.primary->region_names) +
                        "; expected the regions of " + s.grid_path + " (" + list_names(names) +
@@ -69,13 +97,16 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
     if (cache) {
       auto it = cache->controller.find(c.controller_path);
       if (it == cache->controller.end())
-        it = cache->controller.emplace(c.controller_path, mpc::read_controller(c.controller_path))
+        it = cache->controller.emplace(c.controller_path, mpc::read_controller(c.controller_path, options))
                  .first;
       in.controller = it->second;
     } else {
-      in.controller = mpc::read_controller(c.controller_path);
+      in.controller = mpc::read_controller(c.controller_path, options);
     }
     const mpc::Controller& k = *in.controller;
+    if (k.edited)
+      std::fprintf(stderr, "warning: %s was edited after ffr wrote it; used as it is "
+                           "(--accept-edited; recorded in metrics.json)\n", k.file.c_str());
     // Stale: an input the controller was designed from has changed since (when it is present).
     const std::string rerun = "ffr design-controller --reduced " + k.reduced.file + " --primary " +
                               k.primary.file + " --mpc " + k.settings_file.file + " -o " +

@@ -192,11 +192,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
   io::Json j = sim::metrics_to_json(in.model, in.scenario, s.metrics, r.cvode_stats);
   const sim::ControlSpec& c = in.scenario.control;
   j["mode"] = mode_name(c);
-  io::Json artifacts = io::Json::object();
-  if (in.primary) artifacts["primary"] = {{"file", in.primary->file}, {"hash_fnv1a64", in.primary->hash}};
-  if (in.controller)
-    artifacts["controller"] = {{"file", in.controller->file}, {"hash_fnv1a64", in.controller->hash}};
-  j["artifacts"] = artifacts;
+  j["artifacts"] = artifacts_json(in);
   j["propagator"] = c.propagator == sim::Propagator::kCvode || !c.present ? "cvode" : "zoh";
   j["control_effort"] = {
       {"abs", s.control_effort},

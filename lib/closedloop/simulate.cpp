@@ -35,7 +35,7 @@ class Progress {
 };
 
 std::string closed_loop(const SimulateOptions& o) {
-  const RunInputs in = load_run(o.scenario);
+  const RunInputs in = load_run(o.scenario, io::ReadOptions{o.accept_edited});
   Progress progress(o.progress);
   const auto t0 = std::chrono::steady_clock::now();
   const RunResult r = run(in, [&progress](double t, double t_end) { progress(t, t_end); });

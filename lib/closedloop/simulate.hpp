@@ -16,6 +16,7 @@ struct SimulateOptions {
   std::string scenario;    ///< ffr.scenario/1 file
   std::string output_dir;  ///< the run folder (created; written whole or not at all)
   bool progress = true;    ///< a line per second on stderr for runs longer than a second
+  bool accept_edited = false;  ///< run artifacts edited since ffr wrote them (metrics.json says so)
 };
 
 /// Runs the scenario and writes its outputs into options.output_dir. Returns the report (the

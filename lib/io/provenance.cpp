@@ -1,5 +1,7 @@
 #include "io/provenance.hpp"
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 
 #include "io/errors.hpp"
@@ -21,6 +23,111 @@ std::vector<std::string> read_names(const JsonView& v, std::size_t size) {
   return out;
 }
 
+namespace {
+
+void append_canonical(const Json& v, std::string& out) {
+  switch (v.type()) {
+    case Json::value_t::object: {
+      out += '{';
+      std::vector<const std::string*> keys;  // nlohmann's object is ordered, but say so here
+      for (auto it = v.begin(); it != v.end(); ++it) keys.push_back(&it.key());
+      std::sort(keys.begin(), keys.end(),
+                [](const std::string* a, const std::string* b) { return *a < *b; });
+      bool first = true;
+      for (const std::string* k : keys) {
+        if (!first) out += ',';
+        first = false;
+        out += Json(*k).dump(-1, ' ', false, Json::error_handler_t::replace);
+        out += ':';
+        append_canonical(v.at(*k), out);
+      }
+      out += '}';
+      break;
+    }
+    case Json::value_t::array: {
+      out += '[';
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        if (i) out += ',';
+        append_canonical(v[i], out);
+      }
+      out += ']';
+      break;
+    }
+    case Json::value_t::number_integer:
+    case Json::value_t::number_unsigned:
+    case Json::value_t::number_float: {
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%.17g", v.get<double>());
+      out += buf;
+      break;
+    }
+    case Json::value_t::string:
+      out += v.dump(-1, ' ', false, Json::error_handler_t::replace);
+      break;
+    case Json::value_t::boolean:
+      out += v.get<bool>() ? "true" : "false";
+      break;
+    default:
+      out += "null";
+  }
+}
+
+}  // namespace
+
+std::string canonical_json(const Json& value) {
+  std::string out;
+  append_canonical(value, out);
+  return out;
+}
+
+std::string payload_hash(const Json& content) {
+  if (!content.is_object() || !content.contains(kPayloadHashKey))
+    return fnv1a64_hex(canonical_json(content));
+  Json copy = content;
+  copy.erase(kPayloadHashKey);
+  return fnv1a64_hex(canonical_json(copy));
+}
+
+void check_payload_hash(const Json& content, const std::string& path, const std::string& rerun,
+                        const ReadOptions& options, std::string& recorded, bool& edited) {
+  const std::string ptr = std::string("/") + kPayloadHashKey;
+  if (!content.is_object() || !content.contains(kPayloadHashKey)) {
+    throw InputError(path + ": " + ptr +
+                     ": missing; expected the hash of the artifact's content (" + path +
+                     " was written by an older ffr, before artifacts recorded it and their inputs' "
+                     "paths relative to themselves: re-run " + rerun + ")");
+  }
+  JsonView root(content, path);
+  recorded = root.string(kPayloadHashKey, "a string of 16 hex digits");
+  const std::string now = payload_hash(content);
+  edited = now != recorded;
+  if (edited && !options.accept_edited) {
+    throw InputError(path + ": " + ptr + ": got \"" + recorded + "\"; expected \"" + now +
+                     "\", the hash of the content now (the file was edited after ffr wrote it; "
+                     "re-run " + rerun + ", or pass --accept-edited to use it as it is)");
+  }
+}
+
+std::string record_path(const std::string& input, const std::string& artifact_file) {
+  namespace fs = std::filesystem;
+  if (input.empty() || artifact_file.empty()) return input;
+  std::error_code ec;
+  const fs::path in = fs::absolute(input, ec).lexically_normal();
+  if (ec) return input;
+  const fs::path dir = fs::absolute(artifact_file, ec).lexically_normal().parent_path();
+  if (ec) return input;
+  const fs::path rel = in.lexically_relative(dir);
+  return rel.empty() ? in.string() : rel.string();
+}
+
+std::string resolve_recorded_path(const std::string& recorded, const std::string& artifact_file) {
+  namespace fs = std::filesystem;
+  if (recorded.empty()) return recorded;
+  const fs::path p(recorded);
+  if (p.is_absolute()) return p.lexically_normal().string();
+  return (fs::path(artifact_file).parent_path() / p).lexically_normal().string();
+}
+
 Json open_artifact(const std::string& path, const char* schema, Provenance& out) {
   Json doc = parse_json_file(path, out.hash);
   JsonView root(doc, path);
@@ -29,7 +136,7 @@ Json open_artifact(const std::string& path, const char* schema, Provenance& out)
   JsonView src = root.at("source", "an object");
   out.grid_name = src.name("grid_name");
   out.grid_hash = src.string("grid_hash_fnv1a64", "a string");
-  out.grid_file = src.string_or("grid_file", "", "a file name");
+  out.grid_file = resolve_recorded_path(src.string_or("grid_file", "", "a file name"), path);
   return doc;
 }
 

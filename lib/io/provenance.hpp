@@ -13,15 +13,63 @@ namespace ffr::io {
 
 class JsonView;
 
-/// An artifact's own file and hash (set by its reader), and the grid it was made for: the grid
-/// file as it was named when the artifact was made, and that file's hash then.
+/// An artifact's own file and hash, and the grid it was made for: the grid file and that file's
+/// hash when the artifact was made. In memory, `file` is where the artifact is (the path it was
+/// read from, or the path it is about to be written to; empty for an artifact only in memory)
+/// and `grid_file` is a path usable from the working directory. On disk, recorded input paths
+/// are relative to the artifact's own folder (record_path / resolve_recorded_path), so that the
+/// checks give the same verdict from any working directory.
 struct Provenance {
   std::string file, hash, grid_name, grid_hash, grid_file;
+  std::string payload_hash;  ///< the recorded /payload_hash_fnv1a64 (set by the reader)
+  bool edited = false;       ///< the content no longer matches it, and that was accepted
 };
 
+/// How an artifact is read: `accept_edited` lets a file whose content no longer matches its
+/// recorded payload hash through (the consumer records that it did: metrics.json, controller.json).
+struct ReadOptions {
+  bool accept_edited = false;
+};
+
+/// The key of the payload hash in every artifact (reduced.json, primary.json, controller.json).
+inline constexpr const char* kPayloadHashKey = "payload_hash_fnv1a64";
+
+/// The canonical text of a JSON value, which the payload hash is taken of: objects with their
+/// keys in byte order, `"key":value` pairs and array elements separated by `,` with no white
+/// space; strings as JSON strings (UTF-8 as is; `\"`, `\\`, `\b`, `\f`, `\n`, `\r`, `\t`,
+/// other control characters `\u00xx`); every number as the double it denotes, printed with
+/// printf's `%.17g` (so 1, 1.0 and 1e0 are the same); `true`, `false`, `null`.
+std::string canonical_json(const nlohmann::json& value);
+
+/// FNV-1a 64 (io::fnv1a64_hex) of canonical_json(content) with the top-level
+/// payload_hash_fnv1a64 member left out. `content` is the artifact's document with its volatile
+/// fields removed by the caller (primary.json: every start's time_s; the other artifacts have
+/// none).
+std::string payload_hash(const nlohmann::json& content);
+
+/// Checks the artifact's recorded payload hash after its reader has validated everything else:
+/// InputError if /payload_hash_fnv1a64 is missing (an artifact written before ffr recorded it)
+/// or not a string, or, unless options.accept_edited, if it is not payload_hash(content) (the
+/// file was edited). `rerun` is the command that makes the artifact again. Sets out.payload_hash
+/// and out.edited.
+void check_payload_hash(const nlohmann::json& content, const std::string& path,
+                        const std::string& rerun, const ReadOptions& options,
+                        std::string& recorded, bool& edited);
+
+/// The path to record for `input` in an artifact written to `artifact_file`: relative to the
+/// artifact's folder (lexically, from both absolute paths); `input` unchanged if either is
+/// empty.
+std::string record_path(const std::string& input, const std::string& artifact_file);
+
+/// The path, usable from the working directory, of a path recorded in the artifact at
+/// `artifact_file` (the artifact's folder joined with it, lexically normalised; an absolute
+/// recorded path as it is; empty stays empty).
+std::string resolve_recorded_path(const std::string& recorded, const std::string& artifact_file);
+
 /// Parses `path`, checks that its "schema" is `schema` and reads /source (grid_name,
-/// grid_hash_fnv1a64, grid_file) into `out`, with out.file = path and out.hash the file's hash.
-/// Throws InputError naming the file and the JSON pointer.
+/// grid_hash_fnv1a64, grid_file) into `out`, with out.file = path, out.hash the file's hash and
+/// out.grid_file resolved (resolve_recorded_path). Throws InputError naming the file and the
+/// JSON pointer. The payload hash is checked by the reader at the end (check_payload_hash).
 nlohmann::json open_artifact(const std::string& path, const char* schema, Provenance& out);
 
 /// Requires `value`'s "schema" to be `schema`.

@@ -1,5 +1,7 @@
 #include "mpc/controller.hpp"
 
+#include <limits>
+
 #include "io/errors.hpp"
 #include "io/json_matrix.hpp"
 #include "io/json_reader.hpp"
@@ -43,6 +45,12 @@ std::vector<std::string> names_of(const JsonView& v, std::size_t size) {
   return out;
 }
 
+Json input_json(const InputRecord& r, const std::string& controller_file) {
+  return {{"file", io::record_path(r.file, controller_file)},
+          {"hash_fnv1a64", r.hash},
+          {"edited_and_accepted", r.edited}};
+}
+
 }  // namespace
 
 Json to_json(const Controller& c) {
@@ -65,9 +73,9 @@ Json to_json(const Controller& c) {
       {"source",
        {{"grid_name", c.grid_name},
         {"grid_hash_fnv1a64", c.grid_hash},
-        {"reduced", {{"file", c.reduced.file}, {"hash_fnv1a64", c.reduced.hash}}},
-        {"primary", {{"file", c.primary.file}, {"hash_fnv1a64", c.primary.hash}}},
-        {"mpc_settings", {{"file", c.settings_file.file}, {"hash_fnv1a64", c.settings_file.hash}}}}},
+        {"reduced", input_json(c.reduced, c.file)},
+        {"primary", input_json(c.primary, c.file)},
+        {"mpc_settings", input_json(c.settings_file, c.file)}}},
       {"f0_hz", c.f0_hz},
       {"regions", regions},
       {"tie_names", c.tie_names},
@@ -128,10 +136,11 @@ Json to_json(const Controller& c) {
       for (const auto& [k, v] : c.record->at("observer").items()) j["observer"][k] = v;
     if (c.record->contains("test_solves")) j["test_solves"] = c.record->at("test_solves");
   }
+  j[io::kPayloadHashKey] = io::payload_hash(j);
   return j;
 }
 
-Controller read_controller(const std::string& path) {
+Controller read_controller(const std::string& path, const io::ReadOptions& options) {
   Controller c;
   const Json doc = io::parse_json_file(path, c.hash);
   JsonView root(doc, path);
@@ -142,7 +151,9 @@ Controller read_controller(const std::string& path) {
   c.grid_hash = src.string("grid_hash_fnv1a64", "a string");
   auto input = [&](const char* key) {
     const JsonView v = src.at(key, "an object");
-    return InputRecord{v.string("file", "a file name"), v.string("hash_fnv1a64", "a hash")};
+    return InputRecord{io::resolve_recorded_path(v.string("file", "a file name"), path),
+                       v.string("hash_fnv1a64", "a hash"),
+                       v.boolean_or("edited_and_accepted", false)};
   };
   c.reduced = input("reduced");
   c.primary = input("primary");
@@ -250,7 +261,19 @@ Controller read_controller(const std::string& path) {
   q.E = io::matrix_from_json(qj.at("E", "a matrix"), m, np);
   q.lower = io::matrix_from_json(qj.at("lower", "a matrix"), m, 1, true);
   q.upper = io::matrix_from_json(qj.at("upper", "a matrix"), m, 1, true);
+  // ±Infinity is a one-sided bound: -Infinity below, +Infinity above, never the other way (a
+  // row that no point can meet, which the solver would only find at run time).
   for (Eigen::Index i = 0; i < m; ++i) {
+    if (q.lower(i) == std::numeric_limits<double>::infinity())
+      qj.at("lower", "").fail_message("row " + std::to_string(i) +
+                                      ": got +Infinity; expected a finite number or "
+                                      "-Infinity (a lower bound; +Infinity is a row no point "
+                                      "meets)");
+    if (q.upper(i) == -std::numeric_limits<double>::infinity())
+      qj.at("upper", "").fail_message("row " + std::to_string(i) +
+                                      ": got -Infinity; expected a finite number or "
+                                      "+Infinity (an upper bound; -Infinity is a row no point "
+                                      "meets)");
     if (q.lower(i) > q.upper(i))
       qj.at("lower", "").fail_message("row " + std::to_string(i) + " has lower > upper");
   }
@@ -265,6 +288,12 @@ Controller read_controller(const std::string& path) {
   if (static_cast<Eigen::Index>(q.row_kind.size()) != m)
     runs.fail_message("covers " + std::to_string(q.row_kind.size()) + " rows; expected " +
                       std::to_string(m));
+  // Last, once everything else is known to be well formed: an in-range edit (an observer gain,
+  // one QP entry) is caught here.
+  io::check_payload_hash(doc, path,
+                         "ffr design-controller --reduced " + c.reduced.file + " --primary " +
+                             c.primary.file + " --mpc " + c.settings_file.file + " -o " + path,
+                         options, c.payload_hash, c.edited);
   // H and A are identified by the file they came from (hashing them again costs as much).
   q.structure_id = std::stoull(c.hash, nullptr, 16) | 1ULL;
   // The design record: the observer design's matrices and certificate, the test solves.

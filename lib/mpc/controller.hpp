@@ -23,6 +23,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "io/provenance.hpp"
 #include "mpc/condensed_qp.hpp"
 #include "mpc/mpc_settings.hpp"
 #include "mpc/prediction_model.hpp"
@@ -32,12 +33,20 @@ namespace ffr::mpc {
 
 inline constexpr const char* kControllerSchema = "ffr.controller/1";
 
+/// An input the controller was designed from: its file (in memory usable from the working
+/// directory; on disk relative to controller.json's folder), its hash, and whether it had been
+/// edited after it was written and was accepted so (design-controller --accept-edited).
 struct InputRecord {
   std::string file, hash;
+  bool edited = false;
 };
 
 struct Controller {
-  std::string file, hash;  ///< set by the reader
+  /// Where the controller is (read from, or about to be written to: the recorded input paths
+  /// are written relative to its folder) and its file hash (set by the reader).
+  std::string file, hash;
+  std::string payload_hash;  ///< the recorded /payload_hash_fnv1a64 (set by the reader)
+  bool edited = false;       ///< its content no longer matches it, and that was accepted
   std::string grid_name, grid_hash;
   InputRecord reduced, primary, settings_file;
   double f0_hz = 60.0;
@@ -67,10 +76,12 @@ struct Controller {
 };
 
 /// Reads controller.json; every complaint names the file, the JSON pointer, the value and what
-/// was expected. The settings are checked by the rules of read_mpc_config.
-Controller read_controller(const std::string& path);
+/// was expected. The settings are checked by the rules of read_mpc_config. The payload hash is
+/// checked last (io::check_payload_hash).
+Controller read_controller(const std::string& path, const io::ReadOptions& options = {});
 
-/// The file's JSON.
+/// The file's JSON, for writing to controller.file: the inputs' paths relative to its folder
+/// (io::record_path), and payload_hash_fnv1a64 the hash of the rest (io::payload_hash).
 nlohmann::json to_json(const Controller& controller);
 
 }  // namespace ffr::mpc

@@ -95,8 +95,8 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
   Controller& c = d.controller;
   c.grid_name = red.grid_name;
   c.grid_hash = red.grid_hash;
-  c.reduced = {red.file, red.hash};
-  c.primary = {prim.file, prim.hash};
+  c.reduced = {red.file, red.hash, red.edited};
+  c.primary = {prim.file, prim.hash, prim.edited};
   c.settings_file = {cfg.file, cfg.hash};
   c.f0_hz = red.f0_hz;
   c.region_names = red.region_names;

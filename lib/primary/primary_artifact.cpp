@@ -36,7 +36,18 @@ io::Json theta_to_json(const PrimaryParameters& p, double r_d) {
           {"gamma", p.gamma}};
 }
 
-PrimaryArtifact read_primary(const std::string& path) {
+io::Json primary_payload_content(io::Json doc) {
+  if (doc.is_object() && doc.contains("regions") && doc["regions"].is_array()) {
+    for (auto& r : doc["regions"]) {
+      if (!r.is_object() || !r.contains("starts") || !r["starts"].is_array()) continue;
+      for (auto& st : r["starts"])
+        if (st.is_object()) st.erase("time_s");
+    }
+  }
+  return doc;
+}
+
+PrimaryArtifact read_primary(const std::string& path, const io::ReadOptions& options) {
   PrimaryArtifact a;
   io::Json doc = io::open_artifact(path, kPrimarySchema, a);
   JsonView root(doc, path);
@@ -48,7 +59,13 @@ PrimaryArtifact read_primary(const std::string& path) {
     a.region_names.push_back(r.name("name"));
     a.theta.push_back(read_theta(r));
   }
+  // Last, once everything else is known to be well formed: an in-range edit is caught here.
+  io::check_payload_hash(primary_payload_content(doc), path,
+                         "ffr design-primary " + (a.grid_file.empty() ? "GRID" : a.grid_file) +
+                             " -o " + path,
+                         options, a.payload_hash, a.edited);
   doc.erase("schema");
+  doc.erase(io::kPayloadHashKey);
   doc.erase("converter");
   for (const char* k : {"grid_file", "grid_hash_fnv1a64", "grid_name"}) doc["source"].erase(k);
   for (auto& region : doc["regions"])
@@ -61,7 +78,7 @@ io::Json to_json(const PrimaryArtifact& a) {
   io::Json j = a.record ? *a.record : io::Json::object();
   j["schema"] = kPrimarySchema;
   io::Json& source = j["source"];
-  source["grid_file"] = a.grid_file;
+  source["grid_file"] = io::record_path(a.grid_file, a.file);
   source["grid_hash_fnv1a64"] = a.grid_hash;
   source["grid_name"] = a.grid_name;
   j["converter"] = converter_to_json(a.converter);
@@ -73,6 +90,7 @@ io::Json to_json(const PrimaryArtifact& a) {
     t["name"] = a.region_names[i];
     regions[i].update(t);
   }
+  j[io::kPayloadHashKey] = io::payload_hash(primary_payload_content(j));
   return j;
 }
 

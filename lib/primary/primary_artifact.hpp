@@ -32,11 +32,17 @@ struct PrimaryArtifact : io::Provenance {
 };
 
 /// Reads primary.json; every complaint names the file, the JSON pointer, the value and what was
-/// expected.
-PrimaryArtifact read_primary(const std::string& path);
+/// expected. The payload hash is checked last (io::check_payload_hash).
+PrimaryArtifact read_primary(const std::string& path, const io::ReadOptions& options = {});
 
-/// The file's JSON.
+/// The file's JSON, for writing to artifact.file: grid_file is recorded relative to its folder
+/// (io::record_path), and payload_hash_fnv1a64 is the hash of the rest, every start's time_s
+/// (a wall-clock time) aside (primary_payload_content).
 nlohmann::json to_json(const PrimaryArtifact& artifact);
+
+/// `doc` without its volatile fields (every /regions/*/starts/*/time_s), which the payload hash is
+/// taken of.
+nlohmann::json primary_payload_content(nlohmann::json doc);
 
 /// The converter constants and one region's θ as primary.json and controller.json hold them.
 ConverterSettings read_converter(const io::JsonView& converter);

@@ -8,11 +8,12 @@ namespace {
 
 // The keys the model itself owns; everything else in the file is the design record.
 const char* const kModelKeys[] = {"schema", "source", "f0_hz", "num_states", "state_names",
-                                  "output_names", "A", "B_disturbance", "B_ibr", "C"};
+                                  "output_names", "A", "B_disturbance", "B_ibr", "C",
+                                  io::kPayloadHashKey};
 
 }  // namespace
 
-ReducedArtifact read_reduced(const std::string& path) {
+ReducedArtifact read_reduced(const std::string& path, const io::ReadOptions& options) {
   using io::JsonView;
   using io::Range;
   ReducedArtifact a;
@@ -36,6 +37,11 @@ ReducedArtifact read_reduced(const std::string& path) {
   a.state_names = io::read_names(root.at("state_names", "names"), static_cast<std::size_t>(r));
   a.output_names =
       io::read_names(root.at("output_names", "names"), static_cast<std::size_t>(a.C.rows()));
+  // Last, once everything else is known to be well formed: an in-range edit is caught here.
+  io::check_payload_hash(doc, path,
+                         "ffr reduce-model " + (a.grid_file.empty() ? "GRID" : a.grid_file) +
+                             " -o " + path + " with the settings it was made with",
+                         options, a.payload_hash, a.edited);
   for (const char* k : kModelKeys) doc.erase(k);
   for (auto& region : doc["regions"]) {
     region.erase("name");
@@ -48,7 +54,7 @@ ReducedArtifact read_reduced(const std::string& path) {
 io::Json to_json(const ReducedArtifact& a) {
   io::Json j = a.record ? *a.record : io::Json::object();
   j["schema"] = kReducedSchema;
-  j["source"] = {{"grid_file", a.grid_file},
+  j["source"] = {{"grid_file", io::record_path(a.grid_file, a.file)},
                  {"grid_hash_fnv1a64", a.grid_hash},
                  {"grid_name", a.grid_name}};
   j["f0_hz"] = a.f0_hz;
@@ -67,6 +73,7 @@ io::Json to_json(const ReducedArtifact& a) {
     regions[i]["name"] = a.region_names[i];
     regions[i]["ibr_share"] = a.ibr_share[i];
   }
+  j[io::kPayloadHashKey] = io::payload_hash(j);
   return j;
 }
 

@@ -37,10 +37,12 @@ struct ReducedArtifact : io::Provenance {
 };
 
 /// Reads reduced.json; every complaint names the file, the JSON pointer, the value and what was
-/// expected.
-ReducedArtifact read_reduced(const std::string& path);
+/// expected. The payload hash is checked last (io::check_payload_hash).
+ReducedArtifact read_reduced(const std::string& path, const io::ReadOptions& options = {});
 
-/// The file's JSON (record keys and the model's, with the schema and the source).
+/// The file's JSON (record keys and the model's, with the schema and the source), for writing to
+/// artifact.file: grid_file is recorded relative to its folder (io::record_path), and
+/// payload_hash_fnv1a64 is the hash of the rest (io::payload_hash).
 nlohmann::json to_json(const ReducedArtifact& artifact);
 
 }  // namespace ffr::reduce

@@ -8,13 +8,25 @@ PATCH is an object with one operation:
                                     TEXT may be anything: 1e999, NaN, "12", [[1,2],[3]], ...)
   {"duplicate": "/ptr"}             the member at /ptr written twice in its object (the copy last)
   {"delete": "/ptr"}                the member at /ptr removed
-and "note" (ignored). BASE is re-written with one-space indentation first, so that the output
+  {"scale": "/ptr", "factor": F}    every number of the matrix at /ptr (nested arrays, or packed
+                                    base64-f64le-rowmajor) multiplied by F; with "index": I only
+                                    its I-th entry in row-major order (an in-range edit)
+  {"set_entry": "/ptr", "index": I, "value": V}  the I-th entry of that matrix set to V (a
+                                    number, or "inf" / "-inf")
+and "note" (ignored). With "rehash": true, OUT's /payload_hash_fnv1a64 is recomputed after the
+operation (payload_hash.py), so that the copy is consistent, as if ffr had written it, and fails
+on the check behind the hash (another grid, reordered regions); OUT must then be valid JSON.
+Without it, an in-range edit is refused by the payload hash. BASE is re-written with one-space indentation first, so that the output
 does not depend on how BASE happened to be formatted. With TEMPLATE, TEMPLATE_OUT is TEMPLATE's
 text with @OUT@ replaced by OUT's file name (a scenario that names the corrupted controller).
 """
+import base64
 import json
 import os
+import struct
 import sys
+
+from payload_hash import KEY, payload_hash
 
 RAW = "@@corrupt-raw@@"
 DUP = "@@corrupt-duplicate@@"
@@ -30,6 +42,25 @@ def walk(doc, pointer):
     return node, (int(last) if isinstance(node, list) else last)
 
 
+def edit_matrix(m, index, fn):
+    """Applies fn to the entries of the matrix m (nested arrays or packed) in place; only to the
+    index-th (row-major) if index is not None."""
+    if isinstance(m, dict):
+        raw = base64.b64decode(m["data"])
+        vals = list(struct.unpack("<%dd" % (len(raw) // 8), raw))
+        for i in range(len(vals)):
+            if index is None or i == index:
+                vals[i] = fn(vals[i])
+        m["data"] = base64.b64encode(struct.pack("<%dd" % len(vals), *vals)).decode("ascii")
+        return
+    k = 0
+    for row in m:
+        for j in range(len(row)):
+            if index is None or k == index:
+                row[j] = fn(row[j])
+            k += 1
+
+
 def main():
     base, patch_path, out = sys.argv[1:4]
     with open(base) as f:
@@ -37,7 +68,8 @@ def main():
     with open(patch_path) as f:
         patch = json.load(f)
     patch.pop("note", None)
-    ops = set(patch) - {"raw"}
+    rehash = patch.pop("rehash", False)
+    ops = set(patch) - {"raw", "factor", "index", "value"}
     if len(ops) != 1:
         sys.exit(f"{patch_path}: expected exactly one operation, got {sorted(ops)}")
     op = ops.pop()
@@ -61,8 +93,21 @@ def main():
         node, key = walk(doc, patch[op])
         del node[key]
         text = json.dumps(doc, indent=1)
+    elif op in ("scale", "set_entry"):
+        node, key = walk(doc, patch[op])
+        if op == "scale":
+            f = float(patch["factor"])
+            edit_matrix(node[key], patch.get("index"), lambda x: x * f)
+        else:
+            v = float(patch["value"])
+            edit_matrix(node[key], patch["index"], lambda x: v)
+        text = json.dumps(doc, indent=1)
     else:
         sys.exit(f"{patch_path}: unknown operation {op!r}")
+    if rehash:
+        doc = json.loads(text)
+        doc[KEY] = payload_hash(doc)
+        text = json.dumps(doc, indent=1)
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     with open(out, "w") as f:
         f.write(text)

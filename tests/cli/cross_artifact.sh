@@ -27,6 +27,8 @@ import json, sys
 d = json.load(open(sys.argv[1])); d["regions"].pop()
 json.dump(d, open(sys.argv[2], "w"), indent=1)
 PY
+# ... with its payload hash made again, as if ffr had written it so: the check behind the hash.
+python3 "$src/tests/cli/payload_hash.py" "$w/prim-cut.json"
 scenario() {  # scenario FILE GRID PRIMARY CONTROLLER [INTEGRATOR]
   cat > "$1" <<JSON
 {"schema": "ffr.scenario/1", "name": "cross", "grid": "$2", "duration_s": 2.0,
@@ -82,4 +84,77 @@ check design-controller.stale-reduced \
 check simulate.stale-primary \
   "^error: $w/prim.json: /source/grid_hash_fnv1a64: got $h; expected $h, the hash of $w/grid.json \(stale or made for another grid: re-run ffr design-primary $w/grid.json -o $w/prim.json\)$" \
   simulate "$w/s-ok.json" -q -o "$w/run-x"
+
+# The same verdict from any working directory (docs/hardening.md section 7): artifacts made from
+# $w/cwd with relative paths record their inputs relative to themselves. Run from cwd/ and from
+# cwd/results/, with an unrelated file at the path an input had relative to the first.
+c=$w/cwd
+mkdir -p "$c/results"
+cp "$src/tests/data/malformed/grid-ok.json" "$c/grid.json"
+cp "$mpc" "$c/mpc.json"
+(cd "$c" && "$ffr" reduce-model grid.json -q -o results/red.json &&
+  "$ffr" design-primary grid.json -q --starts 2 -o results/prim.json &&
+  "$ffr" design-controller --reduced results/red.json --primary results/prim.json --mpc mpc.json \
+    -q --no-reference-solve -o results/ctl.json)
+cat > "$c/results/s.json" <<JSON
+{"schema": "ffr.scenario/1", "name": "cwd", "grid": "../grid.json", "duration_s": 2.0,
+ "events": [{"region": "North", "time_s": 0.0, "magnitude_pu": -0.02}],
+ "control": {"primary": "prim.json", "secondary": "mpc", "controller": "ctl.json"}}
+JSON
+echo '{"schema": "ffr.mpc/1", "note": "an unrelated file at the old relative path"}' > "$c/results/mpc.json"
+echo '{"an": "unrelated file"}' > "$c/results/grid.json"
+# verdict NAME WANT_RC REGEX DIR ARGS...: ffr ARGS... run in DIR exits WANT_RC and, if it fails,
+# its first stderr line matches REGEX.
+verdict() {
+  local name=$1 want=$2 regex=$3 dir=$4; shift 4
+  rm -rf "$c/run-v" "$c/results/run-v"
+  (cd "$dir" && "$ffr" "$@" >/dev/null 2>"$c/err"); local rc=$?
+  local first; first=$(head -n 1 "$c/err")
+  if [ "$rc" -ne "$want" ] || { [ "$want" -ne 0 ] && ! printf '%s\n' "$first" | grep -Eq -- "$regex"; }; then
+    echo "FAIL $name: exit $rc (wanted $want), stderr: $first"; fail=1
+  else
+    echo "ok   $name"
+  fi
+}
+verdict cwd.simulate-from-root 0 "" "$c" simulate results/s.json -q -o run-v
+verdict cwd.simulate-from-results 0 "" "$c/results" simulate s.json -q -o run-v
+verdict cwd.design-controller-from-root 0 "" "$c" design-controller --reduced results/red.json \
+  --primary results/prim.json --mpc mpc.json -q --no-reference-solve -o run-v
+verdict cwd.design-controller-from-results 0 "" "$c/results" design-controller --reduced red.json \
+  --primary prim.json --mpc ../mpc.json -q --no-reference-solve -o run-v
+# An edited controller (the observer gain x 1000) is refused; with --accept-edited it runs, and
+# says so on stderr and in metrics.json.
+python3 - "$c/results/ctl.json" "$c/results/ctl-edited.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["observer"]["gain"] = [[x * 1000 for x in row] for row in d["observer"]["gain"]]
+json.dump(d, open(sys.argv[2], "w"), indent=1)
+PY
+sed 's/"ctl.json"/"ctl-edited.json"/' "$c/results/s.json" > "$c/results/s-edited.json"
+verdict simulate.controller-edited 2 \
+  "^error: results/ctl-edited\.json: /payload_hash_fnv1a64: got $h; expected $h, the hash of the content now \(the file was edited after ffr wrote it; re-run ffr design-controller --reduced results/red\.json --primary results/prim\.json --mpc mpc\.json -o results/ctl-edited\.json, or pass --accept-edited to use it as it is\)$" \
+  "$c" simulate results/s-edited.json -q -o run-v
+verdict simulate.controller-edited-accepted 0 "" "$c" simulate results/s-edited.json --accept-edited -q -o run-v
+if ! grep -q "^warning: results/ctl-edited.json was edited after ffr wrote it; used as it is (--accept-edited; recorded in metrics.json)$" "$c/err" ||
+   ! python3 - "$c/run-v/metrics.json" <<'PY'
+import json, sys
+a = json.load(open(sys.argv[1]))["artifacts"]
+sys.exit(0 if a["accept_edited"] is True and a["controller"]["edited"] is True and a["primary"]["edited"] is False else 1)
+PY
+then echo "FAIL simulate.controller-edited-accepted: no warning or metrics.json does not record it"; fail=1; fi
+
+# The MPC settings edited since the controller was made: refused from both folders.
+sed -i 's/"horizon_steps": [0-9]*/&0/' "$c/mpc.json"
+cmp -s "$mpc" "$c/mpc.json" && { echo "FAIL cwd: the MPC settings edit did not change the file"; fail=1; }
+stale="/source/mpc_settings/hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?mpc\.json now \(stale: "
+verdict cwd.stale-mpc-from-root 2 "^error: results/ctl\.json: $stale" "$c" simulate results/s.json -q -o run-v
+verdict cwd.stale-mpc-from-results 2 "^error: ctl\.json: $stale" "$c/results" simulate s.json -q -o run-v
+# The grid edited since reduced.json was made: design-controller refuses from both folders.
+sed -i '0,/"damping_pu": 1.0/s//"damping_pu": 1.1/' "$c/grid.json"
+grid_stale="/source/grid_hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?grid\.json now \(stale: "
+verdict cwd.stale-grid-from-root 2 "^error: results/red\.json: $grid_stale" "$c" design-controller \
+  --reduced results/red.json --primary results/prim.json --mpc "$mpc" -q -o run-v
+verdict cwd.stale-grid-from-results 2 "^error: red\.json: $grid_stale" "$c/results" design-controller \
+  --reduced red.json --primary prim.json --mpc "$mpc" -q -o run-v
+
 exit $fail

@@ -55,6 +55,8 @@ const Artifacts& ksa_artifacts() {
     Artifacts out{reduce::to_artifact(reduce::reduce_model(g, {})),
                   primary::to_artifact(primary::design_primary(g, s)), {}, {}};
     const std::string red = (dir / "reduced.json").string(), prim = (dir / "primary.json").string();
+    out.reduced.file = red;  // where they are written: the grid is recorded relative to it
+    out.primary.file = prim;
     io::write_file_atomic(red, reduce::to_json(out.reduced).dump(1));
     io::write_file_atomic(prim, primary::to_json(out.primary).dump(1));
     out.reduced_read = reduce::read_reduced(red);
@@ -89,6 +91,51 @@ TEST_CASE("artifact readers round-trip reduced.json and primary.json", "[mpc][io
   // design record passes through unchanged).
   CHECK(reduce::to_json(a.reduced_read) == reduce::to_json(a.reduced));
   CHECK(primary::to_json(a.primary_read) == primary::to_json(a.primary));
+}
+
+TEST_CASE("reduced.json and primary.json edited in range are refused unless accepted",
+          "[mpc][io][provenance]") {
+  const Artifacts& a = ksa_artifacts();
+  CHECK(a.reduced_read.payload_hash.size() == 16);
+  CHECK_FALSE(a.reduced_read.edited);
+  CHECK_FALSE(a.primary_read.edited);
+  // The grid is recorded relative to the artifact's folder, and resolved from it.
+  const io::Json red = io::parse_json_file(a.reduced_read.file);
+  CHECK(red["source"]["grid_file"].get<std::string>().rfind("../", 0) == 0);
+  CHECK(std::filesystem::equivalent(a.reduced_read.grid_file, test::source_path("configs/ksa-2030.json")));
+  const std::string dir = std::filesystem::path(a.reduced_read.file).parent_path().string();
+  io::ReadOptions accept;
+  accept.accept_edited = true;
+  // An in-range edit of one entry of A (10 % on A(0,0)): only the payload hash can tell.
+  io::Json edited_red = red;
+  edited_red["A"][0][0] = edited_red["A"][0][0].get<double>() * 1.1;
+  io::write_file_atomic(dir + "/reduced-edited.json", edited_red.dump(1));
+  REQUIRE_THROWS_WITH(reduce::read_reduced(dir + "/reduced-edited.json"),
+                      Catch::Contains("reduced-edited.json: /payload_hash_fnv1a64: got \"") &&
+                          Catch::Contains("(the file was edited after ffr wrote it; re-run ffr "
+                                          "reduce-model "));
+  const reduce::ReducedArtifact r = reduce::read_reduced(dir + "/reduced-edited.json", accept);
+  CHECK(r.edited);
+  CHECK(r.A(0, 0) == Approx(a.reduced_read.A(0, 0) * 1.1));
+  // Formatting is not content: the same document written without indentation is not edited.
+  io::write_file_atomic(dir + "/reduced-compact.json", red.dump());
+  CHECK_FALSE(reduce::read_reduced(dir + "/reduced-compact.json").edited);
+  // primary.json: H_c of one region; a start's wall-clock time is not part of the payload.
+  io::Json prim = io::parse_json_file(a.primary_read.file);
+  prim["regions"][0]["starts"][0]["time_s"] = 99.0;
+  io::write_file_atomic(dir + "/primary-time.json", prim.dump(1));
+  CHECK_FALSE(primary::read_primary(dir + "/primary-time.json").edited);
+  prim["regions"][1]["h_c"] = prim["regions"][1]["h_c"].get<double>() + 0.5;
+  io::write_file_atomic(dir + "/primary-edited.json", prim.dump(1));
+  REQUIRE_THROWS_WITH(primary::read_primary(dir + "/primary-edited.json"),
+                      Catch::Contains("primary-edited.json: /payload_hash_fnv1a64: got \""));
+  CHECK(primary::read_primary(dir + "/primary-edited.json", accept).edited);
+  // An artifact written before the payload hash: refused, naming the stage to re-run.
+  prim.erase("payload_hash_fnv1a64");
+  io::write_file_atomic(dir + "/primary-old.json", prim.dump(1));
+  REQUIRE_THROWS_WITH(primary::read_primary(dir + "/primary-old.json", accept),
+                      Catch::Contains("primary-old.json: /payload_hash_fnv1a64: missing;") &&
+                          Catch::Contains("re-run ffr design-primary "));
 }
 
 TEST_CASE("exact prediction matches the continuous loop, Tustin's does not", "[mpc][prediction]") {

@@ -1,0 +1,75 @@
+// Provenance: the payload hash (canonical, independent of formatting) and the recorded input
+// paths, relative to the artifact's folder (docs/hardening.md section 7).
+#include "io/provenance.hpp"
+
+#include <catch2/catch.hpp>
+#include <filesystem>
+
+#include "io/errors.hpp"
+#include "io/json_reader.hpp"
+
+using namespace ffr;
+
+TEST_CASE("the payload hash ignores white space, key order and number spelling", "[io][provenance]") {
+  const io::Json a = io::parse_json_text(R"({"b": [1, 2.5, "x\n"], "a": {"z": true, "y": null}})", "a");
+  const io::Json b = io::parse_json_text("{\"a\":{\"y\":null,\n \"z\":true},\"b\":[1.0,25e-1,\"x\\n\"]}", "b");
+  CHECK(io::canonical_json(a) == R"({"a":{"y":null,"z":true},"b":[1,2.5,"x\n"]})");
+  CHECK(io::payload_hash(a) == io::payload_hash(b));
+  io::Json c = a;
+  c["payload_hash_fnv1a64"] = "0123456789abcdef";  // the hash itself is not hashed
+  CHECK(io::payload_hash(c) == io::payload_hash(a));
+  c["b"][1] = 2.5000000000000004;  // the next double: a different payload
+  CHECK(io::payload_hash(c) != io::payload_hash(a));
+  // 17 significant digits: every double is told apart.
+  CHECK(io::canonical_json(io::Json(0.1)) == "0.10000000000000001");
+}
+
+TEST_CASE("an artifact's payload hash is checked: missing, edited, accepted", "[io][provenance]") {
+  io::Json doc = io::parse_json_text(R"({"schema": "s", "gain": [[1, 2]]})", "a.json");
+  std::string recorded;
+  bool edited = true;
+  REQUIRE_THROWS_WITH(
+      io::check_payload_hash(doc, "a.json", "ffr make-a", {}, recorded, edited),
+      "a.json: /payload_hash_fnv1a64: missing; expected the hash of the artifact's content "
+      "(a.json was written by an older ffr, before artifacts recorded it and their inputs' paths "
+      "relative to themselves: re-run ffr make-a)");
+  doc["payload_hash_fnv1a64"] = io::payload_hash(doc);
+  io::check_payload_hash(doc, "a.json", "ffr make-a", {}, recorded, edited);
+  CHECK_FALSE(edited);
+  CHECK(recorded == doc["payload_hash_fnv1a64"].get<std::string>());
+  doc["gain"][0][1] = 2000.0;  // in range: only the hash can tell
+  REQUIRE_THROWS_WITH(io::check_payload_hash(doc, "a.json", "ffr make-a", {}, recorded, edited),
+                      Catch::Matches("a\\.json: /payload_hash_fnv1a64: got \"[0-9a-f]{16}\"; "
+                                     "expected \"[0-9a-f]{16}\", the hash of the content now \\(the "
+                                     "file was edited after ffr wrote it; re-run ffr make-a, or "
+                                     "pass --accept-edited to use it as it is\\)"));
+  io::ReadOptions accept;
+  accept.accept_edited = true;
+  io::check_payload_hash(doc, "a.json", "ffr make-a", accept, recorded, edited);
+  CHECK(edited);
+  doc["payload_hash_fnv1a64"] = 12;
+  REQUIRE_THROWS_WITH(io::check_payload_hash(doc, "a.json", "ffr make-a", accept, recorded, edited),
+                      "a.json: /payload_hash_fnv1a64: got 12; expected a string of 16 hex digits");
+}
+
+TEST_CASE("recorded paths are relative to the artifact and resolve the same from anywhere",
+          "[io][provenance]") {
+  namespace fs = std::filesystem;
+  CHECK(io::record_path("results/ksa/../grid.json", "results/ksa/reduced.json") == "../grid.json");
+  CHECK(io::record_path("configs/mpc/a.json", "results/ksa/controller.json") ==
+        "../../configs/mpc/a.json");
+  CHECK(io::record_path("x.json", "") == "x.json");  // an artifact only in memory
+  CHECK(io::resolve_recorded_path("../../configs/mpc/a.json", "results/ksa/controller.json") ==
+        "configs/mpc/a.json");
+  CHECK(io::resolve_recorded_path("red.json", "/w/ctl.json") == "/w/red.json");
+  CHECK(io::resolve_recorded_path("/abs/g.json", "results/r.json") == "/abs/g.json");
+  CHECK(io::resolve_recorded_path("", "results/r.json").empty());
+  // Recorded from one working directory, resolved from another: the same file.
+  const fs::path cwd = fs::current_path();
+  const std::string rel = io::record_path("configs/g.json", "results/ksa/r.json");
+  const std::string from_root = fs::absolute(io::resolve_recorded_path(rel, "results/ksa/r.json")).lexically_normal().string();
+  const std::string from_results =
+      (cwd / "results" / io::resolve_recorded_path(rel, "ksa/r.json")).lexically_normal().string();
+  CHECK(from_root == from_results);
+  CHECK(from_root == (cwd / "configs/g.json").string());
+}
