@@ -4,7 +4,7 @@
 # to re-run; a CVODE failure stops a run (exit code 1) leaving nothing behind. Each case is made
 # from the small grid tests/data/malformed/grid-ok.json in WORK_DIR (removed at the end).
 set -u
-ffr=$1; src=$2; w=$3
+ffr=$(cd "$(dirname "$1")" && pwd)/$(basename "$1"); src=$2; w=$3  # ffr absolute: cases cd
 expect=$src/tests/cli/expect_error.sh
 rm -rf "$w"; mkdir -p "$w"
 [ -n "${KEEP:-}" ] || trap 'rm -rf "$w"' EXIT
@@ -101,6 +101,11 @@ cat > "$c/results/s.json" <<JSON
  "events": [{"region": "North", "time_s": 0.0, "magnitude_pu": -0.02}],
  "control": {"primary": "prim.json", "secondary": "mpc", "controller": "ctl.json"}}
 JSON
+# A second controller made from cwd/results/, as make -C results makes them (../mpc2.json).
+cp "$mpc" "$c/mpc2.json"
+(cd "$c/results" && "$ffr" design-controller --reduced red.json --primary prim.json --mpc ../mpc2.json \
+  -q --no-reference-solve -o ctl2.json)
+sed 's/"ctl.json"/"ctl2.json"/' "$c/results/s.json" > "$c/results/s2.json"
 echo '{"schema": "ffr.mpc/1", "note": "an unrelated file at the old relative path"}' > "$c/results/mpc.json"
 echo '{"an": "unrelated file"}' > "$c/results/grid.json"
 # verdict NAME WANT_RC REGEX DIR ARGS...: ffr ARGS... run in DIR exits WANT_RC and, if it fails,
@@ -143,12 +148,19 @@ sys.exit(0 if a["accept_edited"] is True and a["controller"]["edited"] is True a
 PY
 then echo "FAIL simulate.controller-edited-accepted: no warning or metrics.json does not record it"; fail=1; fi
 
-# The MPC settings edited since the controller was made: refused from both folders.
-sed -i 's/"horizon_steps": [0-9]*/&0/' "$c/mpc.json"
+# The MPC settings edited since the controller was made: refused from both folders, for a
+# controller made from cwd/ and for one made from cwd/results/ (as make -C results makes them).
+verdict cwd.made-from-results-run-from-root 0 "" "$c" simulate results/s2.json -q -o run-v
+sed -i 's/"horizon_steps": [0-9]*/&0/' "$c/mpc.json" "$c/mpc2.json"
 cmp -s "$mpc" "$c/mpc.json" && { echo "FAIL cwd: the MPC settings edit did not change the file"; fail=1; }
 stale="/source/mpc_settings/hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?mpc\.json now \(stale: "
 verdict cwd.stale-mpc-from-root 2 "^error: results/ctl\.json: $stale" "$c" simulate results/s.json -q -o run-v
 verdict cwd.stale-mpc-from-results 2 "^error: ctl\.json: $stale" "$c/results" simulate s.json -q -o run-v
+stale2="/source/mpc_settings/hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?mpc2\.json now \(stale: "
+verdict cwd.stale-mpc-made-from-results-run-from-root 2 "^error: results/ctl2\.json: $stale2" "$c" \
+  simulate results/s2.json -q -o run-v
+verdict cwd.stale-mpc-made-from-results-run-from-results 2 "^error: ctl2\.json: $stale2" "$c/results" \
+  simulate s2.json -q -o run-v
 # The grid edited since reduced.json was made: design-controller refuses from both folders.
 sed -i '0,/"damping_pu": 1.0/s//"damping_pu": 1.1/' "$c/grid.json"
 grid_stale="/source/grid_hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?grid\.json now \(stale: "
