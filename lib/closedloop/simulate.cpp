@@ -36,7 +36,7 @@ class Progress {
 };
 
 std::string closed_loop(const SimulateOptions& o) {
-  const RunInputs in = load_run(o.scenario);
+  const RunInputs in = load_run(o.scenario, io::ReadOptions{o.accept_edited});
   // The folder is checked and locked before the work: a second run into it fails at once.
   io::RunFolder folder("-o", o.output_dir, sim::run_file_names());
   folder.check_inputs({o.scenario, in.scenario.grid_path, in.scenario.control.primary_path,
