@@ -73,18 +73,22 @@ else
 fi
 
 # --- 2. an output that is an input ------------------------------------------------------------
-refused "2 same file" "-o $grid: is the input $grid" build-model "$grid" -q -o "$grid"
-refused "2 another spelling" "-o $out/./folder/../grid.json: is the input $grid" \
-  build-model "$grid" -q -o "$out/./folder/../grid.json"
-ln "$grid" "$out/hard.json"
-refused "2 hard link" "-o $out/hard.json: is the input $grid" build-model "$grid" -q -o "$out/hard.json"
-cmp -s "$grid" "$out/grid.before" || fail "2: the grid changed"
+# On a copy of the grid of its own, so that an ffr that overwrites it spoils no later part.
+grid2=$out/grid2.json; cp "$grid" "$grid2"
+refused "2 same file" "-o $grid2: is the input $grid2" build-model "$grid2" -q -o "$grid2"
+refused "2 another spelling" "-o $out/./folder/../grid2.json: is the input $grid2" \
+  build-model "$grid2" -q -o "$out/./folder/../grid2.json"
+ln "$grid2" "$out/hard.json"
+refused "2 hard link" "-o $out/hard.json: is the input $grid2" build-model "$grid2" -q -o "$out/hard.json"
+cmp -s "$grid2" "$out/grid.before" || fail "2: the grid changed"
 echo '{"schema": "ffr.reduced/1"}' > "$out/reduced.json"; cp "$out/reduced.json" "$out/reduced.before"
 refused "2 design-controller" "-o $out/reduced.json: is the input $out/reduced.json" \
   design-controller --reduced "$out/reduced.json" --primary "$out/grid.before" --mpc "$out/grid.before" -o "$out/reduced.json"
 cmp -s "$out/reduced.json" "$out/reduced.before" || fail "2: reduced.json changed"
-refused "2 design-primary" "-o $grid: is the input $grid" design-primary "$grid" -q -o "$grid"
-refused "2 reduce-model" "-o $grid: is the input $grid" reduce-model "$grid" -q -o "$grid"
+cp "$out/grid.before" "$grid2"
+refused "2 design-primary" "-o $grid2: is the input $grid2" design-primary "$grid2" -q -o "$grid2"
+cp "$out/grid.before" "$grid2"
+refused "2 reduce-model" "-o $grid2: is the input $grid2" reduce-model "$grid2" -q -o "$grid2"
 mkdir -p "$out/holds-input"; cp "$out/quick.json" "$out/holds-input/metrics.json"
 sed -i "s|\"grid\": \"grid.json\"|\"grid\": \"../grid.json\"|" "$out/holds-input/metrics.json"
 refused "2 run folder holds its scenario" "-o $out/holds-input: holds the input" \
