@@ -17,12 +17,13 @@ struct BuildModelOptions {
   std::string grid;
   std::string output;
   bool quiet = false;
+  long max_states = model::kDefaultMaxStates;
 };
 
 void run(const BuildModelOptions& o) {
   io::set_interrupt_outputs(o.output.empty() ? "nothing" : o.output.c_str());
   model::Grid grid = model::load_grid(o.grid);
-  model::Model m = model::build_model(grid);
+  model::Model m = model::build_model(grid, o.max_states);
   if (!o.output.empty()) io::write_json_atomic(o.output, model::model_to_json(m));
   if (!o.quiet) {
     std::printf("Grid %s (%s): region summary, H_i = sum S_m H_m / S_T\n", grid.name.c_str(),
@@ -43,6 +44,10 @@ void register_build_model(CLI::App& app) {
   sub->add_option("GRID", opts->grid, "grid description (ffr.grid/1 JSON)")->required();
   sub->add_option("-o,--output", opts->output, "model artifact to write (ffr.model/1 JSON)");
   sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
+  sub->add_option("--max-states", opts->max_states,
+                  "refuse a model with more states than this (default 5000: the dense A alone "
+                  "takes 200 MB, model.json far more)")
+      ->check(CLI::Range(1L, 1000000L));
   sub->callback([opts] { run(*opts); });
 }
 

@@ -11,7 +11,9 @@
 #include "io/interrupt.hpp"
 #include "io/json_reader.hpp"
 #include "io/random.hpp"
+#include "io/errors.hpp"
 #include "model/grid.hpp"
+#include "model/model_builder.hpp"
 
 namespace ffr::tools {
 namespace {
@@ -22,6 +24,7 @@ struct MakeGridOptions {
   long long seed = 1;
   std::string output;
   bool quiet = false;
+  long max_states = model::kDefaultMaxStates;
 };
 
 io::Json make_grid(const MakeGridOptions& o) {
@@ -95,7 +98,18 @@ io::Json make_grid(const MakeGridOptions& o) {
 void run(const MakeGridOptions& o) {
   io::set_interrupt_outputs(o.output.c_str());
   const io::Json g = make_grid(o);
-  (void)model::parse_grid(g, o.output);  // validated like any grid before it is written
+  // Validated like any grid before it is written; and refused if build-model would refuse it.
+  const model::Grid grid = model::parse_grid(g, o.output);
+  const long states = model::count_states(grid);
+  if (states > o.max_states) {
+    const long per_region = (states + o.regions - 1) / o.regions;
+    throw InputError("make-grid: --regions " + std::to_string(o.regions) + " gives a model of " +
+                     std::to_string(states) + " states, above build-model's limit of " +
+                     std::to_string(o.max_states) + " (about " + std::to_string(per_region) +
+                     " states a region: give at most about " +
+                     std::to_string(o.max_states / per_region) +
+                     " regions, or raise the limit with --max-states here and in build-model)");
+  }
   io::write_json_atomic(o.output, g);
   if (!o.quiet) {
     std::printf("wrote %s: %d regions, %zu tie-lines (%s), seed %lld\n", o.output.c_str(),
@@ -115,6 +129,10 @@ void register_make_grid(CLI::App& app) {
   sub->add_option("--seed", opts->seed, "random seed (default 1)")->check(CLI::Range(0LL, 9007199254740991LL));
   sub->add_option("-o,--output", opts->output, "grid file to write")->required();
   sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
+  sub->add_option("--max-states", opts->max_states,
+                  "refuse a grid whose model has more states than this (build-model's limit, "
+                  "default 5000)")
+      ->check(CLI::Range(1L, 1000000L));
   sub->callback([opts] { run(*opts); });
 }
 

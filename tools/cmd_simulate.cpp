@@ -21,6 +21,9 @@ void register_simulate(CLI::App& app) {
   sub->add_option("-o,--output", opts->output_dir, "output folder (created if missing)")
       ->required();
   sub->add_flag("-q,--quiet", *quiet, "no progress and no table");
+  sub->add_option("--max-memory-gb", opts->max_memory_gb,
+                  "refuse a run whose samples would take more memory than this (GB, default 2)")
+      ->check(CLI::Range(1e-3, 1e6));
   sub->callback([opts, quiet] {
     io::set_interrupt_outputs(opts->output_dir.c_str());
     opts->progress = !*quiet;

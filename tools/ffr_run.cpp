@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", options.output_dir, "output folder (created if missing)")
       ->required();
   app.add_flag("-q,--quiet", quiet, "no progress and no table");
+  app.add_option("--max-memory-gb", options.max_memory_gb,
+                 "refuse a run whose samples would take more memory than this (GB, default 2)")
+      ->check(CLI::Range(1e-3, 1e6));
   app.callback([&] {
     ffr::io::set_interrupt_outputs(options.output_dir.c_str());
     options.progress = !quiet;

@@ -1,6 +1,8 @@
 #include "closedloop/closed_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <optional>
 
@@ -11,6 +13,7 @@
 #include "closedloop/propagation.hpp"
 #include "closedloop/time_grid.hpp"
 #include "io/errors.hpp"
+#include "sim/open_loop.hpp"
 
 namespace ffr::closedloop {
 namespace {
@@ -48,20 +51,58 @@ void form_outputs(const model::Model& m, const LoopSystem& loop, const Eigen::Ma
     r.dp_hat = Eigen::MatrixXd::Zero(ns, N);
 }
 
-[[noreturn]] void non_finite_state(const LoopSystem& loop, const Eigen::VectorXd& X, double now,
-                                   const std::string& scenario_file) {
-  Eigen::Index bad = 0;
-  while (std::isfinite(X(bad))) ++bad;
-  throw NumericalError("simulate: the state " + loop.describe_state(bad) + " is " +
-                       format_number(X(bad)) + " at t = " + format_number(now) + " s (" +
-                       scenario_file +
-                       "); the run is stopped and nothing is written (an unstable loop: check "
-                       "the grid's parameters and the controller)");
+// The loop's Δf states (the plant's, first in X) and the states bounded by kMaxStateMagnitude:
+// everything before the ACE integrators, which integrate a bounded ACE and may wind up while the
+// dispatch is clipped (they are checked for finiteness only).
+[[noreturn]] void diverged(const LoopSystem& loop, const model::Model& m, const sim::Divergence& d,
+                           double now, const std::string& scenario_file) {
+  throw NumericalError(
+      "simulate: " +
+      sim::describe_divergence(d, loop.describe_state(d.state),
+                               d.region >= 0 ? m.regions[static_cast<std::size_t>(d.region)].name
+                                             : std::string(),
+                               m.f0_hz, now) +
+      " (" + scenario_file +
+      "); the run is stopped and nothing is written (an unstable loop: check the grid's "
+      "parameters and the controller)");
+}
+
+// Refuses a run whose samples and solves would not fit in `max_memory_gb`, before the time grid
+// is formed: the samples are the metrics grid, the disturbance's changes and the moves.
+void check_memory(const sim::Scenario& s, const model::Model& m, const LoopSystem& loop,
+                  const Disturbance& dist, const mpc::Controller* k, double scada_period_s,
+                  double move_period_s, double max_memory_gb) {
+  const double N = m.num_regions(), L = m.num_tie_lines();
+  const double span = std::max(0.0, s.duration_s - s.control.first_instant_s);
+  const double scada = scada_period_s > 0.0 ? std::floor(span / scada_period_s + 1e-9) + 1.0 : 0.0;
+  const double moves =
+      move_period_s > 0.0 ? std::floor(span / move_period_s + 1e-9) + 1.0 : scada;
+  const double samples =
+      sim::count_samples(s) + static_cast<double>(dist.change_times.size()) + moves;
+  // X, Δf, RoCoF, u_prim, u, μ, ΔP̂, ΔP, the tie flows and the time per sample; the text of
+  // timeseries.csv (about 16 characters a number).
+  const double cols = static_cast<double>(loop.layout.size) + 7.0 * N + L + 2.0;
+  const double per_sample = 8.0 * cols + 16.0 * (1.0 + 7.0 * N + L);
+  // Each MPC solve keeps its parameter, plan and slacks (and a row of mpc_log.csv).
+  const double per_solve =
+      k ? 8.0 * (static_cast<double>(k->qp.num_parameters()) + N * k->settings.horizon_steps +
+                 static_cast<double>(k->qp.num_slacks)) + 512.0
+        : 0.0;
+  char what[256];
+  std::snprintf(what, sizeof what,
+                "%s s: the %s s metrics grid, %.3g disturbance changes and %.3g %s",
+                format_number(s.duration_s).c_str(),
+                format_number(sim::metrics_step_s(s)).c_str(),
+                static_cast<double>(dist.change_times.size()), moves,
+                k ? "MPC moves" : (scada > 0.0 ? "PI-AGC dispatches" : "moves"));
+  sim::check_run_memory(s, samples, per_sample, per_solve * (k ? scada : 0.0), max_memory_gb,
+                        what);
 }
 
 }  // namespace
 
-RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* hooks) {
+RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* hooks,
+              double max_memory_gb) {
   const sim::Scenario& s = in.scenario;
   const sim::ControlSpec& c = s.control;
   const model::Model& m = in.model;
@@ -75,10 +116,12 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
   const mpc::MpcSettings limits = k ? k->settings : mpc::MpcSettings{};  // also the metrics'
 
   const Disturbance dist = build_disturbance(s);
-  const TimeGrid grid = make_time_grid(s, dist,
-                                       use_mpc ? limits.applied_steps * limits.dt_s
-                                               : (use_agc ? c.agc_period_s : 0.0),
-                                       use_mpc ? limits.dt_s : 0.0);
+  const double scada_period_s =
+      use_mpc ? limits.applied_steps * limits.dt_s : (use_agc ? c.agc_period_s : 0.0);
+  const double move_period_s = use_mpc ? limits.dt_s : 0.0;
+  check_memory(s, m, loop, dist, use_mpc ? k : nullptr, scada_period_s, move_period_s,
+               max_memory_gb);
+  const TimeGrid grid = make_time_grid(s, dist, scada_period_s, move_period_s);
   const std::vector<double>& t = grid.t;
   const double tol = grid.tolerance;
   const Eigen::Index ns = static_cast<Eigen::Index>(t.size());
@@ -104,6 +147,8 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
   EventDetector detector(c, m, loop.plant_B_disturbance, dist);
   LoopPropagator propagator(loop, c.propagator == sim::Propagator::kCvode || !c.present, s);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(N), dp = u, dp_prev = u, u_prev = u;
+  std::vector<int> frequency_states;  // the plant's Δf (the plant block starts X)
+  for (const auto& reg : m.regions) frequency_states.push_back(reg.frequency_state);
   std::size_t next_scada = 0, next_move = 0;
 
   for (Eigen::Index i = 0; i < ns; ++i) {
@@ -139,7 +184,8 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
     Xs.row(i) = X.transpose();
     r.u_secondary.row(i) = u.transpose();
     r.dp.row(i) = dp.transpose();
-    if (!X.allFinite()) non_finite_state(loop, X, now, s.source_file);
+    if (const sim::Divergence d = sim::find_divergence(X, frequency_states, lay.agc.first))
+      diverged(loop, m, d, now, s.source_file);
     if (i + 1 == ns) break;
     // 6. Propagate to the next sample with the forcing constant.
     const double next = t[static_cast<std::size_t>(i + 1)];

@@ -24,6 +24,7 @@
 #include "closedloop/mpc_runtime.hpp"
 #include "closedloop/run_inputs.hpp"
 #include "sim/cvode_integrator.hpp"
+#include "sim/open_loop.hpp"
 
 namespace ffr::closedloop {
 
@@ -48,9 +49,14 @@ using ProgressFn = std::function<void(double, double)>;
 ///  - a failed QP solve (infeasible, iteration limit, non-finite solution) or a non-finite
 ///    estimate: the last applied plan is held, the solve is logged (applied = false) and
 ///    counted (RunResult::failed_solves, metrics.json `failed_qp_solves`); never fatal;
-///  - a non-finite state of the loop (plant, observer, AGC) or a CVODE failure: NumericalError
-///    naming the time and the state, before anything is written.
+///  - a diverged loop (a state beyond the bounds of sim::find_divergence: |Δf| > f0/2, another
+///    state of the plant, primary or observer beyond 1e6, or any non-finite state) or a CVODE
+///    failure: NumericalError naming the time, the state (and its region) and the cause, before
+///    anything is written;
+///  - a run whose samples (and MPC solves) would take more than `max_memory_gb`: InputError
+///    naming the count, the memory, the limit and the fix, before the time grid is formed.
 RunResult run(const RunInputs& inputs, const ProgressFn& progress = {},
-              const TestHooks* hooks = nullptr);
+              const TestHooks* hooks = nullptr,
+              double max_memory_gb = sim::kDefaultMaxRunMemoryGb);
 
 }  // namespace ffr::closedloop

@@ -38,7 +38,8 @@ std::string closed_loop(const SimulateOptions& o) {
   const RunInputs in = load_run(o.scenario);
   Progress progress(o.progress);
   const auto t0 = std::chrono::steady_clock::now();
-  const RunResult r = run(in, [&progress](double t, double t_end) { progress(t, t_end); });
+  const RunResult r = run(
+      in, [&progress](double t, double t_end) { progress(t, t_end); }, nullptr, o.max_memory_gb);
   const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const RunSummary summary = summarise(in, r);
   write_closed_loop_outputs(o.output_dir, in, r, summary);
@@ -62,7 +63,8 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
   model::Model m = model::build_model(grid);
   Progress progress(o.progress);
   sim::OpenLoopResult result = sim::simulate_open_loop(
-      m, scenario, [&progress](double t, double t_end) { progress(t, t_end); });
+      m, scenario, [&progress](double t, double t_end) { progress(t, t_end); },
+      o.max_memory_gb);
   sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
   sim::write_run_outputs(o.output_dir,
                          io::checked_table_text(o.output_dir + "/timeseries.csv",

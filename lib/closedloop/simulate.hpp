@@ -16,6 +16,9 @@ struct SimulateOptions {
   std::string scenario;    ///< ffr.scenario/1 file
   std::string output_dir;  ///< the run folder (created; written whole or not at all)
   bool progress = true;    ///< a line per second on stderr for runs longer than a second
+  /// The most memory the run's samples may take (GB; sim::kDefaultMaxRunMemoryGb): a larger run
+  /// is refused before it starts (`--max-memory-gb`).
+  double max_memory_gb = 2.0;
 };
 
 /// Runs the scenario and writes its outputs into options.output_dir. Returns the report (the

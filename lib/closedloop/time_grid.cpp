@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "sim/open_loop.hpp"
 
@@ -33,16 +34,27 @@ TimeGrid make_time_grid(const sim::Scenario& s, const Disturbance& dist, double 
   t = sim::sample_times(s);
   const double step = sim::metrics_step_s(s);
   g.tolerance = 1e-9 * step;
-  std::vector<double> extra = dist.change_times;
-  extra.insert(extra.end(), g.moves.begin(), g.moves.end());
-  for (double te : extra) {
-    // Snap a grid point within the tolerance onto the breakpoint, else insert it.
+  // Each breakpoint snaps the first sample at or after te - tolerance onto itself if that sample
+  // is within the tolerance, else is inserted: the samples are the metrics grid (t, sorted) and
+  // the breakpoints inserted so far (a set), so that this takes O(n log n), not one vector
+  // insertion per breakpoint.
+  std::set<double> added;
+  auto add = [&](double te) {
     const auto it = std::lower_bound(t.begin(), t.end(), te - g.tolerance);
-    if (it != t.end() && std::abs(*it - te) <= g.tolerance)
+    const auto jt = added.lower_bound(te - g.tolerance);
+    const bool from_grid = it != t.end() && (jt == added.end() || *it <= *jt);
+    if (from_grid && std::abs(*it - te) <= g.tolerance) {
       *it = te;
-    else if (te <= s.duration_s)
-      t.insert(it, te);
-  }
+    } else if (!from_grid && jt != added.end() && std::abs(*jt - te) <= g.tolerance) {
+      added.erase(jt);
+      added.insert(te);
+    } else if (te <= s.duration_s) {
+      added.insert(te);
+    }
+  };
+  for (double te : dist.change_times) add(te);
+  for (double te : g.moves) add(te);
+  t.insert(t.end(), added.begin(), added.end());
   std::sort(t.begin(), t.end());
   t.erase(std::unique(t.begin(), t.end()), t.end());
   auto snap = [&](std::vector<double>& v) {

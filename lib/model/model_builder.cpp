@@ -1,6 +1,7 @@
 #include "model/model_builder.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "io/errors.hpp"
 
@@ -45,7 +46,8 @@ std::vector<MachineSummary> aggregate_machines(const Region& region) {
   return out;
 }
 
-Model assemble(const Grid& grid, const std::vector<std::size_t>& region_ids, bool with_ties) {
+Model assemble(const Grid& grid, const std::vector<std::size_t>& region_ids, bool with_ties,
+               long max_states) {
   Model m;
   m.grid_name = grid.name;
   m.grid_file = grid.source_file;
@@ -94,6 +96,7 @@ Model assemble(const Grid& grid, const std::vector<std::size_t>& region_ids, boo
   const int num_ties = static_cast<int>(ties.size());
   const int first_tie = n;
   n += num_ties;
+  if (n > max_states) throw InputError(too_many_states_message(grid, n, max_states));
 
   m.A = Eigen::MatrixXd::Zero(n, n);
   m.B_disturbance = Eigen::MatrixXd::Zero(n, num_regions);
@@ -168,10 +171,34 @@ Model assemble(const Grid& grid, const std::vector<std::size_t>& region_ids, boo
 
 }  // namespace
 
-Model build_model(const Grid& grid) {
+long count_states(const Grid& grid) {
+  long n = static_cast<long>(grid.tie_lines.size());
+  for (const Region& r : grid.regions) {
+    n += 1;
+    for (const MachineSummary& mach : aggregate_machines(r))
+      n += static_cast<long>(find_turbine_model(mach.model)->block(mach.parameters).A.rows());
+  }
+  return n;
+}
+
+std::string too_many_states_message(const Grid& grid, long states, long max_states) {
+  const double gb = 8.0 * static_cast<double>(states) * static_cast<double>(states) / 1e9;
+  const double limit_gb = 8.0 * static_cast<double>(max_states) * static_cast<double>(max_states) / 1e9;
+  char line[640];
+  std::snprintf(line, sizeof line,
+                ": the model would have %ld states (%zu regions, %zu tie-lines): its dense A "
+                "matrix alone takes %.3g GB, and model.json writes all %.3g of its entries; the "
+                "limit is %ld states (%.3g GB) (use a grid with fewer regions, or raise the "
+                "limit with build-model --max-states)",
+                states, grid.regions.size(), grid.tie_lines.size(), gb,
+                static_cast<double>(states) * static_cast<double>(states), max_states, limit_gb);
+  return grid.source_file + line;
+}
+
+Model build_model(const Grid& grid, long max_states) {
   std::vector<std::size_t> ids(grid.regions.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = i;
-  return assemble(grid, ids, true);
+  return assemble(grid, ids, true, max_states);
 }
 
 Model build_isolated_region_model(const Grid& grid, std::size_t region_index) {
@@ -180,7 +207,7 @@ Model build_isolated_region_model(const Grid& grid, std::size_t region_index) {
                      " out of range; the grid has " + std::to_string(grid.regions.size()) +
                      " regions");
   }
-  return assemble(grid, {region_index}, false);
+  return assemble(grid, {region_index}, false, kDefaultMaxStates);
 }
 
 }  // namespace ffr::model

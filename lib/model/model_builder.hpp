@@ -83,8 +83,21 @@ struct Model {
   int num_tie_lines() const { return static_cast<int>(tie_lines.size()); }
 };
 
-/// Builds the interconnected model of the whole grid.
-Model build_model(const Grid& grid);
+/// The largest model build_model makes by default (states): its dense A alone is 200 MB, and
+/// model.json, the closed loop and the reduction hold several matrices of that size. A larger
+/// grid is refused before anything is allocated (build-model and make-grid: `--max-states`).
+inline constexpr long kDefaultMaxStates = 5000;
+
+/// The number of states build_model(grid) would have, counted without building it.
+long count_states(const Grid& grid);
+
+/// The message for a model of `states` states above `max_states` (names the size, the memory,
+/// the limit and the fix).
+std::string too_many_states_message(const Grid& grid, long states, long max_states);
+
+/// Builds the interconnected model of the whole grid. Throws InputError (too_many_states_message)
+/// if it would have more than `max_states` states, before allocating its matrices.
+Model build_model(const Grid& grid, long max_states = kDefaultMaxStates);
 
 /// Builds region `region_index` alone, without tie-lines (the paper's single-area model G_i and
 /// the isolated region of the primary design). One input column, one output (Δf_i).

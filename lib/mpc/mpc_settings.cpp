@@ -1,5 +1,6 @@
 #include "mpc/mpc_settings.hpp"
 
+#include <cstdio>
 #include <optional>
 
 #include "io/errors.hpp"
@@ -74,6 +75,19 @@ void read_mpc_config(const JsonView& root, const std::vector<std::string>& regio
   MpcSettings& s = c.mpc;
   s.dt_s = number(root, "dt_s", s.dt_s, Range::open_closed(0.0, 60.0), "s");
   s.horizon_steps = integer(root, "horizon_steps", s.horizon_steps, 2, 1000);
+  if (s.dt_s < kMinDtS) {
+    // The lower bound: each move is a breakpoint of the run (below the metrics step, a sample of
+    // its own), and the horizon must span the response it predicts (seconds).
+    char why[320];
+    std::snprintf(why, sizeof why,
+                  "at least %s s (a setpoint move every dt_s: %.3g moves a second, each a sample "
+                  "of the run, where the metrics grid has %.3g; and the %d steps of the horizon "
+                  "would span %.3g s of a frequency response that lasts seconds; give dt_s >= "
+                  "%s, e.g. 0.2)",
+                  format_number(kMinDtS).c_str(), 1.0 / s.dt_s, 1.0 / kMinDtS, s.horizon_steps,
+                  s.horizon_steps * s.dt_s, format_number(kMinDtS).c_str());
+    root.at("dt_s", "").fail(why);
+  }
   s.applied_steps = integer(root, "applied_steps", s.applied_steps, 1, s.horizon_steps - 1);
   present(root, "q", "a number or an object with one entry per region");
   present(root, "r", "a number or an object with one entry per region");

@@ -23,6 +23,10 @@ class JsonView;
 
 namespace ffr::mpc {
 
+/// The shortest move period dt_s (s): the metrics grid step of a run (sim::kMaxMetricsStepS), so
+/// that the moves never outnumber the samples; the paper's is 0.2 s (docs/controller.md).
+inline constexpr double kMinDtS = 0.01;
+
 struct MpcSettings {
   double dt_s = 0.2;
   int horizon_steps = 30;                      ///< Ω

@@ -133,6 +133,13 @@ void load_control(const JsonView& root, const std::string& path, Scenario& s) {
     k.agc_integral_gain =
         a->number_or("integral_gain_per_s", k.agc_integral_gain, Range::open_closed(0.0, 100.0), "1/s");
     k.agc_period_s = a->number_or("period_s", k.agc_period_s, Range::open_closed(0.0, 1e4), "s");
+    if (k.agc_period_s < kMinAgcPeriodS) {
+      a->at("period_s", "").fail(
+          "at least " + format_number(kMinAgcPeriodS) + " s (the metrics grid step; a dispatch every " +
+          format_number(k.agc_period_s) + " s would make " +
+          format_number(std::floor(s.duration_s / k.agc_period_s)) + " of them over the " +
+          format_number(s.duration_s) + " s run; AGC dispatches every 2-6 s)");
+    }
   }
   k.backend = c->choice_or("qp_backend", k.backend, {"goldfarb-idnani", "ipopt"});
   if (auto d = c->find("initial_disturbance_pu")) {

@@ -65,6 +65,10 @@ struct GridSet {
   io::Json value;
 };
 
+/// The shortest PI-AGC dispatch period (s): the metrics grid step of a run (kMaxMetricsStepS), so
+/// that the dispatches never outnumber the samples (real AGC cycles are 2-6 s).
+inline constexpr double kMinAgcPeriodS = 0.01;
+
 enum class Secondary { kNone, kMpc, kPiAgc };
 enum class Propagator { kZeroOrderHold, kCvode };
 enum class Detector { kOracle, kRocof };

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "closedloop/closed_loop.hpp"
+#include "closedloop/loop_system.hpp"
 #include "closedloop/run_output.hpp"
 #include "io/atomic_write.hpp"
 #include "io/json_reader.hpp"
@@ -544,4 +545,74 @@ TEST_CASE("the run's writers refuse a NaN and leave no folder behind", "[closedl
                       dir + "/timeseries.csv: got NaN in a table; refusing to write a non-finite "
                             "number (a numerical failure upstream produced it)");
   CHECK_FALSE(fs::exists(dir));
+}
+
+// --- Divergence and resource bounds (docs/hardening.md §6) ---
+
+namespace {
+
+// A scenario file in the scratch folder: a Central step on KSA 2030 with `extra` members
+// (grid_set, control, ...), loaded as a run.
+std::string write_limits_scenario(const std::string& name, const io::Json& extra) {
+  io::Json doc = {{"schema", "ffr.scenario/1"},
+                  {"name", name},
+                  {"grid", test::source_path("configs/ksa-2030.json")},
+                  {"duration_s", 30.0},
+                  {"events", {{{"region", "Central"}, {"time_s", 0.0}, {"magnitude_pu", -0.02}}}}};
+  for (auto it = extra.begin(); it != extra.end(); ++it) doc[it.key()] = it.value();
+  const std::string path = ksa().dir + "/" + name + ".json";
+  io::write_file_atomic(path, doc.dump(1));
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("a grid override with a droop near zero stops the closed loop, naming the time, the region and the cause",
+          "[closedloop][failure][divergence]") {
+  const io::Json droop = {
+      {"grid_set",
+       {{{"pointer", "/turbine_parameter_sets/steam_reheat_kundur/r_pu"}, {"value", 1e-4}}}}};
+  const std::string path = write_limits_scenario("droop-near-zero", droop);
+  closedloop::RunInputs in = closedloop::load_run(path);
+  REQUIRE_THROWS_AS(closedloop::run(in), NumericalError);
+  REQUIRE_THROWS_WITH(
+      closedloop::run(in),
+      Catch::Matches("simulate: the state X\\[[0-9]+\\] \"[A-Za-z]+\\.df\" \\(the frequency "
+                     "deviation of region \"[A-Za-z]+\"\\) is -?[0-9.e+-]+ pu \\(-?[0-9.e+-]+ Hz\\) "
+                     "at t = [0-9.e+-]+ s, beyond \\|df\\| <= 0\\.5 pu \\(half of f0 = 60 Hz, a "
+                     "frequency no grid reaches\\): the run diverged \\(.*droop-near-zero\\.json\\); "
+                     "the run is stopped and nothing is written \\(an unstable loop: check the "
+                     "grid's parameters and the controller\\)"));
+  // With CVODE the run stops too (the bound, or CVODE failing on the way).
+  in.scenario.control.propagator = sim::Propagator::kCvode;
+  REQUIRE_THROWS_AS(closedloop::run(in), NumericalError);
+}
+
+TEST_CASE("a state of the loop far beyond its scale stops the run", "[closedloop][failure][divergence]") {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 5.0);
+  // The bound on the loop's layout: every state but the ACE integrators (an unstable plant
+  // shows in a df first, so an observer state is set beyond the bound directly).
+  const closedloop::LoopSystem loop =
+      closedloop::assemble_loop(in.model, &*in.primary, &*in.controller, false);
+  Eigen::VectorXd X = Eigen::VectorXd::Zero(loop.layout.size);
+  std::vector<int> f;
+  for (const auto& r : in.model.regions) f.push_back(r.frequency_state);
+  X(loop.layout.observer.first) = 2e6;
+  const sim::Divergence d = sim::find_divergence(X, f, loop.layout.agc.first);
+  REQUIRE(d);
+  CHECK(d.state == loop.layout.observer.first);
+  CHECK_THAT(sim::describe_divergence(d, loop.describe_state(d.state), "", 60.0, 1.5),
+             Catch::StartsWith("the state " + loop.describe_state(d.state) +
+                               " is 2e+06 at t = 1.5 s, beyond |x| <= 1e+06"));
+}
+
+TEST_CASE("a closed-loop run that would not fit in the memory limit is refused before it starts",
+          "[closedloop][limits]") {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 30.0);
+  REQUIRE_THROWS_AS(closedloop::run(in, {}, nullptr, 1e-4), InputError);
+  REQUIRE_THROWS_WITH(closedloop::run(in, {}, nullptr, 1e-4),
+                      Catch::StartsWith("test-scenario: the run would hold ") &&
+                          Catch::Contains("MPC moves") && Catch::Contains("the limit is 1e-04 GB") &&
+                          Catch::Contains("--max-memory-gb"));
+  CHECK_NOTHROW(closedloop::run(in, {}, nullptr, 1.0));
 }

@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "io/errors.hpp"
 #include "lti/dense.hpp"
 #include "test_support.hpp"
 
@@ -196,4 +197,19 @@ TEST_CASE("isolated region model matches the region's block of the full model", 
               .maxCoeff() == 0.0);
     CHECK(r.C.rows() == 1);
   }
+}
+
+TEST_CASE("build_model refuses a model above its state limit before allocating, naming the size",
+          "[model][limits]") {
+  const Grid g = test::load_config("ksa-2030.json");
+  CHECK(count_states(g) == 42);
+  CHECK(build_model(g).num_states() == 42);
+  CHECK(build_model(g, 42).num_states() == 42);
+  REQUIRE_THROWS_AS(build_model(g, 41), InputError);
+  REQUIRE_THROWS_WITH(build_model(g, 41),
+                      Catch::EndsWith("ksa-2030.json: the model would have 42 states (4 regions, "
+                                      "4 tie-lines): its dense A matrix alone takes 1.41e-05 GB, "
+                                      "and model.json writes all 1.76e+03 of its entries; the limit "
+                                      "is 41 states (1.34e-05 GB) (use a grid with fewer regions, "
+                                      "or raise the limit with build-model --max-states)"));
 }

@@ -349,3 +349,19 @@ TEST_CASE("MPC settings: one rule for ffr.mpc/1 files, controller.json and Valid
   REQUIRE_THROWS_WITH(c.Validate({"A", "B", "C", "D"}),
                       Catch::StartsWith("my.mpc.json: /dt_s: got 0.0; expected a number in (0, 60]"));
 }
+
+TEST_CASE("MPC settings: a dt_s below 0.01 s is refused, naming the moves and the horizon",
+          "[mpc][settings][limits]") {
+  mpc::MpcConfig c;
+  c.file = "my.mpc.json";
+  c.mpc.dt_s = 1e-6;
+  REQUIRE_THROWS_AS(c.Validate({"A", "B", "C", "D"}), InputError);
+  REQUIRE_THROWS_WITH(
+      c.Validate({"A", "B", "C", "D"}),
+      "my.mpc.json: /dt_s: got 1e-06; expected at least 0.01 s (a setpoint move every dt_s: "
+      "1e+06 moves a second, each a sample of the run, where the metrics grid has 100; and the "
+      "30 steps of the horizon would span 3e-05 s of a frequency response that lasts seconds; "
+      "give dt_s >= 0.01, e.g. 0.2)");
+  c.mpc.dt_s = 0.01;
+  CHECK_NOTHROW(c.Validate({"A", "B", "C", "D"}));
+}

@@ -6,6 +6,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <limits>
+
+#include "io/errors.hpp"
 #include "lti/dense.hpp"
 #include "model/model_builder.hpp"
 #include "test_support.hpp"
@@ -222,4 +225,93 @@ TEST_CASE("Fig. 2: the 2030 grid falls below UFLS for the Central event, pre-RES
       CHECK(nadir_hz > g.ufls_deviation_hz());
     }
   }
+}
+
+// --- Divergence and resource bounds (docs/hardening.md §6) ---
+
+namespace {
+
+// KSA 2030 with the steam governors' droop set to `r_pu` (a droop near zero destabilises the
+// governor loop).
+model::Model ksa_with_steam_droop(double r_pu) {
+  io::Json g = io::parse_json_file(test::source_path("configs/ksa-2030.json"));
+  g["turbine_parameter_sets"]["steam_reheat_kundur"]["r_pu"] = r_pu;
+  return model::build_model(model::parse_grid(g, "ksa-droop.json"));
+}
+
+}  // namespace
+
+TEST_CASE("find_divergence: |df| above f0/2, a state above 1e6, a non-finite state",
+          "[sim][divergence]") {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(5);
+  const std::vector<int> f{0, 2};
+  CHECK_FALSE(sim::find_divergence(x, f, 4));
+  x(2) = -0.5;  // on the bound: allowed
+  CHECK_FALSE(sim::find_divergence(x, f, 4));
+  x(2) = -0.5000001;
+  sim::Divergence d = sim::find_divergence(x, f, 4);
+  REQUIRE(d);
+  CHECK(d.state == 2);
+  CHECK(d.region == 1);
+  x(2) = 0.0;
+  x(3) = 2e6;  // a bounded state
+  d = sim::find_divergence(x, f, 4);
+  REQUIRE(d);
+  CHECK(d.state == 3);
+  CHECK(d.region == -1);
+  x(3) = 0.0;
+  x(4) = 1e9;  // beyond `bounded`: finiteness only
+  CHECK_FALSE(sim::find_divergence(x, f, 4));
+  x(4) = std::numeric_limits<double>::infinity();
+  x(1) = 5e6;
+  d = sim::find_divergence(x, f, 4);  // the non-finite entry first
+  REQUIRE(d);
+  CHECK(d.state == 4);
+}
+
+TEST_CASE("the open-loop engine stops a grid with a steam droop near zero, naming the time, the region and the cause",
+          "[sim][divergence]") {
+  const model::Model m = ksa_with_steam_droop(1e-4);
+  const sim::Scenario s = make_scenario(m, 30.0, 0.01, {step("Central", 0.0, -0.02)});
+  REQUIRE_THROWS_AS(sim::simulate_open_loop(m, s), NumericalError);
+  REQUIRE_THROWS_WITH(
+      sim::simulate_open_loop(m, s),
+      Catch::Matches("simulate: the state X\\[[0-9]+\\] \"[A-Za-z]+\\.df\" \\(the frequency "
+                     "deviation of region \"[A-Za-z]+\"\\) is -?[0-9.e+-]+ pu \\(-?[0-9.e+-]+ Hz\\) "
+                     "at t = [0-9.e+-]+ s, beyond \\|df\\| <= 0\\.5 pu \\(half of f0 = 60 Hz, a "
+                     "frequency no grid reaches\\): the run diverged \\(test-scenario\\); the run "
+                     "is stopped and nothing is written \\(an unstable grid: check the grid's "
+                     "parameters\\)"));
+  // The paper's droop (0.05) runs.
+  const model::Model ok = ksa_with_steam_droop(0.05);
+  CHECK_NOTHROW(sim::simulate_open_loop(ok, make_scenario(ok, 30.0, 0.01, {step("Central", 0.0, -0.02)})));
+}
+
+TEST_CASE("a run that would not fit in --max-memory-gb is refused before it allocates",
+          "[sim][limits]") {
+  const model::Model m = model::build_model(test::load_config("ksa-2030.json"));
+  sim::Scenario s = make_scenario(m, 1e6, 1.0, {step("Central", 0.0, -0.02)});
+  // 1e6 s on the 0.01 s metrics grid: 1e8 samples of 16 numbers.
+  REQUIRE_THROWS_AS(sim::simulate_open_loop(m, s), InputError);
+  REQUIRE_THROWS_WITH(sim::simulate_open_loop(m, s),
+                      Catch::StartsWith("test-scenario: the run would hold 1e+08 samples (1e+06 s "
+                                        "on a 0.01 s metrics grid) of ") &&
+                          Catch::Contains("the limit is 2 GB") &&
+                          Catch::Contains("raise the limit with --max-memory-gb"));
+}
+
+TEST_CASE("a PI-AGC period below 0.01 s is refused when the scenario is read", "[sim][limits]") {
+  io::Json doc = {{"schema", "ffr.scenario/1"},
+                  {"name", "agc"},
+                  {"grid", "../../configs/ksa-2030.json"},
+                  {"duration_s", 60.0},
+                  {"control", {{"secondary", "pi_agc"}, {"agc", {{"period_s", 1e-9}}}}}};
+  const std::string path = test::source_path("tests/data/agc-scenario.json");
+  REQUIRE_THROWS_AS(sim::load_scenario_document(doc, path), InputError);
+  REQUIRE_THROWS_WITH(sim::load_scenario_document(doc, path),
+                      path + ": /control/agc/period_s: got 1e-09; expected at least 0.01 s (the "
+                             "metrics grid step; a dispatch every 1e-09 s would make 6e+10 of "
+                             "them over the 60 s run; AGC dispatches every 2-6 s)");
+  doc["control"]["agc"]["period_s"] = 0.01;
+  CHECK_NOTHROW(sim::load_scenario_document(doc, path));
 }
