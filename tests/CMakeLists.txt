@@ -254,6 +254,14 @@ add_test(NAME cli.cross-artifact
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cross_artifact.sh $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-cross)
 ffr_test(reference_test reference/reference_test.cpp)
+# The divergence and resource bounds (docs/hardening.md §6; tests/cli/limits_test.sh CASE).
+foreach(case closed-loop-divergence open-loop-divergence study-divergence agc-period mpc-dt run-memory
+             grid-states)
+  add_test(NAME cli.limits.${case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/limits_test.sh $<TARGET_FILE:ffr> ${case}
+                   ${FFR_MALFORMED_OUT})
+endforeach()
+set_tests_properties(cli.limits.mpc-dt PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
 
 get_property(FFR_TEST_SOURCES GLOBAL PROPERTY FFR_TEST_SOURCES)
 add_executable(ffr_tests ${FFR_TEST_SOURCES} $<TARGET_OBJECTS:ffr_test_main>)

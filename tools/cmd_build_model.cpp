@@ -24,6 +24,12 @@ void run(const BuildModelOptions& o) {
   io::set_interrupt_outputs(o.output.empty() ? "nothing" : o.output.c_str());
   model::Grid grid = model::load_grid(o.grid);
   model::Model m = model::build_model(grid, o.max_states);
+  // A large model takes a while to write (model.json holds every entry of A): say so.
+  if (!o.quiet && !o.output.empty() && m.num_states() > 1000)
+    std::fprintf(stderr, "build-model: %d states; writing %s (%.3g matrix entries)\n",
+                 m.num_states(), o.output.c_str(),
+                 static_cast<double>(m.A.size() + m.B_disturbance.size() + m.B_ibr.size() +
+                                     m.C.size()));
   if (!o.output.empty()) io::write_json_atomic(o.output, model::model_to_json(m));
   if (!o.quiet) {
     std::printf("Grid %s (%s): region summary, H_i = sum S_m H_m / S_T\n", grid.name.c_str(),
