@@ -51,9 +51,8 @@ void form_outputs(const model::Model& m, const LoopSystem& loop, const Eigen::Ma
     r.dp_hat = Eigen::MatrixXd::Zero(ns, N);
 }
 
-// The loop's Δf states (the plant's, first in X) and the states bounded by kMaxStateMagnitude:
-// everything before the ACE integrators, which integrate a bounded ACE and may wind up while the
-// dispatch is clipped (they are checked for finiteness only).
+// The message of a diverged loop (sim::find_divergence), naming the time, the state, its region
+// and the bound.
 [[noreturn]] void diverged(const LoopSystem& loop, const model::Model& m, const sim::Divergence& d,
                            double now, const std::string& scenario_file) {
   throw NumericalError(
@@ -184,6 +183,8 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
     Xs.row(i) = X.transpose();
     r.u_secondary.row(i) = u.transpose();
     r.dp.row(i) = dp.transpose();
+    // The bounds apply to every state before the ACE integrators, which integrate a bounded ACE
+    // and may wind up while the dispatch is clipped (they are checked for finiteness only).
     if (const sim::Divergence d = sim::find_divergence(X, frequency_states, lay.agc.first))
       diverged(loop, m, d, now, s.source_file);
     if (i + 1 == ns) break;
