@@ -24,6 +24,9 @@ void register_simulate(CLI::App& app) {
                 "run a primary.json or controller.json whose content no longer matches its recorded "
                 "payload hash (edited by hand); metrics.json records that it did");
   sub->add_flag("-q,--quiet", *quiet, "no progress and no table");
+  sub->add_option("--max-memory-gb", opts->max_memory_gb,
+                  "refuse a run whose samples would take more memory than this (GB, default 2)")
+      ->check(CLI::Range(1e-3, 1e6));
   sub->callback([opts, quiet] {
     io::set_interrupt_outputs(opts->output_dir.c_str());
     opts->progress = !*quiet;

@@ -43,7 +43,8 @@ std::string closed_loop(const SimulateOptions& o) {
                        in.scenario.control.controller_path});
   Progress progress(o.progress);
   const auto t0 = std::chrono::steady_clock::now();
-  const RunResult r = run(in, [&progress](double t, double t_end) { progress(t, t_end); });
+  const RunResult r = run(
+      in, [&progress](double t, double t_end) { progress(t, t_end); }, nullptr, o.max_memory_gb);
   const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const RunSummary summary = summarise(in, r);
   folder.commit(closed_loop_files(o.output_dir, in, r, summary));
@@ -69,7 +70,8 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
   folder.check_inputs({o.scenario, scenario.grid_path});
   Progress progress(o.progress);
   sim::OpenLoopResult result = sim::simulate_open_loop(
-      m, scenario, [&progress](double t, double t_end) { progress(t, t_end); });
+      m, scenario, [&progress](double t, double t_end) { progress(t, t_end); },
+      o.max_memory_gb);
   sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
   folder.commit(sim::run_files(
       o.output_dir,
