@@ -242,6 +242,18 @@ add_test(NAME cli.usage.unknown-flag
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/cli/unknown-flag.expected build-model
                  ${PROJECT_SOURCE_DIR}/configs/ksa-2030.json --frobnicate)
+# Input files that are not regular files or cannot be read (a FIFO, /dev/zero, /proc, a folder,
+# an empty file, a symlink loop, no read permission): exit code 2 and the reason, at once.
+add_test(NAME cli.input-files
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/input_files_test.sh $<TARGET_FILE:ffr>
+                 ${FFR_MALFORMED_DIR} ${CMAKE_BINARY_DIR}/cli-input-files)
+set_tests_properties(cli.input-files PROPERTIES SKIP_RETURN_CODE 77)
+# Messages that name the real cause: an unstable Tustin prediction, a QP solve outside its
+# tolerances, a value put into the grid or the scenario by a study's axis.
+add_test(NAME cli.messages
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/messages_test.sh $<TARGET_FILE:ffr>
+                 ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_OUT} ${CMAKE_BINARY_DIR}/cli-messages)
+set_tests_properties(cli.messages PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
 ffr_test(lti_test lti/lti_test.cpp)
 ffr_test(reduce_test reduce/reduction_test.cpp)
 ffr_test(primary_test primary/primary_test.cpp)

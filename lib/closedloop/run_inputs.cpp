@@ -35,7 +35,9 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache) {
     grid_hash = io::file_hash(s.grid_path);
     if (cache) cache->file_hash[s.grid_path] = grid_hash;
   }
-  const model::Grid grid = model::parse_grid(sim::patched_grid_document(s), s.grid_path);
+  io::Origins set_by;  // where the grid_set values came from, for parse_grid's messages
+  const io::Json grid_doc = sim::patched_grid_document(s, &set_by);
+  const model::Grid grid = model::parse_grid(grid_doc, s.grid_path, &set_by);
   in.model = model::build_model(grid);
   in.model.grid_hash = grid_hash;  // the file's: artifacts are checked against the unpatched grid
   std::vector<std::string> names;

@@ -2,10 +2,9 @@
 
 #include <cstdint>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include "io/errors.hpp"
+#include "io/json_reader.hpp"
 
 namespace ffr::io {
 
@@ -21,11 +20,7 @@ std::string fnv1a64_hex(const std::string& bytes) {
 }
 
 std::string file_hash(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return fnv1a64_hex(ss.str());
+  return fnv1a64_hex(read_input_file(path, "a regular file"));
 }
 
 }  // namespace ffr::io

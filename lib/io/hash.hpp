@@ -9,7 +9,8 @@ namespace ffr::io {
 /// 16 lower-case hex digits of the FNV-1a 64-bit hash of `bytes`.
 std::string fnv1a64_hex(const std::string& bytes);
 
-/// Hash of a file's bytes; throws InputError if it cannot be read.
+/// Hash of a file's bytes (io::read_input_file: regular files only); throws InputError if it
+/// cannot be read.
 std::string file_hash(const std::string& path);
 
 }  // namespace ffr::io

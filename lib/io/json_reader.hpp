@@ -20,9 +20,22 @@ namespace ffr::io {
 
 using Json = nlohmann::json;
 
-/// Reads and parses a JSON file. Throws InputError if the file cannot be read, is not valid
-/// JSON (with the line and column), contains a duplicate key in any object, or contains a number
-/// that is not finite.
+/// Why `path` cannot be read as an input file, as a phrase that follows the path ("does not
+/// exist", "is a FIFO (named pipe)", "cannot be read: Permission denied", "cannot be read: Too
+/// many levels of symbolic links", "is a /proc or /sys file ..."), or "" when it is a regular
+/// file ffr can open. Nothing is read and nothing that could block is opened.
+std::string input_file_problem(const std::string& path);
+
+/// The bytes of an input file. Only a regular file is opened (a FIFO, device, socket or folder
+/// is refused before it is opened: a FIFO would block, /dev/zero never ends), and exactly the
+/// size stat reports is read. Files of /proc, /sys and the like (regular, but of size 0 until
+/// read) are refused. Throws InputError "<path>: <why>" with the system's reason (strerror) when
+/// the file cannot be opened or read; `what` ("a JSON file") is what was expected.
+std::string read_input_file(const std::string& path, const std::string& what);
+
+/// Reads and parses a JSON file (read_input_file). Throws InputError if the file cannot be read,
+/// is empty, is not valid JSON (with the line and column), contains a duplicate key in any
+/// object, or contains a number that is not finite (1e999: with its line, column and pointer).
 Json parse_json_file(const std::string& path);
 /// Same, also returning io::fnv1a64_hex of the file's bytes (the file is read once).
 Json parse_json_file(const std::string& path, std::string& hash);
@@ -50,9 +63,33 @@ struct Range {
   std::string describe() const;  ///< e.g. "> 0", "in [0, 1]"
 };
 
+/// Values put into a document after it was read (a scenario's grid_set, a study's axes): the
+/// pointer of each and where it came from ("s.json: /grid_set/0/value"), so that a complaint
+/// about one names its source, not only the file it was put into.
+struct Origin {
+  std::string pointer;
+  std::string source;
+};
+using Origins = std::vector<Origin>;
+
+/// The note a complaint at `pointer` gets from `origins` ("" if none applies): " (set by S)"
+/// when the value at `pointer` (or a value that contains it) was put there from S;
+/// " (with P set by S, ...)" when values below `pointer` were (a check of a whole object).
+std::string origin_note(const Origins* origins, const std::string& pointer);
+/// The origin that covers `pointer` (at it or above it; the closest), or null.
+const Origin* find_origin(const Origins* origins, const std::string& pointer);
+
+/// A JSON pointer resolved without exceptions: the value at `pointer` in `doc`, or null if any
+/// step does not exist (an object key that is absent, an array index that is not a decimal
+/// number below the array's size: "/regions/99999999999999999999" is simply absent) or the
+/// pointer is not valid RFC 6901 (sets *invalid when given).
+const Json* find_pointer(const Json& doc, const std::string& pointer, bool* invalid = nullptr);
+Json* find_pointer(Json& doc, const std::string& pointer, bool* invalid = nullptr);
+
 class JsonView {
  public:
-  JsonView(const Json& value, std::string file, std::string pointer = "");
+  JsonView(const Json& value, std::string file, std::string pointer = "",
+           const Origins* origins = nullptr);
 
   const Json& json() const { return *value_; }
   const std::string& file() const { return file_; }
@@ -98,11 +135,15 @@ class JsonView {
   [[noreturn]] void fail(const std::string& expected) const;
   /// Throws InputError "<file>: <pointer>: <message>" (no value shown).
   [[noreturn]] void fail_message(const std::string& message) const;
+  /// origin_note for this view's pointer (for checks that build their own message).
+  std::string origin_note() const { return io::origin_note(origins_, pointer_); }
+  const Origins* origins() const { return origins_; }
 
  private:
   const Json* value_;
   std::string file_;
   std::string pointer_;
+  const Origins* origins_ = nullptr;
 };
 
 /// The rule for every name in ffr's files: 1-64 ASCII letters, digits, '_', '-' or '.'. Names are

@@ -8,18 +8,18 @@ std::string GasRowen::description() const {
 
 const std::vector<ParameterSpec>& GasRowen::parameters() const {
   static const std::vector<ParameterSpec> specs = {
-      {"w", "", 25.0, io::Range::open_closed(0.0, 1e4), "governor gain W (1/droop)"},
+      {"w", "", 25.0, io::Range::closed(1e-3, 1e4), "governor gain W (1/droop)"},
       {"x_s", "s", 0.0, io::Range::closed(0.0, 1e4), "governor lead time constant X"},
-      {"y_s", "s", 0.05, io::Range::open_closed(0.0, 1e4), "governor lag time constant Y"},
-      {"z", "", 1.0, io::Range::open_closed(0.0, 1e4), "governor mode Z (1: droop)"},
-      {"k3", "", 0.77, io::Range::open_closed(0.0, 1e4), "fuel-demand scale K3"},
-      {"a", "", 1.0, io::Range::open_closed(0.0, 1e4), "valve positioner a"},
-      {"b_s", "s", 0.05, io::Range::open_closed(0.0, 1e4), "valve positioner b"},
-      {"c", "", 1.0, io::Range::open_closed(0.0, 1e4), "valve positioner c"},
-      {"t_f_s", "s", 0.4, io::Range::open_closed(0.0, 1e4), "fuel system time constant T_F"},
-      {"t_cd_s", "s", 0.2, io::Range::open_closed(0.0, 1e4),
+      {"y_s", "s", 0.05, io::Range::closed(1e-3, 1e4), "governor lag time constant Y"},
+      {"z", "", 1.0, io::Range::closed(1e-3, 1e4), "governor mode Z (1: droop)"},
+      {"k3", "", 0.77, io::Range::closed(1e-3, 1e4), "fuel-demand scale K3"},
+      {"a", "", 1.0, io::Range::closed(1e-3, 1e4), "valve positioner a"},
+      {"b_s", "s", 0.05, io::Range::closed(1e-3, 1e4), "valve positioner b"},
+      {"c", "", 1.0, io::Range::closed(1e-3, 1e4), "valve positioner c"},
+      {"t_f_s", "s", 0.4, io::Range::closed(1e-3, 1e4), "fuel system time constant T_F"},
+      {"t_cd_s", "s", 0.2, io::Range::closed(1e-3, 1e4),
        "compressor discharge time constant T_CD"},
-      {"torque_gain", "", 1.3, io::Range::open_closed(0.0, 1e4), "torque/power gain k_T of f2"},
+      {"torque_gain", "", 1.3, io::Range::closed(1e-3, 1e4), "torque/power gain k_T of f2"},
   };
   return specs;
 }

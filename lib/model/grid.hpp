@@ -70,7 +70,10 @@ struct Grid {
 /// Loads and validates a grid file. Throws InputError with file, JSON pointer, value and the
 /// expectation for every violation (see docs/grid.md).
 Grid load_grid(const std::string& path);
-/// Same, from a parsed document; `origin` names it in messages.
-Grid parse_grid(const io::Json& document, const std::string& origin);
+/// Same, from a parsed document; `origin` names it in messages. `origins` (may be null) names
+/// where values put into the document came from (a scenario's grid_set, a study's axes): a
+/// complaint about one of them names its source too.
+Grid parse_grid(const io::Json& document, const std::string& origin,
+                const io::Origins* origins = nullptr);
 
 }  // namespace ffr::model

@@ -16,6 +16,29 @@ using io::Range;
 
 constexpr const char* kSchema = "ffr.grid/1";
 
+// Physical ranges (docs/grid.md §1, "Physical ranges"): every capacity 1 kW to 10 TW, or 0 where
+// a 0 means "none"; nothing that reaches the model's matrices as a divisor can be a denormal.
+constexpr double kMinCapacityGw = 1e-6;  // 1 kW
+constexpr double kMaxCapacityGw = 1e4;   // 10 TW
+constexpr double kMinInertiaS = 1e-2;
+constexpr double kMaxInertiaS = 100.0;
+constexpr double kMinLimitPu = 1e-6;
+constexpr double kMaxLimitPu = 100.0;
+
+// A capacity that may be 0 ("none": a unit that is off, no IBR) or else in [1 kW, 10 TW].
+double capacity_or_zero(const JsonView& v, const std::string& key, double fallback) {
+  const Range range = Range::closed(kMinCapacityGw, kMaxCapacityGw);
+  const std::string expected = "0 or a number " + range.describe() + " (GW)";
+  auto x = v.find(key);
+  if (!x) {
+    if (fallback < 0) v.at(key, expected);  // required: throws "missing required key"
+    return fallback;
+  }
+  if (x->json().is_number() && x->json().get<double>() == 0.0) return 0.0;
+  if (!x->json().is_number() || !range.contains(x->json().get<double>())) x->fail(expected);
+  return x->json().get<double>();
+}
+
 std::string list_of(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& s : items) out += (out.empty() ? "" : ", ") + ("\"" + s + "\"");
@@ -87,8 +110,8 @@ Unit read_unit(const JsonView& uv, const std::map<std::string, ParameterSet>& se
   if (!type) type_view.fail(what);
   u.model = type->model;
   const TurbineModel& model = *find_turbine_model(type->model);
-  u.capacity_gw = uv.number("capacity_gw", Range::closed(0.0, 1e4), "GW");
-  u.inertia_h_s = uv.number("inertia_h_s", Range::open_closed(0.0, 100.0), "s");
+  u.capacity_gw = capacity_or_zero(uv, "capacity_gw", -1.0);
+  u.inertia_h_s = uv.number("inertia_h_s", Range::closed(kMinInertiaS, kMaxInertiaS), "s");
   u.governor = uv.boolean_or("governor", true);
   u.parameters = default_parameters(model);
   if (auto ps = uv.find("parameter_set")) {
@@ -117,7 +140,7 @@ Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>
   Region r;
   r.name = rv.name("name");
   r.damping_pu = rv.number("damping_pu", Range::closed(0.0, 1e3), "pu on the region base");
-  r.ibr_capacity_gw = rv.number_or("ibr_capacity_gw", 0.0, Range::closed(0.0, 1e4), "GW");
+  r.ibr_capacity_gw = capacity_or_zero(rv, "ibr_capacity_gw", 0.0);
   JsonView units = rv.at("units", "an array of synchronous units");
   units.expect_array(1, "a non-empty array of synchronous units");
   std::set<std::string> unit_names;
@@ -146,7 +169,8 @@ Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>
   if (auto ref = rv.find("reference")) {
     ref->expect_object({"inertia_h_s", "source"});
     if (ref->has("inertia_h_s")) {
-      r.reference_inertia_h_s = ref->number("inertia_h_s", Range::positive(), "s");
+      r.reference_inertia_h_s =
+          ref->number("inertia_h_s", Range::closed(kMinInertiaS, kMaxInertiaS), "s");
     }
     r.reference_source = ref->string_or("source", "", "a string (where the values come from)");
   }
@@ -182,14 +206,16 @@ void check_connected(const Grid& g, const JsonView& root) {
     std::string at = root.has("tie_lines") ? "/tie_lines" : "/";
     throw InputError(root.file() + ": " + at + ": the grid is not connected: " +
                      list_of(unreached) + " cannot be reached from \"" + g.regions[0].name +
-                     "\"; expected tie-lines that join every region");
+                     "\"; expected tie-lines that join every region" +
+                     io::origin_note(root.origins(), at == "/" ? "" : at));
   }
 }
 
 }  // namespace
 
-Grid parse_grid(const io::Json& document, const std::string& origin) {
-  JsonView root(document, origin);
+Grid parse_grid(const io::Json& document, const std::string& origin,
+                const io::Origins* origins) {
+  JsonView root(document, origin, "", origins);
   // The schema first, so that a file of another kind is named as such.
   JsonView schema = root.at("schema", "\"" + std::string(kSchema) + "\"");
   if (schema.as_string("\"" + std::string(kSchema) + "\"") != kSchema) {
@@ -202,7 +228,7 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
   g.source_file = origin;
   g.name = root.name("name");
   g.description = root.string_or("description", "", "a string");
-  g.f0_hz = root.number("f0_hz", Range::open_closed(0.0, 1000.0), "Hz");
+  g.f0_hz = root.number("f0_hz", Range::closed(1.0, 1000.0), "Hz");
   {
     JsonView u = root.at("ufls_threshold_hz", "a number in (0, f0_hz), Hz");
     g.ufls_threshold_hz = u.as_number(Range::open(0.0, g.f0_hz), "Hz, below f0_hz");
@@ -216,7 +242,8 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
   const double default_limit =
       root.find("tie_line_model")
           ? root.find("tie_line_model")
-                ->number_or("default_limit_pu", 0.2, Range::positive(), "pu of system_base_gw")
+                ->number_or("default_limit_pu", 0.2, Range::closed(kMinLimitPu, kMaxLimitPu),
+                            "pu of system_base_gw")
           : 0.2;
 
   const auto sets = read_parameter_sets(root);
@@ -235,7 +262,8 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
 
   double total = 0.0;
   for (const auto& r : g.regions) total += r.base_gw();
-  g.system_base_gw = root.number_or("system_base_gw", total, Range::open_closed(0.0, 1e6), "GW");
+  g.system_base_gw =
+      root.number_or("system_base_gw", total, Range::closed(kMinCapacityGw, 1e6), "GW");
 
   if (auto tl = root.find("tie_lines")) {
     tl->expect_array(0, "an array of tie-lines");
@@ -265,16 +293,17 @@ Grid parse_grid(const io::Json& document, const std::string& origin) {
                           "\" is used twice; expected unique names (give \"name\" to parallel "
                           "lines)");
       }
-      t.capacity_gw = lv.number("capacity_gw", Range::open_closed(0.0, 1e4), "GW");
+      t.capacity_gw =
+          lv.number("capacity_gw", Range::closed(kMinCapacityGw, kMaxCapacityGw), "GW");
       if (auto sc = lv.find("synchronizing_coefficient_gw")) {
-        t.synchronizing_gw = sc->as_number(Range::open_closed(0.0, 1e5), "GW per rad");
+        t.synchronizing_gw = sc->as_number(Range::closed(kMinCapacityGw, 1e5), "GW per rad");
         t.synchronizing_derived = false;
       } else {
         constexpr double kPi = 3.14159265358979323846;
         t.synchronizing_gw = t.capacity_gw * std::cos(g.synchronizing_angle_deg * kPi / 180.0);
       }
-      t.limit_pu =
-          lv.number_or("limit_pu", default_limit, Range::positive(), "pu of system_base_gw");
+      t.limit_pu = lv.number_or("limit_pu", default_limit,
+                                Range::closed(kMinLimitPu, kMaxLimitPu), "pu of system_base_gw");
       g.tie_lines.push_back(std::move(t));
     }
   }

@@ -8,11 +8,11 @@ std::string Hydro::description() const {
 
 const std::vector<ParameterSpec>& Hydro::parameters() const {
   static const std::vector<ParameterSpec> specs = {
-      {"r_p_pu", "pu", 0.05, io::Range::open_closed(0.0, 1e4), "permanent droop R_p", true},
-      {"r_t_pu", "pu", 0.38, io::Range::open_closed(0.0, 1e4), "transient droop R_t", true},
-      {"t_r_s", "s", 5.0, io::Range::open_closed(0.0, 1e4), "reset time T_R"},
-      {"t_g_s", "s", 0.2, io::Range::open_closed(0.0, 1e4), "gate servo time constant T_G"},
-      {"t_w_s", "s", 1.0, io::Range::open_closed(0.0, 1e4), "water starting time T_W"},
+      {"r_p_pu", "pu", 0.05, io::Range::closed(1e-3, 1e4), "permanent droop R_p", true},
+      {"r_t_pu", "pu", 0.38, io::Range::closed(1e-3, 1e4), "transient droop R_t", true},
+      {"t_r_s", "s", 5.0, io::Range::closed(1e-3, 1e4), "reset time T_R"},
+      {"t_g_s", "s", 0.2, io::Range::closed(1e-3, 1e4), "gate servo time constant T_G"},
+      {"t_w_s", "s", 1.0, io::Range::closed(1e-3, 1e4), "water starting time T_W"},
   };
   return specs;
 }

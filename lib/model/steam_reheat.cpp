@@ -8,10 +8,10 @@ std::string SteamReheat::description() const {
 
 const std::vector<ParameterSpec>& SteamReheat::parameters() const {
   static const std::vector<ParameterSpec> specs = {
-      {"r_pu", "pu", 0.05, io::Range::open_closed(0.0, 1e4), "governor droop R", true},
-      {"t_g_s", "s", 0.2, io::Range::open_closed(0.0, 1e4), "governor (valve) time constant T_G"},
-      {"t_ch_s", "s", 0.3, io::Range::open_closed(0.0, 1e4), "steam chest time constant T_CH"},
-      {"t_rh_s", "s", 7.0, io::Range::open_closed(0.0, 1e4), "reheater time constant T_RH"},
+      {"r_pu", "pu", 0.05, io::Range::closed(1e-3, 1e4), "governor droop R", true},
+      {"t_g_s", "s", 0.2, io::Range::closed(1e-3, 1e4), "governor (valve) time constant T_G"},
+      {"t_ch_s", "s", 0.3, io::Range::closed(1e-3, 1e4), "steam chest time constant T_CH"},
+      {"t_rh_s", "s", 7.0, io::Range::closed(1e-3, 1e4), "reheater time constant T_RH"},
       {"f_hp", "", 0.3, io::Range::closed(0.0, 1.0), "high-pressure turbine fraction F_HP"},
   };
   return specs;

@@ -1,5 +1,6 @@
 #include "mpc/controller_design.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -129,6 +130,29 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
   c.prediction_error_exact_hz = prediction_error_hz(red, prim, exact, -0.02, steps);
   c.prediction_error_tustin_hz = prediction_error_hz(red, prim, tustin, -0.02, steps);
   c.prediction = s.embedding == PrimaryEmbedding::kExact ? exact : tustin;
+  {
+    // A Tustin prediction that diverges where the continuous loop does not (a dt_s too long for
+    // the loop's fast modes) is named here: the QP built on it fails, and that failure would
+    // otherwise look like one of the weights' scaling.
+    auto spectral_radius = [](const Eigen::MatrixXd& M) {
+      return M.size() ? lti::eigenvalues(M).cwiseAbs().maxCoeff() : 0.0;
+    };
+    constexpr double kStable = 1.0 + 1e-9;
+    const double rho_exact = spectral_radius(exact.Phi);
+    const double rho_tustin = spectral_radius(tustin.Phi);
+    if (s.embedding == PrimaryEmbedding::kTustin && rho_exact <= kStable &&
+        (!(rho_tustin <= kStable) || !std::isfinite(c.prediction_error_tustin_hz))) {
+      throw NumericalError(
+          "design-controller: the tustin prediction is unstable at dt_s = " +
+          format_number(s.dt_s) + " s (spectral radius of Phi " + format_number(rho_tustin) +
+          " > 1; the continuous loop's, by the exact embedding, " + format_number(rho_exact) +
+          "); its prediction error against the continuous loop over the horizon (" +
+          std::to_string(steps) + " steps after a -0.02 pu step) is " +
+          format_number(c.prediction_error_tustin_hz) + " Hz, the exact embedding's " +
+          format_number(c.prediction_error_exact_hz) +
+          " Hz; use primary_embedding \"exact\" or a shorter dt_s in " + cfg.file);
+    }
+  }
   c.qp = condense(c.prediction, s, red.ibr_share, red.f0_hz);
 
   // Test solve: 1 s after a 0.02 pu load step in the first region (continuous loop, matrix
@@ -178,7 +202,7 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
               : (t.result.status == qp::QpStatus::kInfeasible
                      ? "the hard rows (headroom, slew) contradict each other: check p_star and "
                        "slew_pu_per_step in "
-                     : "check the weights' scaling in ");
+                     : "check the weights' scaling (q, r, slack_weights) in ");
       throw NumericalError("design-controller: the test solve with " + t.backend + " ended " +
                            qp::to_string(t.result.status) + " after " +
                            std::to_string(t.result.iterations) + " iterations (" +

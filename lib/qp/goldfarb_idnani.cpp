@@ -44,6 +44,8 @@ class GoldfarbIdnani final : public QpSolver {
     run(p, s, warm, res);
     if (!residuals_known_ && res.x.size() == p.g.size())
       qp_residuals(p, res.x, res.y, res.primal_residual, res.dual_residual);
+    // The final scan makes every row feasible to the tolerance; the dual residual is checked.
+    check_solution(p, s, res, /*check_primal=*/false);
     res.solve_time_s = seconds_since(t0);
     return res;
   }

@@ -187,6 +187,8 @@ class IpoptQp final : public QpSolver {
           res.active.sides.push_back(res.y(i) > 0 ? 1 : -1);
         }
       }
+      // "Solved to acceptable level" has looser tolerances than asked: held to ours.
+      check_solution(p, s, res, /*check_primal=*/true);
     } else {
       res.status = QpStatus::kNumericalError;
     }

@@ -1,5 +1,7 @@
 #include "qp/qp.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <mutex>
 
@@ -53,6 +55,45 @@ void qp_residuals(const QpProblem& p, const Eigen::VectorXd& x, const Eigen::Vec
   Eigen::VectorXd grad = p.H * x + p.g;
   if (p.A.rows() > 0) grad -= p.A.transpose() * y;
   dual = grad.cwiseAbs().maxCoeff();
+}
+
+void check_solution(const QpProblem& p, const QpSettings& settings, QpResult& r,
+                    bool check_primal) {
+  if (r.status != QpStatus::kSolved || r.x.size() != p.g.size()) return;
+  const Eigen::Index m = p.A.rows();
+  Eigen::VectorXd y = r.y.size() == m ? r.y : Eigen::VectorXd::Zero(m);
+  const Eigen::VectorXd hx = p.H * r.x;
+  const Eigen::VectorXd aty = m > 0 ? Eigen::VectorXd(p.A.transpose() * y)
+                                    : Eigen::VectorXd::Zero(p.g.size());
+  auto inf_norm = [](const Eigen::VectorXd& v) { return v.size() ? v.cwiseAbs().maxCoeff() : 0.0; };
+  const double dual = inf_norm(hx + p.g - aty);
+  const double scale = std::max({1.0, inf_norm(hx), inf_norm(p.g), inf_norm(aty)});
+  r.dual_residual = dual;
+  if (!(dual <= settings.feasibility_tolerance * scale)) {
+    r.status = QpStatus::kNumericalError;
+    r.message = "dual residual " + format_number(dual) + " above the tolerance " +
+                format_number(settings.feasibility_tolerance) + " x " + format_number(scale) +
+                " (qp.feasibility_tolerance relative to max(1, |H x|, |g|, |A'y|)): not optimal, "
+                "an ill-conditioned QP";
+    return;
+  }
+  if (!check_primal || m == 0) return;
+  const Eigen::VectorXd ax = p.A * r.x;
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const double lo = p.lower(i), hi = p.upper(i);
+    const double violation = std::max({0.0, lo - ax(i), ax(i) - hi});
+    double b = 0.0;
+    if (std::isfinite(lo)) b = std::max(b, std::abs(lo));
+    if (std::isfinite(hi)) b = std::max(b, std::abs(hi));
+    const double limit = settings.feasibility_tolerance * std::max({1.0, p.A.row(i).norm(), b});
+    if (!(violation <= limit)) {
+      r.status = QpStatus::kNumericalError;
+      r.message = "row " + std::to_string(i) + " violated by " + format_number(violation) +
+                  ", above the feasibility tolerance " + format_number(limit) +
+                  ": not a feasible solution";
+      return;
+    }
+  }
 }
 
 namespace {

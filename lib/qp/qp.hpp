@@ -35,7 +35,9 @@ struct QpProblem {
 
 struct QpSettings {
   int max_iterations = 1000;
-  double feasibility_tolerance = 1e-9;  ///< allowed violation, relative to ||row|| (1, |bound|)
+  /// Allowed violation, relative to ||row|| (1, |bound|); also the allowed dual residual,
+  /// relative to max(1, ||H x||, ||g||, ||Aᵀ y||) (check_solution).
+  double feasibility_tolerance = 1e-9;
 };
 
 /// An absent bound (lower or upper) in a QP: the problems below take bounds as +-kInf.
@@ -88,5 +90,14 @@ std::unique_ptr<QpSolver> make_solver(const std::string& name);
 /// Residuals of (x, y) for the problem: primal (max violation) and dual (stationarity).
 void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
                   double& primal, double& dual);
+
+/// Holds a result the backend reports solved to the tolerances of `settings`: the dual residual
+/// ||H x + g − Aᵀ y||∞ to feasibility_tolerance × max(1, ||H x||∞, ||g||∞, ||Aᵀ y||∞) (a solve
+/// of an ill-conditioned QP, weights 1e12 apart, can end with a residual of 1e4 that no
+/// algorithm's "solved" should hide) and, when `check_primal`, each row's violation to
+/// feasibility_tolerance × max(1, ||row||, |bound|). A result outside them becomes
+/// numerical_error, its message naming the residual, the tolerance and the scale.
+void check_solution(const QpProblem& problem, const QpSettings& settings, QpResult& result,
+                    bool check_primal);
 
 }  // namespace ffr::qp

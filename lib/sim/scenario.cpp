@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 
 #include "io/hash.hpp"
 #include "io/json_reader.hpp"
@@ -21,12 +21,8 @@ std::string resolve_path(const JsonView& v, const std::string& scenario_path,
   std::filesystem::path p(v.as_string(what));
   if (p.is_relative()) p = std::filesystem::path(scenario_path).parent_path() / p;
   const std::string out = p.lexically_normal().string();
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(out, ec)) {
-    v.fail(what + " (resolved to " + out +
-           (std::filesystem::exists(out, ec) ? ", which is not a regular file)"
-                                             : ", which does not exist)"));
-  }
+  if (const std::string why = io::input_file_problem(out); !why.empty())
+    v.fail(what + " (resolved to " + out + ", which " + why + ")");
   return out;
 }
 
@@ -98,7 +94,12 @@ void load_disturbances(const JsonView& root, const std::string& path, Scenario& 
       g.pointer = e.string("pointer", "a JSON pointer into the grid file, e.g. /regions/0/damping_pu");
       if (g.pointer.empty() || g.pointer[0] != '/')
         e.at("pointer", "").fail("a JSON pointer starting with /");
-      g.value = e.at("value", "a JSON value").json();
+      const JsonView value = e.at("value", "a JSON value");
+      g.value = value.json();
+      // Where the value came from: this file, or (a study's edit) what the note names.
+      const io::Origin* from = io::find_origin(value.origins(), value.pointer());
+      g.source = from ? from->source : path + ": " + value.pointer();
+      g.entry_note = e.origin_note();
       s.grid_set.push_back(g);
     }
   }
@@ -174,11 +175,71 @@ void load_control(const JsonView& root, const std::string& path, Scenario& s) {
       c->number_or("effort_window_s", k.effort_window_s, Range::open_closed(0.0, 1e6), "s");
 }
 
+// The total disturbance acting on one region at any time is bounded: |Σ steps so far| plus the
+// largest pseudorandom level and profile value that may coincide with them, at most
+// kMaxTotalDisturbancePu of the region's base S_T (docs/scenario.md). Each event is within
+// [-1, 1] on its own; a hundred of them at one instant are not a load step of any grid.
+constexpr double kMaxTotalDisturbancePu = 1.0;
+
+void check_total_disturbance(const Scenario& s, const io::Origins* origins) {
+  std::vector<std::string> regions;
+  for (const auto& e : s.events) regions.push_back(e.region);
+  for (const auto& p : s.pseudorandom) regions.push_back(p.region);
+  for (const auto& p : s.profiles) regions.push_back(p.region);
+  std::sort(regions.begin(), regions.end());
+  regions.erase(std::unique(regions.begin(), regions.end()), regions.end());
+  const std::string limit = format_number(kMaxTotalDisturbancePu);
+  for (const std::string& region : regions) {
+    // What may coincide with the steps: the largest pseudorandom level and profile value.
+    double other = 0.0;
+    std::string other_pointer, other_what;
+    for (const auto& p : s.pseudorandom) {
+      if (p.region != region) continue;
+      other += p.magnitude_max_pu;
+      other_pointer = p.pointer;
+    }
+    for (const auto& p : s.profiles) {
+      if (p.region != region) continue;
+      double m = 0.0;
+      for (double v : p.dp_pu) m = std::max(m, std::abs(v));
+      other += m;
+      other_pointer = p.pointer;
+    }
+    if (other > 0.0) other_what = ", and its pseudorandom levels and profile values reach " + format_number(other) + " pu";
+    double sum = 0.0;
+    bool any_event = false;
+    for (std::size_t k = 0; k < s.events.size(); ++k) {
+      const StepEvent& e = s.events[k];
+      if (e.region != region) continue;
+      any_event = true;
+      sum += e.magnitude_pu;
+      // The sum after every event of this instant (events sorted by time, file order kept).
+      bool last_of_instant = true;
+      for (std::size_t j = k + 1; j < s.events.size() && s.events[j].time_s == e.time_s; ++j)
+        last_of_instant = last_of_instant && s.events[j].region != region;
+      if (!last_of_instant || std::abs(sum) + other <= kMaxTotalDisturbancePu) continue;
+      throw InputError(s.source_file + ": " + e.pointer + ": the events of region \"" + region +
+                       "\" add up to " + format_number(sum) + " pu at t = " +
+                       format_number(e.time_s) + " s" + other_what +
+                       (other > 0.0 ? ": " + format_number(std::abs(sum) + other) + " pu together" : "") +
+                       "; expected a total disturbance of at most " + limit +
+                       " pu of the region's base S_T in magnitude at any time" +
+                       io::origin_note(origins, e.pointer));
+    }
+    if (!any_event && other > kMaxTotalDisturbancePu) {
+      throw InputError(s.source_file + ": " + other_pointer + ": the pseudorandom levels and profile values of region \"" +
+                       region + "\" add up to " + format_number(other) +
+                       " pu; expected a total disturbance of at most " + limit +
+                       " pu of the region's base S_T in magnitude at any time" +
+                       io::origin_note(origins, other_pointer));
+    }
+  }
+}
+
 }  // namespace
 
 void read_profile_csv(ProfileSpec& p) {
-  std::ifstream in(p.file);
-  if (!in) throw InputError(p.file + ": cannot be read");
+  std::istringstream in(io::read_input_file(p.file, "a CSV file with columns t_s,dp_pu"));
   std::string line;
   int line_no = 0;
   bool header_seen = false;
@@ -210,22 +271,26 @@ void read_profile_csv(ProfileSpec& p) {
   if (p.t_s.empty()) throw InputError(p.file + ": no data rows; expected t_s,dp_pu rows");
 }
 
-io::Json patched_grid_document(const Scenario& s) {
+io::Json patched_grid_document(const Scenario& s, io::Origins* origins) {
   io::Json doc = io::parse_json_file(s.grid_path);
   for (std::size_t k = 0; k < s.grid_set.size(); ++k) {
     const GridSet& g = s.grid_set[k];
     const std::string where = s.source_file + ": /grid_set/" + std::to_string(k) + "/pointer";
-    io::Json::json_pointer ptr;
-    try {
-      ptr = io::Json::json_pointer(g.pointer);
-    } catch (const std::exception&) {
-      throw InputError(where + ": got \"" + g.pointer + "\"; expected a valid JSON pointer");
+    // Resolved without nlohmann's json_pointer, which throws its own exceptions on an index
+    // beyond size_t ("/regions/99999999999999999999").
+    bool invalid = false;
+    io::Json* target = io::find_pointer(doc, g.pointer, &invalid);
+    if (invalid) {
+      throw InputError(where + ": got " + io::show_value(io::Json(g.pointer)) +
+                       "; expected a valid JSON pointer (RFC 6901: '~' only as ~0 or ~1)" +
+                       g.entry_note);
     }
-    if (!doc.contains(ptr)) {
-      throw InputError(where + ": got \"" + g.pointer + "\"; expected a field that exists in " +
-                       s.grid_path);
+    if (!target) {
+      throw InputError(where + ": got " + io::show_value(io::Json(g.pointer)) +
+                       "; expected a field that exists in " + s.grid_path + g.entry_note);
     }
-    doc[ptr] = g.value;
+    *target = g.value;
+    if (origins) origins->push_back({g.pointer, g.source});
   }
   return doc;
 }
@@ -238,8 +303,9 @@ Scenario load_scenario(const std::string& path) {
   return s;
 }
 
-Scenario load_scenario_document(const io::Json& doc, const std::string& path) {
-  JsonView root(doc, path);
+Scenario load_scenario_document(const io::Json& doc, const std::string& path,
+                                const io::Origins* origins) {
+  JsonView root(doc, path, "", origins);
   const std::string schema = "\"ffr.scenario/1\"";
   if (root.string("schema", schema) != "ffr.scenario/1") root.at("schema", schema).fail(schema);
   root.expect_object({"schema", "name", "description", "grid", "duration_s", "events",
@@ -256,12 +322,8 @@ Scenario load_scenario_document(const io::Json& doc, const std::string& path) {
     std::filesystem::path p(gv.as_string(what));
     if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
     s.grid_path = p.lexically_normal().string();
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(s.grid_path, ec)) {
-      gv.fail("an existing grid file (resolved to " + s.grid_path +
-              (std::filesystem::exists(s.grid_path, ec) ? ", which is not a regular file)"
-                                                        : ", which does not exist)"));
-    }
+    if (const std::string why = io::input_file_problem(s.grid_path); !why.empty())
+      gv.fail("an existing grid file (resolved to " + s.grid_path + ", which " + why + ")");
   }
   s.duration_s = root.number("duration_s", Range::open_closed(0.0, 1e6), "s");
   if (auto ev = root.find("events")) {
@@ -302,6 +364,7 @@ Scenario load_scenario_document(const io::Json& doc, const std::string& path) {
                        Range::open(0.0, 1.0), "fraction of |nadir|");
   }
   load_disturbances(root, path, s);
+  check_total_disturbance(s, origins);
   load_control(root, path, s);
   const double samples = s.duration_s / s.output.step_s;
   if (samples > 1e7) {

@@ -63,6 +63,11 @@ struct ProfileSpec {
 struct GridSet {
   std::string pointer;
   io::Json value;
+  /// Where the value came from, for messages: "s.json: /grid_set/0/value", or what a study's
+  /// edit names ("study.json: /sweep/axes/0/values/2").
+  std::string source;
+  /// The origin note of the entry itself ("" in the scenario's own grid_set).
+  std::string entry_note;
 };
 
 enum class Secondary { kNone, kMpc, kPiAgc };
@@ -113,14 +118,18 @@ struct Scenario {
 Scenario load_scenario(const std::string& path);
 /// The same from a document (a study's edited copy of a scenario): relative paths resolve
 /// against `path`'s folder and messages name `path`; the hash is that of the document's text.
-Scenario load_scenario_document(const io::Json& doc, const std::string& path);
+/// `origins` (may be null) names where edited values came from (io::Origins): complaints about
+/// them, and about the grid values a grid_set entry of theirs sets, name it.
+Scenario load_scenario_document(const io::Json& doc, const std::string& path,
+                                const io::Origins* origins = nullptr);
 
 /// Reads a profile's CSV (header t_s,dp_pu; increasing times; |dp| <= 1).
 void read_profile_csv(ProfileSpec& profile);
 
 /// The grid document with the scenario's grid_set applied (throws InputError naming the
-/// scenario's pointer if a target does not exist).
-io::Json patched_grid_document(const Scenario& scenario);
+/// scenario's pointer if a target does not exist). When `origins` is given, each value set is
+/// added to it with its source, for model::parse_grid's messages.
+io::Json patched_grid_document(const Scenario& scenario, io::Origins* origins = nullptr);
 
 /// Sets each event's region_index from `region_names`; throws InputError naming the scenario
 /// file, the event's pointer and the known regions if a region is unknown.

@@ -90,11 +90,15 @@ Study load_study(const std::string& path) {
   st.shard_size = static_cast<int>(root.integer_or("shard_size", 10, 1, 1000000));
   const bool has_sweep = root.has("sweep"), has_mc = root.has("monte_carlo");
   if (has_sweep == has_mc) root.fail_message("needs exactly one of \"sweep\" and \"monte_carlo\"");
-  // The grid of the first variant, for the region names.
+  // The grid of the first variant, for the region names (and its document for grid targets).
+  std::string base_grid_path;
+  Json base_grid;
   {
     const sim::Scenario base = sim::load_scenario(st.variants[0].scenario_path);
     const model::Grid g = model::load_grid(base.grid_path);
     for (const auto& r : g.regions) st.region_names.push_back(r.name);
+    base_grid_path = base.grid_path;
+    base_grid = io::parse_json_file(base.grid_path);
   }
   if (has_sweep) {
     st.kind = Study::Kind::kSweep;
@@ -120,8 +124,11 @@ Study load_study(const std::string& path) {
             } catch (const Json::exception&) {
               t->element(k).fail("a valid JSON pointer (RFC 6901: '~' only as ~0 or ~1)");
             }
-            if (std::string(where) == "scenario" && !st.variants[0].scenario.contains(jp))
+            // io::find_pointer: json_pointer's contains throws on an index beyond size_t.
+            if (std::string(where) == "scenario" && !io::find_pointer(st.variants[0].scenario, ptr))
               t->element(k).fail("a field of " + st.variants[0].scenario_path);
+            if (std::string(where) == "grid" && !io::find_pointer(base_grid, ptr))
+              t->element(k).fail("a field of " + base_grid_path);
             ax.targets.emplace_back(where, ptr);
           }
         }
@@ -274,6 +281,38 @@ CaseRow row_of(const closedloop::RunInputs& in, const closedloop::RunSummary& s)
 
 }  // namespace
 
+namespace {
+
+// Where a case's edit of a scenario came from (io::Origins, for messages): a sweep value
+// ("study.json: /sweep/axes/0/values/2"; grid targets per /grid_set entry) or a Monte Carlo draw.
+void add_edit_origins(const Study& st, const Case& c, const std::string& ptr, const Json& value,
+                      io::Origins& out) {
+  if (st.kind != Study::Kind::kSweep) {
+    out.push_back({ptr, st.file + ": /monte_carlo (case " + std::to_string(c.index) + ")"});
+    return;
+  }
+  std::vector<std::size_t> pick(st.axes.size());  // numbered as plan() does: last axis fastest
+  std::size_t rest = static_cast<std::size_t>(c.index);
+  for (std::size_t k = st.axes.size(); k-- > 0;) {
+    pick[k] = rest % st.axes[k].values.size();
+    rest /= st.axes[k].values.size();
+  }
+  for (std::size_t a = 0; a < st.axes.size(); ++a) {
+    const std::string source = st.file + ": /sweep/axes/" + std::to_string(a) + "/values/" +
+                               std::to_string(pick[a]);
+    for (const auto& [where, target] : st.axes[a].targets) {
+      if (where == "scenario" && target == ptr) out.push_back({ptr, source});
+      if (where == "grid" && ptr == "/grid_set" && value.is_array()) {
+        for (std::size_t j = 0; j < value.size(); ++j)
+          if (value[j].value("pointer", "") == target)
+            out.push_back({"/grid_set/" + std::to_string(j), source});
+      }
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<CaseRow> run_cases(const Study& st, const std::vector<Case>& cases, std::size_t first,
                                std::size_t last, int threads) {
   last = std::min(last, cases.size());
@@ -294,13 +333,15 @@ std::vector<CaseRow> run_cases(const Study& st, const std::vector<Case>& cases, 
       for (std::size_t v = 0; v < nv; ++v) {
         try {
           Json doc = st.variants[v].scenario;
+          io::Origins origins;  // each edited value's source, named by the messages about it
           for (const auto& [ptr, value] : cases[i].scenario_edits) {
             const Json::json_pointer jp(ptr);
             if (ptr.rfind("/control/", 0) == 0 && !doc.contains("control")) continue;
             doc[jp] = value;
+            add_edit_origins(st, cases[i], ptr, value, origins);
           }
           const closedloop::RunInputs in = closedloop::load_run(
-              sim::load_scenario_document(doc, st.variants[v].scenario_path), &cache);
+              sim::load_scenario_document(doc, st.variants[v].scenario_path, &origins), &cache);
           const closedloop::RunResult r = closedloop::run(in);
           CaseRow row = row_of(in, closedloop::summarise(in, r));
           row.case_index = cases[i].index;
