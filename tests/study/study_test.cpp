@@ -446,7 +446,9 @@ TEST_CASE("a case that fails at run time is named with its variant, scenario and
   REQUIRE_THROWS_AS(study::run_cases(st, cases, 0, cases.size(), 1), InputError);
   REQUIRE_THROWS_WITH(study::run_cases(st, cases, 0, cases.size(), 1),
                       Matches("^" + path + ": case 0, variant open: " + short_open_loop() +
-                              R"(: /events/1/time_s: got [0-9.]+; expected a number in \[0, 3\] \(s, within the run\)$)"));
+                              R"(: /events/1/time_s: got [0-9.]+; expected a number in \[0, 3\] \(s, within the run\))" +
+                              // the value came from the study's draw (docs/hardening.md §9)
+                              R"( \(set by )" + path + R"(: /monte_carlo \(case 0\)\)$)"));
 }
 
 // ---------------------------------------------------------------------------------------------
