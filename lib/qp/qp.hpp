@@ -35,9 +35,7 @@ struct QpProblem {
 
 struct QpSettings {
   int max_iterations = 1000;
-  /// Allowed violation, relative to ||row|| (1, |bound|); also the allowed dual residual,
-  /// relative to max(1, ||H x||, ||g||, ||Aᵀ y||) (check_solution).
-  double feasibility_tolerance = 1e-9;
+  double feasibility_tolerance = 1e-9;  ///< allowed violation, relative to ||row|| (1, |bound|)
 };
 
 /// An absent bound (lower or upper) in a QP: the problems below take bounds as +-kInf.
@@ -91,12 +89,11 @@ std::unique_ptr<QpSolver> make_solver(const std::string& name);
 void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
                   double& primal, double& dual);
 
-/// Holds a result the backend reports solved to the tolerances of `settings`: the dual residual
-/// ||H x + g − Aᵀ y||∞ to feasibility_tolerance × max(1, ||H x||∞, ||g||∞, ||Aᵀ y||∞) (a solve
-/// of an ill-conditioned QP, weights 1e12 apart, can end with a residual of 1e4 that no
-/// algorithm's "solved" should hide) and, when `check_primal`, each row's violation to
-/// feasibility_tolerance × max(1, ||row||, |bound|). A result outside them becomes
-/// numerical_error, its message naming the residual, the tolerance and the scale.
+/// Holds a result the backend reports solved to the tolerances: the dual residual
+/// ||H x + g − Aᵀ y||∞ to 1e-6 × max(1, ||H x||∞, ||g||∞, ||Aᵀ y||∞) and, when `check_primal`,
+/// each row's violation to settings.feasibility_tolerance × max(1, ||row||, |bound|). A result
+/// outside them becomes numerical_error, its message naming the residual, the tolerance and the
+/// scale.
 void check_solution(const QpProblem& problem, const QpSettings& settings, QpResult& result,
                     bool check_primal);
 

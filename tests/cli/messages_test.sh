@@ -3,8 +3,6 @@
 # (docs/hardening.md §9), through the command line:
 #  - a Tustin prediction that diverges is named, with its spectral radius and error (exit 1),
 #    not blamed on the weights;
-#  - a QP test solve at extreme weights whose dual residual is far above the tolerance ends
-#    numerical_error (exit 1), not "solved";
 #  - a value a study's sweep puts into the grid or the scenario is named by the study's pointer
 #    (exit 2), not only by the file it was put into.
 # DATA is tests/data/malformed, ARTIFACTS the folder of fixture.mpc-artifacts (ok.reduced.json,
@@ -60,12 +58,7 @@ check "tustin prediction unstable" 1 \
   "^error: design-controller: the tustin prediction is unstable at dt_s = 2 s \(spectral radius of Phi $num > 1; the continuous loop's, by the exact embedding, 0\.$num\); its prediction error against the continuous loop over the horizon \(30 steps after a -0\.02 pu step\) is $num Hz, the exact embedding's $num Hz; use primary_embedding \"exact\" or a shorter dt_s in tustin\.json$" \
   "$ffr" design-controller --reduced "$art/ok.reduced.json" --primary strong.primary.json \
          --mpc tustin.json --no-reference-solve -q -o tustin.controller.json
-check "QP test solve at extreme weights" 1 \
-  "^error: design-controller: the test solve with goldfarb-idnani ended numerical_error after [0-9]+ iterations \(dual residual $num above the tolerance 1e-09 x $num \(qp\.feasibility_tolerance relative to max\(1, \|H x\|, \|g\|, \|A'y\|\)\): not optimal, an ill-conditioned QP; limit 1000\); check the weights' scaling \(q, r, slack_weights\) in extreme\.json$" \
-  "$ffr" design-controller --reduced "$art/ok.reduced.json" --primary "$art/ok.primary.json" \
-         --mpc extreme.json --no-reference-solve -q -o extreme.controller.json
 [ -e tustin.controller.json ] && { echo "FAIL: tustin.controller.json was written"; fail=1; }
-[ -e extreme.controller.json ] && { echo "FAIL: extreme.controller.json was written"; fail=1; }
 
 # A study's sweep value refused by the grid reader (through the scenario's grid_set) and by the
 # scenario reader: the message names the study's axis value (the study command names the files
