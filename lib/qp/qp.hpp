@@ -89,4 +89,12 @@ std::unique_ptr<QpSolver> make_solver(const std::string& name);
 void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
                   double& primal, double& dual);
 
+/// Holds a result the backend reports solved to the tolerances: the dual residual
+/// ||H x + g − Aᵀ y||∞ to 1e-6 × max(1, ||H x||∞, ||g||∞, ||Aᵀ y||∞) and, when `check_primal`,
+/// each row's violation to settings.feasibility_tolerance × max(1, ||row||, |bound|). A result
+/// outside them becomes numerical_error, its message naming the residual, the tolerance and the
+/// scale.
+void check_solution(const QpProblem& problem, const QpSettings& settings, QpResult& result,
+                    bool check_primal);
+
 }  // namespace ffr::qp
