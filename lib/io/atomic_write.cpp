@@ -62,10 +62,11 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   const InterruptDeferral hold;  // from the temporary file's creation to its rename or removal
   remove_stray_temporaries(dir, target.filename().string());
+  const std::string pattern = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
   std::string tmpl;
   int fd = -1;
   for (int attempt = 0; fd < 0; ++attempt) {
-    tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+    tmpl = pattern;
     fd = ::mkstemp(tmpl.data());
     if (fd < 0) {
       throw InputError(path + ": cannot create a temporary file in " + dir.string() + ": " +

@@ -30,6 +30,7 @@ Json qp_result_json(const TestSolve& t) {
               {"objective", r.objective},
               {"primal_residual", r.primal_residual},
               {"dual_residual", r.dual_residual},
+              {"dual_residual_relative", r.dual_residual_relative},
               {"active_constraints", r.active.rows.size()}};  // no time: the file is reproducible
 }
 
@@ -277,10 +278,11 @@ std::string format_controller_report(const ControllerDesign& d) {
   if (!d.skipped_reference.empty()) out += "  " + d.skipped_reference + "\n";
   for (const auto& t : d.test_solves) {
     std::snprintf(line, sizeof line,
-                  "  %-22s %-8s %4d iterations  objective %.10g  primal %.1e  dual %.1e  "
-                  "%.3f ms\n",
+                  "  %-22s %-8s %4d iterations  objective %.10g  primal %.1e  dual %.1e "
+                  "(%.1e of the QP's scale; tolerance %.0e)  %.3f ms\n",
                   t.backend.c_str(), qp::to_string(t.result.status).c_str(), t.result.iterations,
                   t.result.objective, t.result.primal_residual, t.result.dual_residual,
+                  t.result.dual_residual_relative, qp::kDualResidualTolerance,
                   1e3 * t.result.solve_time_s);
     out += line;
   }

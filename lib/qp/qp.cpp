@@ -69,10 +69,11 @@ void check_solution(const QpProblem& p, const QpSettings& settings, QpResult& r,
   const double dual = inf_norm(hx + p.g - aty);
   const double scale = std::max({1.0, inf_norm(hx), inf_norm(p.g), inf_norm(aty)});
   r.dual_residual = dual;
+  r.dual_residual_relative = dual / scale;
   // 1e-6 relative: the realistic KSA QPs of the agreement test end near 1e-8 relative (0.06 on
   // their scale), the same as the QPs at weights 1e12 apart; the guard catches residuals
   // orders of magnitude beyond that, not those.
-  constexpr double kDualTolerance = 1e-6;
+  constexpr double kDualTolerance = kDualResidualTolerance;
   if (!(dual <= kDualTolerance * scale)) {
     r.status = QpStatus::kNumericalError;
     r.message = "dual residual " + format_number(dual) + " above the tolerance " +

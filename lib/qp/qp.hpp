@@ -58,6 +58,9 @@ struct QpResult {
   int iterations = 0;
   double primal_residual = 0.0;  ///< max violation of lower <= A x <= upper
   double dual_residual = 0.0;    ///< ||H x + g - Aᵀ y||_∞
+  /// dual_residual / max(1, ||H x||∞, ||g||∞, ||Aᵀ y||∞): what the 1e-6 tolerance of
+  /// check_solution applies to (set by it; 0 when not checked).
+  double dual_residual_relative = 0.0;
   double solve_time_s = 0.0;
   ActiveSet active;
   std::string message;
@@ -94,6 +97,7 @@ void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eige
 /// each row's violation to settings.feasibility_tolerance × max(1, ||row||, |bound|). A result
 /// outside them becomes numerical_error, its message naming the residual, the tolerance and the
 /// scale.
+constexpr double kDualResidualTolerance = 1e-6;
 void check_solution(const QpProblem& problem, const QpSettings& settings, QpResult& result,
                     bool check_primal);
 

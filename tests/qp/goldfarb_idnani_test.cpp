@@ -2,6 +2,7 @@
 // for a strictly convex QP), the unconstrained KKT solution, separable box problems with a
 // closed-form answer, and infeasible problems.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <limits>
 #include <random>
 
@@ -157,4 +158,36 @@ TEST_CASE("QP: the Ipopt backend agrees with the active-set backend", "[qp][ipop
     CHECK(b.primal_residual <= 1e-8);
     CHECK(b.dual_residual <= 1e-6 * std::max(1.0, p.g.cwiseAbs().maxCoeff()));
   }
+}
+
+TEST_CASE("QP: a result is solved only within the stated dual tolerance, relative to the QP's scale",
+          "[qp]") {
+  // Extreme weights (1e12 apart): the absolute dual residual may be large, but the status must be
+  // the verdict of the stated tolerance on the relative residual, recomputed here from (x, y).
+  QpProblem p;
+  p.H = Eigen::Vector3d(1e12, 1.0, 1e-3).asDiagonal();
+  p.g = Eigen::Vector3d(3e11, -2.0, 1e-4);
+  p.A = Eigen::MatrixXd::Identity(3, 3);
+  p.lower = Eigen::Vector3d::Constant(-0.1);
+  p.upper = Eigen::Vector3d::Constant(0.5);
+  QpResult r = make_goldfarb_idnani_solver()->solve(p, {});
+  REQUIRE(r.status == QpStatus::kSolved);
+  auto norm = [](const Eigen::VectorXd& v) { return v.cwiseAbs().maxCoeff(); };
+  const Eigen::VectorXd hx = p.H * r.x, aty = p.A.transpose() * r.y;
+  const double scale = std::max({1.0, norm(hx), norm(p.g), norm(aty)});
+  // The residual is recomputed independently; 1e-12 relative: the same sums in another order.
+  CHECK(r.dual_residual_relative == Approx(norm(hx + p.g - aty) / scale).margin(1e-12));
+  CHECK(r.dual_residual_relative <= kDualResidualTolerance);
+  // A result that claims "solved" off the optimum becomes numerical_error, naming the residual.
+  QpResult forged = r;
+  forged.x(1) += 1.0;  // stationarity off by H(1,1) * 1 = 1 on a scale of 3e11: inside 1e-6
+  check_solution(p, {}, forged, false);
+  CHECK(forged.status == QpStatus::kSolved);
+  forged = r;
+  forged.x(0) += 1.0;  // off by 1e12 on a scale of 1e12: far outside
+  check_solution(p, {}, forged, false);
+  CHECK(forged.status == QpStatus::kNumericalError);
+  CHECK_THAT(forged.message, Catch::StartsWith("dual residual ") &&
+                                 Catch::Contains("above the tolerance 1e-06"));
+  CHECK(forged.dual_residual_relative > kDualResidualTolerance);
 }
