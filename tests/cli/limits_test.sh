@@ -9,7 +9,7 @@
 #   run-memory              a 1e6 s run on the 0.01 s metrics grid: exit 2 before it allocates
 #   grid-states             make-grid --regions 3000 refused; made with --max-states, refused by
 #                           build-model
-#   study-divergence        a sweep over the steam droop (0.05, 1e-4): the study fails with exit 1
+#   study-divergence        a sweep over the steam droop (0.05, 1e-3): the study fails with exit 1
 #                           naming the diverged case; no summary is written
 # Each checks the exit code, the one line on stderr and that no output was left behind.
 #
@@ -56,16 +56,16 @@ case $name in
     cat >"$work/s.json" <<EOF
 {"schema": "ffr.scenario/1", "name": "droop", "grid": "$src/configs/ksa-2030.json",
  "duration_s": 30.0, $step,
- "grid_set": [{"pointer": "/turbine_parameter_sets/steam_reheat_kundur/r_pu", "value": 1e-4}]}
+ "grid_set": [{"pointer": "/turbine_parameter_sets/steam_reheat_kundur/r_pu", "value": 1e-3}]}
 EOF
     expect 1 "$diverged.*s\.json\); the run is stopped and nothing is written \(an unstable loop" \
       "$work/out" -- simulate "$work/s.json" -o "$work/out" -q
     # The paper's droop runs.
-    sed 's/"value": 1e-4/"value": 0.05/' "$work/s.json" >"$work/ok.json"
+    sed 's/"value": 1e-3/"value": 0.05/' "$work/s.json" >"$work/ok.json"
     "$ffr" simulate "$work/ok.json" -o "$work/ok" -q || { echo "the 0.05 droop failed"; status=1; }
     ;;
   open-loop-divergence)
-    droop_grid 1e-4 "$work/grid.json"
+    droop_grid 1e-3 "$work/grid.json"
     cat >"$work/s.json" <<EOF
 {"schema": "ffr.scenario/1", "name": "droop", "grid": "grid.json", "duration_s": 30.0, $step}
 EOF
@@ -114,7 +114,7 @@ EOF
     cat >"$work/st/study.json" <<EOF
 {"schema": "ffr.study/1", "name": "droop-sweep", "variants": [{"name": "open", "scenario": "s.json"}],
  "sweep": {"axes": [{"name": "r_pu", "grid": ["/turbine_parameter_sets/steam_reheat_kundur/r_pu"],
-                     "values": [0.05, 1e-4]}]}, "shard_size": 2}
+                     "values": [0.05, 1e-3]}]}, "shard_size": 2}
 EOF
     expect 1 "^error: .*study\.json: case 1, variant open: ${diverged#^error: }" \
       "$work/out/summary.json" -- study run "$work/st/study.json" -q -o "$work/out"

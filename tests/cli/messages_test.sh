@@ -9,6 +9,7 @@
 # ok.primary.json). Computed numbers in the messages vary with the BLAS kernel: matched by regex.
 set -u
 ffr=$1; data=$2; art=$3; work=$4
+here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work"; mkdir -p "$work"; cd "$work" || exit 1
 cp "$data/grid-ok.json" grid.json
 cp "$data/scenario-ok.json" scenario.json
@@ -40,6 +41,7 @@ for r in d["regions"]:
     r["h_c"] = 0.0
 json.dump(d, open("strong.primary.json", "w"), indent=1)
 EOF
+python3 "$here/payload_hash.py" strong.primary.json  # consistent: only the design is strong
 python3 - "$data/../../../configs/mpc/generic.json" <<'EOF'
 import json, sys
 d = json.load(open(sys.argv[1]))

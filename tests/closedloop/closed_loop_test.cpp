@@ -571,7 +571,7 @@ TEST_CASE("a grid override with a droop near zero stops the closed loop, naming 
           "[closedloop][failure][divergence]") {
   const io::Json droop = {
       {"grid_set",
-       {{{"pointer", "/turbine_parameter_sets/steam_reheat_kundur/r_pu"}, {"value", 1e-4}}}}};
+       {{{"pointer", "/turbine_parameter_sets/steam_reheat_kundur/r_pu"}, {"value", 1e-3}}}}};
   const std::string path = write_limits_scenario("droop-near-zero", droop);
   closedloop::RunInputs in = closedloop::load_run(path);
   REQUIRE_THROWS_AS(closedloop::run(in), NumericalError);

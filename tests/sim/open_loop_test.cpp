@@ -271,7 +271,7 @@ TEST_CASE("find_divergence: |df| above f0/2, a state above 1e6, a non-finite sta
 
 TEST_CASE("the open-loop engine stops a grid with a steam droop near zero, naming the time, the region and the cause",
           "[sim][divergence]") {
-  const model::Model m = ksa_with_steam_droop(1e-4);
+  const model::Model m = ksa_with_steam_droop(1e-3);
   const sim::Scenario s = make_scenario(m, 30.0, 0.01, {step("Central", 0.0, -0.02)});
   REQUIRE_THROWS_AS(sim::simulate_open_loop(m, s), NumericalError);
   REQUIRE_THROWS_WITH(
