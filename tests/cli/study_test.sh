@@ -97,7 +97,11 @@ done
 # once: only the cases shown are planned (docs/study.md, "Limits"). Under 1 GB of address space,
 # which the whole list of 1e7 planned cases would not fit in.
 sed 's|"count": [0-9]*|"count": 10000000|' "$study" > "$work/configs/studies/mc-max.json"
-msg=$( (ulimit -v 1000000; "$ffr" study plan "$work/configs/studies/mc-max.json") 2>&1); rc=$?
+# Under AddressSanitizer (scripts/sanitize.sh sets ASAN_OPTIONS) a virtual-memory limit is
+# impossible (its shadow memory alone reserves terabytes of address space): there the plan runs
+# without the limit, and ASan's own checks stand in; the normal build runs it under the limit.
+if [ -n "${ASAN_OPTIONS:-}" ]; then vlimit=unlimited; else vlimit=1000000; fi
+msg=$( (ulimit -v "$vlimit"; "$ffr" study plan "$work/configs/studies/mc-max.json") 2>&1); rc=$?
 [ $rc -eq 0 ] || fail "study plan of 1e7 cases: exit $rc: $(echo "$msg" | tail -n 1)"
 echo "$msg" | grep -q "10000000 cases x 3 variants = 30000000 runs, 2500000 shards of 4 cases" || fail "plan of 1e7 cases: $msg"
 echo "$msg" | grep -q "(9999995 more)" || fail "plan of 1e7 cases: $msg"
