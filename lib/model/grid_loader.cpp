@@ -1,5 +1,6 @@
 // Loader and validator of `ffr.grid/1` (docs/grid.md). Every check names the file, the JSON
 // pointer, the value and what was expected, on one line (io::JsonView).
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <queue>
@@ -24,6 +25,62 @@ constexpr double kMinInertiaS = 1e-2;
 constexpr double kMaxInertiaS = 100.0;
 constexpr double kMinLimitPu = 1e-6;
 constexpr double kMaxLimitPu = 100.0;
+constexpr double kMinIncidentPu = 1e-6;
+
+// The grid code's ranges (docs/grid.md, "Grid code"): RoCoF limits from 1 mHz/s to 100 Hz/s,
+// windows from 10 ms (one cycle at 100 Hz) to 10 s, recovery within a day.
+constexpr double kMinRocofHzPerS = 1e-3, kMaxRocofHzPerS = 100.0;
+constexpr double kMinRocofWindowS = 0.01, kMaxRocofWindowS = 10.0;
+constexpr double kMinRecoveryS = 1.0, kMaxRecoveryS = 86400.0;
+
+// The grid-code block (or its defaults) and the UFLS threshold (in the block, or at the top
+// level as before the block existed; not both).
+GridCode read_grid_code(const JsonView& root, double f0) {
+  GridCode c;
+  auto block = root.find("grid_code");
+  if (block) {
+    block->expect_object({"source", "ufls_threshold_hz", "over_frequency_threshold_hz",
+                          "rocof_limit_hz_per_s", "rocof_window_s", "recovery_band_hz",
+                          "recovery_time_s"});
+    c.source = block->string_or("source", "", "a string (where the values come from)");
+  }
+  const std::string ufls_expected = "a number in (0, f0_hz), Hz";
+  auto top = root.find("ufls_threshold_hz");
+  auto inner = block ? block->find("ufls_threshold_hz") : std::nullopt;
+  if (top && inner) {
+    top->fail_message("the UFLS threshold is given twice (here and in /grid_code/"
+                      "ufls_threshold_hz); expected it once, in the grid_code block");
+  }
+  if (!top && !inner) {
+    (block ? *block : root).at("ufls_threshold_hz", ufls_expected);  // throws: missing
+  }
+  const JsonView& u = top ? *top : *inner;
+  c.ufls_threshold_hz = u.as_number(Range::open(0.0, f0), "Hz, below f0_hz");
+  const double under = f0 - c.ufls_threshold_hz;
+
+  auto number = [&](const char* key, double fallback, Range range, const std::string& unit) {
+    if (block && block->has(key)) return block->number(key, range, unit);
+    c.defaulted.push_back(key);
+    return fallback;
+  };
+  c.over_frequency_threshold_hz =
+      number("over_frequency_threshold_hz", f0 + under, Range::open(f0, 2.0 * f0),
+             "Hz, above f0_hz");
+  c.rocof_limit_hz_per_s = number("rocof_limit_hz_per_s", 1.0,
+                                  Range::closed(kMinRocofHzPerS, kMaxRocofHzPerS), "Hz/s");
+  c.rocof_window_s =
+      number("rocof_window_s", 0.5, Range::closed(kMinRocofWindowS, kMaxRocofWindowS), "s");
+  const double over = c.over_frequency_threshold_hz - f0;
+  // Rounded to 1 nHz, so that the message quotes 0.8 rather than 0.7999999999999972.
+  const double band_max = std::round(std::min(under, over) * 1e9) / 1e9;
+  c.recovery_band_hz = number("recovery_band_hz", std::min(0.05, band_max),
+                              Range::open_closed(0.0, band_max),
+                              "Hz, at most the smaller distance from f0_hz to the UFLS and the "
+                              "over-frequency thresholds");
+  c.recovery_time_s =
+      number("recovery_time_s", 900.0, Range::closed(kMinRecoveryS, kMaxRecoveryS), "s");
+  return c;
+}
 
 // A capacity that may be 0 ("none": a unit that is off, no IBR) or else in [1 kW, 10 TW].
 double capacity_or_zero(const JsonView& v, const std::string& key, double fallback) {
@@ -136,7 +193,8 @@ Unit read_unit(const JsonView& uv, const std::map<std::string, ParameterSet>& se
 }
 
 Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>& sets) {
-  rv.expect_object({"name", "damping_pu", "ibr_capacity_gw", "units", "reference"});
+  rv.expect_object(
+      {"name", "damping_pu", "ibr_capacity_gw", "units", "dimensioning_incident_pu", "reference"});
   Region r;
   r.name = rv.name("name");
   r.damping_pu = rv.number("damping_pu", Range::closed(0.0, 1e3), "pu on the region base");
@@ -165,6 +223,18 @@ Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>
                     "\" has no frequency response (damping_pu = 0 and no "
                     "unit with a governor and capacity_gw > 0); expected damping_pu > 0 or a "
                     "governor (without either its frequency drifts without bound)");
+  }
+  if (auto inc = rv.find("dimensioning_incident_pu")) {
+    r.dimensioning_incident_pu = inc->as_number(
+        Range::closed(kMinIncidentPu, 1.0),
+        "pu of the region base S_T, the magnitude of the largest credible loss");
+    r.dimensioning_incident_given = true;
+  } else {
+    // N-1: the loss of the largest single unit. A unit of the grid file may be an aggregated
+    // fleet (KSA's are): such a grid gives its incidents explicitly (docs/grid.md).
+    double largest = 0.0;
+    for (const auto& u : r.units) largest = std::max(largest, u.capacity_gw);
+    r.dimensioning_incident_pu = std::min(1.0, largest / r.base_gw());
   }
   if (auto ref = rv.find("reference")) {
     ref->expect_object({"inertia_h_s", "source"});
@@ -222,17 +292,15 @@ Grid parse_grid(const io::Json& document, const std::string& origin,
     schema.fail("\"" + std::string(kSchema) + "\"");
   }
   root.expect_object({"schema", "name", "description", "f0_hz", "system_base_gw",
-                      "ufls_threshold_hz", "tie_line_model", "turbine_parameter_sets", "regions",
+                      "ufls_threshold_hz", "grid_code", "tie_line_model", "turbine_parameter_sets", "regions",
                       "tie_lines"});
   Grid g;
   g.source_file = origin;
   g.name = root.name("name");
   g.description = root.string_or("description", "", "a string");
   g.f0_hz = root.number("f0_hz", Range::closed(1.0, 1000.0), "Hz");
-  {
-    JsonView u = root.at("ufls_threshold_hz", "a number in (0, f0_hz), Hz");
-    g.ufls_threshold_hz = u.as_number(Range::open(0.0, g.f0_hz), "Hz, below f0_hz");
-  }
+  g.grid_code = read_grid_code(root, g.f0_hz);
+  g.ufls_threshold_hz = g.grid_code.ufls_threshold_hz;
   if (auto tm = root.find("tie_line_model")) {
     tm->expect_object({"synchronizing_angle_deg", "frequency_unit", "default_limit_pu"});
     g.synchronizing_angle_deg =

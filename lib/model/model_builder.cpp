@@ -55,6 +55,7 @@ Model assemble(const Grid& grid, const std::vector<std::size_t>& region_ids, boo
   m.f0_hz = grid.f0_hz;
   m.system_base_gw = grid.system_base_gw;
   m.ufls_deviation_hz = grid.ufls_deviation_hz();
+  m.grid_code = grid.grid_code;
 
   // First pass: sizes and the per-region blocks.
   struct Pending {
@@ -73,6 +74,8 @@ Model assemble(const Grid& grid, const std::vector<std::size_t>& region_ids, boo
     s.damping_pu = r.damping_pu;
     s.ibr_share = r.ibr_share();
     s.reference_inertia_h_s = r.reference_inertia_h_s;
+    s.dimensioning_incident_pu = r.dimensioning_incident_pu;
+    s.dimensioning_incident_given = r.dimensioning_incident_given;
     s.first_state = n;
     s.frequency_state = n++;
     s.machines = aggregate_machines(r);

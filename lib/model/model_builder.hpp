@@ -53,6 +53,8 @@ struct RegionSummary {
   int num_states;
   std::vector<MachineSummary> machines;
   std::optional<double> reference_inertia_h_s;
+  double dimensioning_incident_pu = 0.0;  ///< Region::dimensioning_incident_pu
+  bool dimensioning_incident_given = false;
 };
 
 struct TieSummary {
@@ -70,6 +72,7 @@ struct Model {
   double f0_hz = 60.0;
   double system_base_gw = 0.0;
   double ufls_deviation_hz = 0.0;
+  GridCode grid_code;             ///< the grid's, as loaded (thresholds absolute, Hz)
   Eigen::MatrixXd A;              ///< num_states x num_states
   Eigen::MatrixXd B_disturbance;  ///< num_states x num_regions (ΔP_i, pu of S_T(i))
   Eigen::MatrixXd B_ibr;          ///< num_states x num_regions (u_i, pu of IBR rating)

@@ -8,6 +8,17 @@
 
 namespace ffr::model {
 
+io::Json grid_code_to_json(const GridCode& c) {
+  return {{"ufls_threshold_hz", c.ufls_threshold_hz},
+          {"over_frequency_threshold_hz", c.over_frequency_threshold_hz},
+          {"rocof_limit_hz_per_s", c.rocof_limit_hz_per_s},
+          {"rocof_window_s", c.rocof_window_s},
+          {"recovery_band_hz", c.recovery_band_hz},
+          {"recovery_time_s", c.recovery_time_s},
+          {"source", c.source},
+          {"defaulted", c.defaulted}};
+}
+
 io::Json model_to_json(const Model& m) {
   io::Json j;
   j["schema"] = kModelSchema;
@@ -17,6 +28,7 @@ io::Json model_to_json(const Model& m) {
   j["f0_hz"] = m.f0_hz;
   j["system_base_gw"] = m.system_base_gw;
   j["ufls_deviation_hz"] = m.ufls_deviation_hz;
+  j["grid_code"] = grid_code_to_json(m.grid_code);
   j["num_states"] = m.num_states();
   j["num_regions"] = m.num_regions();
   j["num_tie_lines"] = m.num_tie_lines();
@@ -53,6 +65,9 @@ io::Json model_to_json(const Model& m) {
                       return k;
                     }()},
                    {"beta_pu", r.beta_pu},
+                   {"dimensioning_incident_pu", r.dimensioning_incident_pu},
+                   {"dimensioning_incident_rule",
+                    r.dimensioning_incident_given ? "given" : "largest_unit"},
                    {"frequency_state", r.frequency_state},
                    {"first_state", r.first_state},
                    {"num_states", r.num_states},
@@ -82,14 +97,16 @@ std::string format_region_summary(const Model& m) {
   for (const auto& r : m.regions) any_reference = any_reference || r.reference_inertia_h_s;
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof(line), "%-12s %8s %7s %7s %7s %7s %6s", "region", "S_T[GW]", "H_i[s]",
-                "D_i[pu]", "lambda", "beta", "states");
+  std::snprintf(line, sizeof(line), "%-12s %8s %7s %7s %7s %7s %6s %12s", "region", "S_T[GW]",
+                "H_i[s]", "D_i[pu]", "lambda", "beta", "states", "incident[pu]");
   out += line;
   if (any_reference) out += "  paper H_i  diff";
   out += "\n";
   for (const auto& r : m.regions) {
-    std::snprintf(line, sizeof(line), "%-12s %8.2f %7.2f %7.2f %7.3f %7.2f %6d", r.name.c_str(),
-                  r.base_gw, r.inertia_h_s, r.damping_pu, r.ibr_share, r.beta_pu, r.num_states);
+    std::snprintf(line, sizeof(line), "%-12s %8.2f %7.2f %7.2f %7.3f %7.2f %6d %11.4f%s",
+                  r.name.c_str(), r.base_gw, r.inertia_h_s, r.damping_pu, r.ibr_share, r.beta_pu,
+                  r.num_states, r.dimensioning_incident_pu,
+                  r.dimensioning_incident_given ? " " : "*");
     out += line;
     if (r.reference_inertia_h_s) {
       const double d = r.inertia_h_s - *r.reference_inertia_h_s;
@@ -103,6 +120,17 @@ std::string format_region_summary(const Model& m) {
                 m.num_states(), m.num_regions(), m.num_tie_lines(), static_cast<int>(m.C.rows()),
                 m.f0_hz);
   out += line;
+  const GridCode& c = m.grid_code;
+  std::snprintf(line, sizeof(line),
+                "grid code: UFLS %g Hz, over-frequency %g Hz, RoCoF %g Hz/s over %g s, back "
+                "within +-%g Hz by %g s%s\n",
+                c.ufls_threshold_hz, c.over_frequency_threshold_hz, c.rocof_limit_hz_per_s,
+                c.rocof_window_s, c.recovery_band_hz, c.recovery_time_s,
+                c.defaulted.empty() ? "" : " (some defaulted: docs/grid.md)");
+  out += line;
+  bool any_default = false;
+  for (const auto& r : m.regions) any_default = any_default || !r.dimensioning_incident_given;
+  if (any_default) out += "* incident not given: the largest unit's capacity / S_T (N-1)\n";
   return out;
 }
 

@@ -13,6 +13,8 @@ inline constexpr const char* kModelSchema = "ffr.model/1";
 /// The artifact: schema, source grid (file, hash), A, B_disturbance, B_ibr, C (arrays of rows),
 /// state and output names with units, the regions and tie-lines summaries.
 io::Json model_to_json(const Model& model);
+/// The grid-code block as model.json records it (docs/outputs.md).
+io::Json grid_code_to_json(const GridCode& code);
 
 /// The region summary (paper Table II's inertia row and what the model derived), as a
 /// fixed-width text table; a "paper" column appears when the grid gives reference values.

@@ -213,3 +213,47 @@ TEST_CASE("build_model refuses a model above its state limit before allocating, 
                                       "is 41 states (1.34e-05 GB) (use a grid with fewer regions, "
                                       "or raise the limit with build-model --max-states)"));
 }
+
+TEST_CASE("grid code: defaults where the block is absent, values where it is given",
+          "[model][grid_code]") {
+  // No grid_code block: the documented defaults (docs/grid.md §3.1). Over-frequency symmetric
+  // to UFLS, RoCoF 1 Hz/s over 0.5 s, band min(0.05, 1 Hz), 900 s. The incident of a region
+  // without one is its largest unit over S_T: 6 / (4 + 6 + 2) = 0.5 in R, given 0.03 in Q.
+  const Grid g = test::grid_from_text(R"({"schema": "ffr.grid/1", "name": "codes", "f0_hz": 50,
+    "ufls_threshold_hz": 49, "regions": [
+    {"name": "R", "damping_pu": 1, "ibr_capacity_gw": 2, "units": [
+      {"type": "steam", "capacity_gw": 4, "inertia_h_s": 5},
+      {"type": "steam", "capacity_gw": 6, "inertia_h_s": 5}]},
+    {"name": "Q", "damping_pu": 1, "dimensioning_incident_pu": 0.03, "units": [
+      {"type": "steam", "capacity_gw": 5, "inertia_h_s": 5}]}],
+    "tie_lines": [{"from": "R", "to": "Q", "capacity_gw": 1}]})");
+  const GridCode& c = g.grid_code;
+  CHECK(c.ufls_threshold_hz == 49.0);
+  CHECK(c.over_frequency_threshold_hz == 51.0);
+  CHECK(g.ufls_deviation_hz() == -1.0);
+  CHECK(g.over_frequency_deviation_hz() == 1.0);
+  CHECK(c.rocof_limit_hz_per_s == 1.0);
+  CHECK(c.rocof_window_s == 0.5);
+  CHECK(c.recovery_band_hz == 0.05);
+  CHECK(c.recovery_time_s == 900.0);
+  CHECK(c.defaulted.size() == 5);
+  CHECK(g.regions[0].dimensioning_incident_pu == Approx(6.0 / 12.0).epsilon(1e-15));
+  CHECK_FALSE(g.regions[0].dimensioning_incident_given);
+  CHECK(g.regions[1].dimensioning_incident_pu == 0.03);
+  CHECK(g.regions[1].dimensioning_incident_given);
+  const Model m = build_model(g);
+  CHECK(m.grid_code.over_frequency_threshold_hz == 51.0);
+  CHECK(m.regions[0].dimensioning_incident_pu == g.regions[0].dimensioning_incident_pu);
+
+  // The KSA file gives every key and every incident (docs/grid.md §3.1-3.2).
+  const Grid ksa = test::load_config("ksa-2030.json");
+  CHECK(ksa.grid_code.defaulted.empty());
+  CHECK(ksa.ufls_deviation_hz() == Approx(-0.15).margin(1e-12));
+  CHECK(ksa.over_frequency_deviation_hz() == Approx(0.15).margin(1e-12));
+  CHECK(ksa.grid_code.recovery_time_s == 60.0);
+  const std::vector<double> incidents = {0.02, 0.025, 0.04, 0.02};  // C, E, S, W
+  for (std::size_t i = 0; i < ksa.regions.size(); ++i) {
+    CHECK(ksa.regions[i].dimensioning_incident_given);
+    CHECK(ksa.regions[i].dimensioning_incident_pu == incidents[i]);
+  }
+}
