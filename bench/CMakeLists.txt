@@ -22,3 +22,27 @@ add_custom_target(bench
   DEPENDS ffr_bench ffr_bench_closed_loop ffr
   COMMENT "Benchmarks: pipeline stages; closed-loop runs and their QPs"
   USES_TERMINAL)
+
+# `cmake --build build --target bench-primary` times design-primary (build/bench-primary.md): KSA
+# with and without the isolated-nadir constraint, and synthetic grids of 4, 10 and 100 regions
+# (ffr make-grid, seed 1) with the scaling settings, with and without the constraint.
+add_executable(ffr_bench_primary bench_primary.cpp)
+target_link_libraries(ffr_bench_primary PRIVATE ffr_lib ffr_warnings)
+set(FFR_PRIM ${PROJECT_SOURCE_DIR}/configs/primary)
+add_custom_target(bench-primary
+  COMMAND ffr make-grid --regions 4 -o ${CMAKE_BINARY_DIR}/bench-grid-4.json -q
+  COMMAND ffr make-grid --regions 10 -o ${CMAKE_BINARY_DIR}/bench-grid-10.json -q
+  COMMAND ffr make-grid --regions 100 -o ${CMAKE_BINARY_DIR}/bench-grid-100.json -q
+  COMMAND ffr_bench_primary
+          ksa=${PROJECT_SOURCE_DIR}/configs/ksa-2030.json=${FFR_PRIM}/ksa-2030.json
+          ksa-ufls=${PROJECT_SOURCE_DIR}/configs/ksa-2030.json=${FFR_PRIM}/ksa-2030-ufls.json
+          grid-4=${CMAKE_BINARY_DIR}/bench-grid-4.json=${FFR_PRIM}/scaling.json
+          grid-4-ufls=${CMAKE_BINARY_DIR}/bench-grid-4.json=${FFR_PRIM}/scaling-ufls.json
+          grid-10=${CMAKE_BINARY_DIR}/bench-grid-10.json=${FFR_PRIM}/scaling.json
+          grid-10-ufls=${CMAKE_BINARY_DIR}/bench-grid-10.json=${FFR_PRIM}/scaling-ufls.json
+          grid-100=${CMAKE_BINARY_DIR}/bench-grid-100.json=${FFR_PRIM}/scaling.json
+          grid-100-ufls=${CMAKE_BINARY_DIR}/bench-grid-100.json=${FFR_PRIM}/scaling-ufls.json
+          --repeat 3 --report ${CMAKE_BINARY_DIR}/bench-primary.md
+  DEPENDS ffr_bench_primary ffr
+  COMMENT "Benchmark: design-primary on KSA and synthetic grids"
+  USES_TERMINAL)

@@ -52,6 +52,7 @@ ffr_library(ffr_lti SOURCES lti/state_space.cpp lti/slicot.cpp lti/riccati.cpp
   DEPS ffr_io ffr_dense Eigen3::Eigen SLICOT::SLICOT)
 ffr_library(ffr_primary SOURCES primary/primary_cost.cpp primary/local_solver.cpp
   primary/nlopt_solver.cpp primary/ipopt_solver.cpp primary/primary_design.cpp primary/primary_io.cpp
+  primary/interconnected.cpp
   DEPS ffr_artifacts ffr_dense ffr_model PkgConfig::NLOPT PkgConfig::IPOPT Threads::Threads)
 ffr_library(ffr_qp_ipopt SOURCES qp/ipopt_qp.cpp DEPS ffr_qp PkgConfig::IPOPT)
 ffr_library(ffr_observer SOURCES observer/kalman_bucy.cpp DEPS ffr_lti)

@@ -1,5 +1,7 @@
 // ffr design-primary GRID -o primary.json: the multistart per-region primary design.
 #include <chrono>
+#include <cmath>
+#include <map>
 #include <cstdio>
 #include <memory>
 
@@ -23,7 +25,13 @@ struct DesignPrimaryOptions {
   int starts = 0, threads = 0;
   long long seed = -1;
   double ufls_margin = -1.0;
-  bool quiet = false;
+  bool quiet = false, verbose = false;
+};
+
+// Per region: the starts finished so far, the best feasible one, the evaluations and time spent.
+struct RegionTally {
+  int done = 0, evaluations = 0, feasible = 0;
+  double best_cost = HUGE_VAL, best_nadir = 0.0, time_s = 0.0;
 };
 
 void run(const DesignPrimaryOptions& o) {
@@ -49,13 +57,36 @@ void run(const DesignPrimaryOptions& o) {
   const model::Grid grid = model::load_grid(o.grid);
   const auto t0 = std::chrono::steady_clock::now();
   primary::StartProgress progress;
+  std::map<std::string, RegionTally> tally;  // guarded by design_primary's progress lock
   if (!o.quiet) {
-    progress = [](const std::string& region, int index, int n, const primary::StartRecord& r) {
-      std::fprintf(
-          stderr,
-          "design-primary: %-10s start %2d/%d  cost %.6e  nadir %+.4f Hz  %s, %d evals, %.0f ms\n",
-          region.c_str(), index + 1, n, r.cost, r.nadir_hz, r.status.c_str(), r.evaluations,
-          1e3 * r.time_s);
+    const bool verbose = o.verbose;
+    progress = [verbose, &tally](const std::string& region, int index, int n,
+                                 const primary::StartRecord& r) {
+      if (verbose) {
+        std::fprintf(
+            stderr,
+            "design-primary: %-10s start %2d/%d  cost %.6e  nadir %+.4f Hz  %s, %d evals, %.0f ms\n",
+            region.c_str(), index + 1, n, r.cost, r.nadir_hz, r.status.c_str(), r.evaluations,
+            1e3 * r.time_s);
+      }
+      RegionTally& t = tally[region];
+      ++t.done;
+      t.evaluations += r.evaluations;
+      t.time_s += r.time_s;
+      if (r.feasible) {
+        ++t.feasible;
+        if (r.cost < t.best_cost) {
+          t.best_cost = r.cost;
+          t.best_nadir = r.nadir_hz;
+        }
+      }
+      if (t.done == n) {
+        std::fprintf(stderr,
+                     "design-primary: %-10s %d starts (%d feasible), best cost %.6e, nadir "
+                     "%+.4f Hz, %d evals, %.0f ms\n",
+                     region.c_str(), n, t.feasible, t.best_cost, t.best_nadir, t.evaluations,
+                     1e3 * t.time_s);
+      }
     };
   }
   const primary::PrimaryDesign d = primary::design_primary(grid, s, progress);
@@ -80,7 +111,16 @@ void run(const DesignPrimaryOptions& o) {
   if (!o.quiet) {
     std::printf("Grid %s: primary design, %d starts per region, %s%s, %.2f s\n", grid.name.c_str(),
                 s.starts, s.backend == primary::Backend::kNlopt ? "NLopt SLSQP" : "Ipopt",
-                s.nadir_constraint ? ", isolated nadir >= UFLS + margin" : "", wall);
+                !s.nadir_constraint ? ""
+                : s.nadir_model == primary::NadirModel::kInterconnected
+                    ? (s.nadir_event == primary::NadirEvent::kDesignStep
+                           ? ", interconnected nadirs (each region's design step) >= UFLS + margin"
+                           : ", interconnected nadirs (each region's dimensioning incident) >= "
+                             "UFLS + margin")
+                : s.nadir_event == primary::NadirEvent::kDesignStep
+                    ? ", isolated design-step nadir >= UFLS + margin"
+                    : ", isolated dimensioning-incident nadir >= UFLS + margin",
+                wall);
     std::fputs(primary::format_primary_table(d).c_str(), stdout);
     std::printf("wrote %s\n", o.output.c_str());
   }
@@ -107,11 +147,14 @@ void register_design_primary(CLI::App& app) {
   sub->add_option("--threads", opts->threads, "worker threads (default 2; ipopt runs on one)")
       ->check(CLI::Range(1, 256));
   sub->add_option("--ufls-margin", opts->ufls_margin,
-                  "constrain the isolated design-event nadir to >= UFLS + this margin (Hz)")
+                  "constrain the isolated nadir (for the settings' nadir_constraint.event, default each "
+                  "region's dimensioning incident) to >= UFLS + this margin (Hz)")
       ->check(nonnegative_finite());
   sub->add_option("--responses", opts->responses,
                   "also write the isolated responses with and without IBR support (CSV, Fig. 5)");
   sub->add_flag("-q,--quiet", opts->quiet, "no progress and no table");
+  sub->add_flag("-v,--verbose", opts->verbose,
+                "one progress line per start (default: one per region)");
   sub->callback([opts] { run(*opts); });
 }
 

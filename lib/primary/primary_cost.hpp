@@ -14,9 +14,12 @@
 /// G(2h) = G(h) + Φ(h)ᵀ G(h) Φ(h), Φ(2h) = Φ(h)² reach T. (A Van Loan exponential over the whole
 /// horizon would contain e^{+|λ| T} of the fast modes and overflow.)
 ///
-/// Gradient: by the complex step, ∂J/∂θ_k = Im J(θ + i h e_k) / h with h = 1e-30: every
-/// operation above is analytic in θ (transposes, never conjugates), so the derivative is exact to
-/// rounding, with no subtractive cancellation. (Tested against central differences.)
+/// Gradient, exact to rounding, by reverse-mode differentiation of that evaluation: the doublings
+/// run backwards, the Van Loan exponential by its adjoint Fréchet derivative (one complex
+/// exponential: <W, L(V, E)> = <L(Vᵀ, W), E>), then F, H to θ. One real and one complex
+/// exponential per gradient instead of the four complex evaluations of the complex step on J,
+/// which is kept (`*_complex_step`) as the tests' reference. (Both tested against central
+/// differences and against each other.)
 #include <array>
 #include <complex>
 
@@ -44,6 +47,9 @@ struct RegionProblem {
   double f0_hz = 60.0;
   ConverterSettings converter;
   CostSettings cost;
+  /// The step ΔP (pu, generation minus load) whose isolated nadir is sampled: the design step
+  /// (make_region_problem's default) or the region's dimensioning incident.
+  double nadir_disturbance_pu = -0.02;
 };
 
 RegionProblem make_region_problem(const model::Model& isolated_region,
@@ -55,11 +61,19 @@ double design_cost(const RegionProblem& problem, const PrimaryParameters& theta)
 double design_cost_gradient(const RegionProblem& problem, const PrimaryParameters& theta,
                             std::array<double, 4>& gradient);
 
-/// Lowest Δf (Hz) of the isolated response to the design step, sampled every nadir_dt_s over the
+/// The previous gradients (complex step on the whole evaluation: four complex evaluations), kept as
+/// references for the tests and the benchmark.
+double design_cost_gradient_complex_step(const RegionProblem& problem, const PrimaryParameters& theta,
+                                         std::array<double, 4>& gradient);
+double isolated_nadir_gradient_complex_step(const RegionProblem& problem,
+                                            const PrimaryParameters& theta,
+                                            std::array<double, 4>& gradient);
+
+/// Lowest Δf (Hz) of the isolated response to the step nadir_disturbance_pu, sampled every nadir_dt_s over the
 /// horizon (exact discretisation). θ = 0 gives the response without IBR support.
 double isolated_nadir_hz(const RegionProblem& problem, const PrimaryParameters& theta);
-/// The same and its gradient (complex step; piecewise smooth: the derivative at the sample of
-/// the minimum).
+/// The same and its gradient (piecewise smooth: the derivative at the sample of the minimum, by
+/// the adjoint of the sampled trajectory and of e^{F dt}).
 double isolated_nadir_gradient(const RegionProblem& problem, const PrimaryParameters& theta,
                                std::array<double, 4>& gradient);
 

@@ -8,6 +8,7 @@
 
 #include "io/errors.hpp"
 #include "model/model_builder.hpp"
+#include "primary/interconnected.hpp"
 
 namespace ffr::primary {
 namespace {
@@ -28,6 +29,12 @@ std::array<double, 4> to_array(const PrimaryParameters& p) {
 
 double k_eff(const PrimaryParameters& p) { return (1.0 - p.gamma) * p.kbar_d + p.gamma * p.d_c; }
 double m_eff(const PrimaryParameters& p) { return 2.0 * p.gamma * p.h_c; }
+
+std::string event_name(const DesignSettings& s, const RegionProblem& p) {
+  return (s.nadir_event == NadirEvent::kDesignStep ? "the design step dP = "
+                                                   : "its dimensioning incident dP = ") +
+         format_number(p.nadir_disturbance_pu) + " pu";
+}
 
 }  // namespace
 
@@ -177,6 +184,11 @@ std::optional<PrimaryParameters> representative(double k, double m, const Bounds
   return p;
 }
 
+double nadir_event_pu(const model::Grid& grid, const DesignSettings& s, int region) {
+  if (s.nadir_event == NadirEvent::kDesignStep) return s.cost.disturbance_pu;
+  return -grid.regions[static_cast<std::size_t>(region)].dimensioning_incident_pu;
+}
+
 PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
                              const StartProgress& progress) {
   s.Validate();
@@ -201,7 +213,18 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
         make_region_problem(model::build_isolated_region_model(grid, static_cast<std::size_t>(i)),
                             s.converter, s.cost));
   }
+  for (int i = 0; i < nr; ++i) {
+    problems[static_cast<std::size_t>(i)].nadir_disturbance_pu = nadir_event_pu(grid, s, i);
+  }
   const double nadir_floor = grid.ufls_deviation_hz() + s.nadir_margin_hz;
+  const bool interconnected = s.nadir_constraint && s.nadir_model == NadirModel::kInterconnected;
+  const bool isolated_constraint = s.nadir_constraint && !interconnected;
+  InterconnectedProblem full;
+  if (interconnected) {
+    full = make_interconnected_problem(grid, s.converter, s.cost.nadir_dt_s, s.cost.horizon_s);
+    for (int i = 0; i < nr; ++i)
+      full.incident_pu[static_cast<std::size_t>(i)] = problems[static_cast<std::size_t>(i)].nadir_disturbance_pu;
+  }
 
   // Every (region, start) is an independent task.
   std::vector<std::vector<StartRecord>> records(
@@ -226,7 +249,7 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
             return HUGE_VAL;
           }
         };
-        if (s.nadir_constraint) {
+        if (isolated_constraint) {
           lp.constraint = [&problem, nadir_floor](const std::array<double, 4>& x,
                                                   std::array<double, 4>& g) {
             try {
@@ -253,7 +276,7 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
         r.converged = lr.converged;
         r.cost = design_cost(problem, r.end);
         r.nadir_hz = isolated_nadir_hz(problem, r.end);
-        r.feasible = !s.nadir_constraint || r.nadir_hz >= nadir_floor - 1e-6;
+        r.feasible = !isolated_constraint || r.nadir_hz >= nadir_floor - 1e-6;
         records[static_cast<std::size_t>(region)][static_cast<std::size_t>(index)] = r;
         if (progress) {
           const std::lock_guard<std::mutex> lock(progress_mutex);
@@ -288,10 +311,10 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
     if (best < 0) {
       double best_nadir = -1e300;
       for (const auto& r : d.starts) best_nadir = std::max(best_nadir, r.nadir_hz);
-      throw NumericalError("design-primary: region \"" + d.name + "\": no feasible start: the " +
-                           "highest isolated nadir reached is " + format_number(best_nadir) +
-                           " Hz, below UFLS + margin = " + format_number(nadir_floor) +
-                           " Hz (widen the bounds or lower the margin)");
+      throw InputError("design-primary: region \"" + d.name + "\": no feasible start: the " +
+                       "highest isolated nadir reached for " + event_name(s, problem) + " is " +
+                       format_number(best_nadir) + " Hz, below UFLS + margin = " +
+                       format_number(nadir_floor) + " Hz (widen the bounds or lower the margin)");
     }
     const StartRecord& b = d.starts[static_cast<std::size_t>(best)];
     d.best_start = best;
@@ -300,10 +323,63 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
     for (const auto& r : d.starts) {
       if (r.feasible && std::abs(r.cost - d.cost) <= 1e-6 * std::abs(d.cost)) ++d.starts_at_best;
     }
-    d.k_eff = k_eff(b.end);
-    d.m_eff = m_eff(b.end);
+    out.regions.push_back(std::move(d));
+  }
+  if (interconnected) {
+    // The joint design on the full model, from the per-region optimum (docs/primary.md).
+    std::vector<ValueAndGradient> costs;
+    std::vector<PrimaryParameters> start;
+    for (int i = 0; i < nr; ++i) {
+      const RegionProblem* problem = &problems[static_cast<std::size_t>(i)];
+      costs.push_back([problem](const std::array<double, 4>& x, std::array<double, 4>& g) {
+        try {
+          return design_cost_gradient(*problem, from_array(x), g);
+        } catch (const NumericalError&) {
+          g.fill(0.0);
+          return HUGE_VAL;
+        }
+      });
+      start.push_back(out.regions[static_cast<std::size_t>(i)].solver_point);
+    }
+    InterconnectedOutcome io;
+    io.event_pu = full.incident_pu;
+    io.floor_hz = nadir_floor;
+    io.start_nadir_hz = interconnected_nadirs(full, start);
+    const JointResult jr =
+        solve_interconnected(full, costs, s.bounds.lower, s.bounds.upper, start, nadir_floor,
+                             s.local);
+    io.nadir_hz = jr.nadir;
+    io.evaluations = jr.evaluations;
+    io.status = jr.status;
+    io.converged = jr.converged;
+    // Verified after the fact on the full model: every region's nadir for every event.
+    Eigen::Index wj = 0, wk = 0;
+    const double worst = (jr.nadir.array() - nadir_floor).minCoeff(&wj, &wk);
+    if (!(worst >= -1e-6)) {
+      throw InputError(
+          "design-primary: the interconnected nadir constraint cannot be met: region \"" +
+          full.region_names[static_cast<std::size_t>(wj)] + "\" falls to " +
+          format_number(jr.nadir(wj, wk)) + " Hz for the event in region \"" +
+          full.region_names[static_cast<std::size_t>(wk)] + "\" (dP = " +
+          format_number(full.incident_pu[static_cast<std::size_t>(wk)]) +
+          " pu), below UFLS + margin = " + format_number(nadir_floor) +
+          " Hz, at the best joint design reached (NLopt " + jr.status +
+          "; widen the bounds or lower the margin)");
+    }
+    for (int i = 0; i < nr; ++i) {
+      RegionDesign& d = out.regions[static_cast<std::size_t>(i)];
+      d.solver_point = jr.theta[static_cast<std::size_t>(i)];
+      d.cost = design_cost(problems[static_cast<std::size_t>(i)], d.solver_point);
+    }
+    out.interconnected = std::move(io);
+  }
+  for (int i = 0; i < nr; ++i) {
+    const RegionProblem& problem = problems[static_cast<std::size_t>(i)];
+    RegionDesign& d = out.regions[static_cast<std::size_t>(i)];
+    d.k_eff = k_eff(d.solver_point);
+    d.m_eff = m_eff(d.solver_point);
     d.identifiable = !equal_lags;
-    d.theta = b.end;
+    d.theta = d.solver_point;
     if (equal_lags) {
       if (auto rep = representative(d.k_eff, d.m_eff, s.bounds)) {
         d.theta = *rep;
@@ -317,14 +393,23 @@ PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& s,
             "so the solver's end point is reported";
       }
     }
-    d.nadir_with_ibr_hz = isolated_nadir_hz(problem, d.theta);
-    d.nadir_without_ibr_hz = isolated_nadir_hz(problem, PrimaryParameters{});
+    d.nadir_event_pu = problem.nadir_disturbance_pu;
+    d.event_nadir_with_ibr_hz = isolated_nadir_hz(problem, d.theta);
+    d.event_nadir_without_ibr_hz = isolated_nadir_hz(problem, PrimaryParameters{});
+    RegionProblem step = problem;  // the design step's nadirs (Table III, Fig. 5)
+    step.nadir_disturbance_pu = s.cost.disturbance_pu;
+    d.nadir_with_ibr_hz = isolated_nadir_hz(step, d.theta);
+    d.nadir_without_ibr_hz = isolated_nadir_hz(step, PrimaryParameters{});
     if (auto it = s.reference.find(d.name); it != s.reference.end()) {
       d.reference = it->second;
       d.reference_cost = design_cost(problem, it->second);
-      d.reference_nadir_hz = isolated_nadir_hz(problem, it->second);
+      d.reference_nadir_hz = isolated_nadir_hz(step, it->second);
     }
-    out.regions.push_back(std::move(d));
+  }
+  if (out.interconnected) {  // at the reported θ (the same closed loop when T_d = T_c)
+    std::vector<PrimaryParameters> theta;
+    for (const auto& d : out.regions) theta.push_back(d.theta);
+    out.interconnected->nadir_hz = interconnected_nadirs(full, theta);
   }
   return out;
 }

@@ -23,6 +23,14 @@ struct Bounds {
   std::array<double, 4> upper{2.5, 1.0, 30.0, 1.0};  ///< case sheet (paper Sec. VI)
 };
 
+/// The event of the nadir constraint: the cost's design step, or each region's own dimensioning
+/// incident (model::Region::dimensioning_incident_pu, applied as ΔP = -incident).
+enum class NadirEvent { kDesignStep, kDimensioningIncident };
+/// Where the nadir constraint is evaluated: each region isolated (its own event), or the full
+/// interconnected model with every region's primary control closed, for every region's event
+/// applied alone (N events x N regions constraints, all regions' θ optimised jointly).
+enum class NadirModel { kIsolated, kInterconnected };
+
 struct DesignSettings {
   ConverterSettings converter;
   CostSettings cost;
@@ -33,6 +41,8 @@ struct DesignSettings {
   LocalOptions local;
   bool nadir_constraint = false;
   double nadir_margin_hz = 0.01;  ///< the isolated nadir must stay >= UFLS + margin
+  NadirEvent nadir_event = NadirEvent::kDimensioningIncident;
+  NadirModel nadir_model = NadirModel::kIsolated;
   int threads = 2;
   std::map<std::string, PrimaryParameters> reference;  ///< e.g. the paper's Table III
   std::string reference_source;
@@ -46,7 +56,7 @@ struct StartRecord {
   int index = 0;
   PrimaryParameters start, end;
   double cost = 0.0;
-  double nadir_hz = 0.0;
+  double nadir_hz = 0.0;  ///< isolated nadir for the constraint's event (nadir_event_pu)
   int evaluations = 0;
   int iterations = 0;
   std::string status;
@@ -63,7 +73,9 @@ struct RegionDesign {
   double k_eff = 0.0, m_eff = 0.0;  ///< (1-γ)K̄_d + γ D_c and 2 γ H_c
   bool identifiable = true;         ///< false when T_d = T_c: only (k_eff, m_eff) matter
   std::string representative_rule;
-  double nadir_with_ibr_hz = 0.0, nadir_without_ibr_hz = 0.0;
+  double nadir_with_ibr_hz = 0.0, nadir_without_ibr_hz = 0.0;  ///< for the design step
+  double nadir_event_pu = 0.0;  ///< ΔP of the constraint's event (the design step or -incident)
+  double event_nadir_with_ibr_hz = 0.0, event_nadir_without_ibr_hz = 0.0;  ///< for that event
   std::vector<StartRecord> starts;
   int best_start = 0;
   int starts_at_best = 0;  ///< converged starts whose cost is within 1e-6 (relative) of the best
@@ -71,11 +83,25 @@ struct RegionDesign {
   double reference_cost = 0.0, reference_nadir_hz = 0.0;
 };
 
+/// The interconnected constraint's outcome (NadirModel::kInterconnected).
+struct InterconnectedOutcome {
+  std::vector<double> event_pu;  ///< ΔP_k of event k (region k)
+  Eigen::MatrixXd nadir_hz;      ///< (region j, event k) at the design, full model
+  Eigen::MatrixXd start_nadir_hz;  ///< the same at the per-region multistart's optimum
+  double floor_hz = 0.0;         ///< UFLS + margin
+  int evaluations = 0;
+  std::string status;
+  bool converged = false;
+  /// margin (j, k) = nadir - floor; binding: margin <= this (Hz)
+  static constexpr double kBindingTolerance = 1e-6;
+};
+
 struct PrimaryDesign {
   std::string grid_name, grid_file, grid_hash;
   double f0_hz = 60.0, ufls_deviation_hz = -0.15;
   DesignSettings settings;
   std::vector<RegionDesign> regions;
+  std::optional<InterconnectedOutcome> interconnected;
 };
 
 /// Called after every finished start: (region name, start index, number of starts, record).
@@ -83,9 +109,14 @@ using StartProgress = std::function<void(const std::string&, int, int, const Sta
 
 /// The multistart design of every region. Results do not depend on the number of threads: each
 /// start's point is drawn from its own generator, seeded by (seed, region index, start index).
-/// Throws NumericalError if no start of a region is feasible.
+/// Throws InputError if no start of a region is feasible, or if the interconnected constraint
+/// cannot be met (naming the region and the event, and the best nadir reached).
 PrimaryDesign design_primary(const model::Grid& grid, const DesignSettings& settings,
                              const StartProgress& progress = {});
+
+/// ΔP (pu) of the nadir constraint's event in region `region`: the design step, or
+/// -dimensioning_incident_pu of the region.
+double nadir_event_pu(const model::Grid& grid, const DesignSettings& settings, int region);
 
 /// The random start `index` of region `region_index` (uniform in the bounds).
 std::array<double, 4> random_start(std::uint64_t seed, int region_index, int index,

@@ -1,5 +1,6 @@
 #include "primary/primary_io.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 #include "ffr/version.hpp"
@@ -90,8 +91,21 @@ void load_design_settings(const std::string& path, DesignSettings& s) {
         v->number_or("relative_tolerance", s.local.relative_tolerance, Range::open(0.0, 1.0), "");
   }
   if (auto n = root.find("nadir_constraint")) {
-    n->expect_object({"enabled", "margin_hz"});
+    n->expect_object({"enabled", "margin_hz", "event", "model"});
+    s.nadir_model = n->choice_or("model",
+                                 s.nadir_model == NadirModel::kIsolated ? "isolated"
+                                                                        : "interconnected",
+                                 {"isolated", "interconnected"}) == "isolated"
+                        ? NadirModel::kIsolated
+                        : NadirModel::kInterconnected;
     s.nadir_constraint = n->boolean_or("enabled", s.nadir_constraint);
+    s.nadir_event =
+        n->choice_or("event",
+                     s.nadir_event == NadirEvent::kDesignStep ? "design_step"
+                                                              : "dimensioning_incident",
+                     {"design_step", "dimensioning_incident"}) == "design_step"
+            ? NadirEvent::kDesignStep
+            : NadirEvent::kDimensioningIncident;
     s.nadir_margin_hz = n->number_or("margin_hz", s.nadir_margin_hz, Range::nonnegative(), "Hz");
   }
   if (auto r = root.find("reference")) {
@@ -148,6 +162,11 @@ PrimaryArtifact to_artifact(const PrimaryDesign& d) {
       {"relative_tolerance", s.local.relative_tolerance}};
   j["nadir_constraint"] = {{"enabled", s.nadir_constraint},
                            {"margin_hz", s.nadir_margin_hz},
+                           {"event", s.nadir_event == NadirEvent::kDesignStep
+                                         ? "design_step"
+                                         : "dimensioning_incident"},
+                           {"model", s.nadir_model == NadirModel::kIsolated ? "isolated"
+                                                                            : "interconnected"},
                            {"ufls_deviation_hz", d.ufls_deviation_hz}};
   io::Json regions = io::Json::array();
   for (const auto& r : d.regions) {
@@ -173,6 +192,9 @@ PrimaryArtifact to_artifact(const PrimaryDesign& d) {
                    {"solver_point", theta_to_json(r.solver_point, s.converter.r_d_pu)},
                    {"nadir_with_ibr_hz", r.nadir_with_ibr_hz},
                    {"nadir_without_ibr_hz", r.nadir_without_ibr_hz},
+                   {"nadir_event_pu", r.nadir_event_pu},
+                   {"event_nadir_with_ibr_hz", r.event_nadir_with_ibr_hz},
+                   {"event_nadir_without_ibr_hz", r.event_nadir_without_ibr_hz},
                    {"best_start", r.best_start},
                    {"starts_at_best", r.starts_at_best},
                    {"starts", starts}};
@@ -185,6 +207,39 @@ PrimaryArtifact to_artifact(const PrimaryDesign& d) {
     regions.push_back(std::move(rj));
   }
   j["regions"] = regions;
+  if (d.interconnected) {
+    const InterconnectedOutcome& ic = *d.interconnected;
+    io::Json events = io::Json::array();
+    for (std::size_t k = 0; k < ic.event_pu.size(); ++k) {
+      io::Json nadirs = io::Json::array(), margins = io::Json::array(),
+               binding = io::Json::array(), start = io::Json::array();
+      for (std::size_t jr = 0; jr < d.regions.size(); ++jr) {
+        const auto jj = static_cast<Eigen::Index>(jr), kk = static_cast<Eigen::Index>(k);
+        nadirs.push_back(ic.nadir_hz(jj, kk));
+        start.push_back(ic.start_nadir_hz(jj, kk));
+        margins.push_back(ic.nadir_hz(jj, kk) - ic.floor_hz);
+        if (ic.nadir_hz(jj, kk) - ic.floor_hz <= InterconnectedOutcome::kBindingTolerance)
+          binding.push_back(d.regions[jr].name);
+      }
+      events.push_back({{"region", d.regions[k].name},
+                        {"dp_pu", ic.event_pu[k]},
+                        {"nadir_hz", nadirs},
+                        {"margin_hz", margins},
+                        {"binding_regions", binding},
+                        {"nadir_at_per_region_optimum_hz", start}});
+    }
+    j["interconnected"] = {
+        {"note",
+         "full model, every region's primary control closed; each event applied alone; "
+         "nadir_hz[j] and margin_hz[j] (nadir - floor) are region j's (regions[] order); "
+         "binding: margin <= 1e-6 Hz"},
+        {"floor_hz", ic.floor_hz},
+        {"events", events},
+        {"joint_solver", {{"algorithm", "SLSQP"},
+                          {"status", ic.status},
+                          {"converged", ic.converged},
+                          {"evaluations", ic.evaluations}}}};
+  }
   a.record = std::make_shared<const io::Json>(std::move(j));
   return a;
 }
@@ -224,6 +279,54 @@ std::string format_primary_table(const PrimaryDesign& d) {
     std::snprintf(line, sizeof(line), "%-10s %12.4f %12.4f %14s%s\n", r.name.c_str(),
                   r.nadir_without_ibr_hz, r.nadir_with_ibr_hz, ref,
                   r.nadir_with_ibr_hz < d.ufls_deviation_hz ? "  (below UFLS with IBR)" : "");
+    out += line;
+  }
+  if (d.settings.nadir_constraint && d.settings.nadir_event == NadirEvent::kDimensioningIncident) {
+    std::snprintf(line, sizeof(line),
+                  "\nIsolated nadirs for each region's dimensioning incident (the constraint: "
+                  ">= %.4f Hz):\n",
+                  d.ufls_deviation_hz + d.settings.nadir_margin_hz);
+    out += line;
+    std::snprintf(line, sizeof(line), "%-10s %12s %12s %12s %10s\n", "region", "incident pu",
+                  "without IBR", "with IBR", "margin");
+    out += line;
+    for (const auto& r : d.regions) {
+      double margin =
+          r.event_nadir_with_ibr_hz - d.ufls_deviation_hz - d.settings.nadir_margin_hz;
+      if (std::abs(margin) < 5e-5) margin = 0.0;  // no "-0.0000" for a binding constraint
+      std::snprintf(line, sizeof(line), "%-10s %12.4f %12.4f %12.4f %+10.4f\n", r.name.c_str(),
+                    -r.nadir_event_pu, r.event_nadir_without_ibr_hz, r.event_nadir_with_ibr_hz,
+                    margin);
+      out += line;
+    }
+  }
+  if (d.interconnected) {
+    const InterconnectedOutcome& ic = *d.interconnected;
+    std::snprintf(line, sizeof(line),
+                  "\nInterconnected nadir margins (Hz above UFLS + margin = %.4f Hz; full model, "
+                  "each event alone; * binding):\n%-18s",
+                  ic.floor_hz, "region \\ event in");
+    out += line;
+    for (const auto& r : d.regions) {
+      std::snprintf(line, sizeof(line), " %11s", r.name.substr(0, 11).c_str());
+      out += line;
+    }
+    out += "\n";
+    for (std::size_t jr = 0; jr < d.regions.size(); ++jr) {
+      std::snprintf(line, sizeof(line), "%-18s", d.regions[jr].name.c_str());
+      out += line;
+      for (std::size_t k = 0; k < d.regions.size(); ++k) {
+        double m = ic.nadir_hz(static_cast<Eigen::Index>(jr), static_cast<Eigen::Index>(k)) -
+                   ic.floor_hz;
+        if (std::abs(m) < 5e-5) m = 0.0;  // no "-0.0000" for a binding entry
+        std::snprintf(line, sizeof(line), " %+10.4f%s", m,
+                      m <= InterconnectedOutcome::kBindingTolerance ? "*" : " ");
+        out += line;
+      }
+      out += "\n";
+    }
+    std::snprintf(line, sizeof(line), "joint SLSQP: %s, %d evaluations\n", ic.status.c_str(),
+                  ic.evaluations);
     out += line;
   }
   if (!d.regions.empty() && !d.regions[0].identifiable) {
