@@ -46,7 +46,7 @@ cp "$prev" "$out/primary.json.before"
 for sc in "INT 130" "TERM 143"; do
   set -- $sc
   interrupt "SIG$1" "$2" "$prev" "start  1/" "$out/dp-$1.err" \
-    "$ffr" design-primary "$grid" --starts 400 --threads 1 -o "$prev"
+    "$ffr" design-primary "$grid" --starts 400 --threads 1 -v -o "$prev"
   cmp -s "$prev" "$out/primary.json.before" || fail "SIG$1: $prev changed"
   leftover=$(find "$out" -name '.*.tmp.*')
   [ -z "$leftover" ] || fail "SIG$1: temporary files left: $leftover"
