@@ -112,6 +112,9 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
   const primary::PrimaryArtifact* prim = c.present && c.primary ? &*in.primary : nullptr;
   const LoopSystem loop = assemble_loop(m, prim, use_mpc ? k : nullptr, use_agc);
   const StateLayout& lay = loop.layout;
+  // The AGC's gains and its sampled-data stability check (refused here if unstable).
+  std::optional<AgcSetup> agc_setup;
+  if (use_agc) agc_setup = set_up_agc(m, loop, c, s.source_file);
   const mpc::MpcSettings limits = k ? k->settings : mpc::MpcSettings{};  // also the metrics'
 
   const Disturbance dist = build_disturbance(s);
@@ -125,6 +128,7 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
   const double tol = grid.tolerance;
   const Eigen::Index ns = static_cast<Eigen::Index>(t.size());
   RunResult r;
+  r.agc = agc_setup;
   r.t_s = t;
   r.in_output = grid.in_output;
   r.u_secondary.resize(ns, N);
@@ -142,7 +146,8 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
   if (use_mpc) mpc.emplace(*k, lay, c.backend);
   std::vector<double> lambda;
   for (const auto& reg : m.regions) lambda.push_back(reg.ibr_share);
-  const PiAgc agc(c.agc_integral_gain, limits.p_star, lambda);
+  const PiAgc agc(agc_setup ? agc_setup->gains : std::vector<double>(lambda.size(), 0.0),
+                  limits.p_star, lambda);
   EventDetector detector(c, m, loop.plant_B_disturbance, dist);
   LoopPropagator propagator(loop, c.propagator == sim::Propagator::kCvode || !c.present, s);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(N), dp = u, dp_prev = u, u_prev = u;

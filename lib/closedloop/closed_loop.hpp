@@ -19,9 +19,11 @@
 /// PI-AGC (pi_agc.hpp) and the propagation (propagation.hpp); run() composes them.
 #include <Eigen/Core>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "closedloop/mpc_runtime.hpp"
+#include "closedloop/pi_agc.hpp"
 #include "closedloop/run_inputs.hpp"
 #include "sim/cvode_integrator.hpp"
 #include "sim/open_loop.hpp"
@@ -40,6 +42,8 @@ struct RunResult {
   std::vector<Eigen::VectorXd> first_prediction_df;
   double first_prediction_t_s = -1.0;
   long propagation_steps = 0;
+  /// The PI-AGC's gains and sampled-data stability (runs with secondary "pi_agc").
+  std::optional<AgcSetup> agc;
   sim::IntegratorStats cvode_stats;
 };
 

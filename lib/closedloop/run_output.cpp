@@ -206,6 +206,29 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
                      {"slew", violation_json(s.slew, "pu of the IBR rating per step")},
                      {"tie_line", violation_json(s.tie, "pu of the system base")},
                      {"ufls", violation_json(s.ufls, "Hz below the UFLS threshold")}};
+  if (r.agc) {
+    const AgcSetup& a = *r.agc;
+    j["agc"] = {{"integral_gain_per_s", a.gains},
+                {"gain_source", a.from_rule ? "rule" : "scenario"},
+                {"rule_factor", [&] {
+                   std::vector<double> g;
+                   for (const auto& f : a.factors) g.push_back(f.g);
+                   return g;
+                 }()},
+                {"rule_peak_time_s", [&] {
+                   std::vector<double> t;
+                   for (const auto& f : a.factors) t.push_back(f.peak_time_s);
+                   return t;
+                 }()},
+                {"period_s", a.period_s},
+                {"spectral_radius", a.stability.spectral_radius},
+                {"structural_modes", a.stability.structural_modes},
+                {"stable", a.stability.stable},
+                {"allow_unstable", a.allow_unstable},
+                {"definition", "spectral radius of the sampled-data loop (plant, primary, ACE "
+                               "integrators, zero-order hold at period_s), the tie-line cycles' "
+                               "structural modes at 1 set aside; stable: <= 1 + 1e-6"}};
+  }
   j["failed_qp_solves"] = s.failed_qp_solves;
   j["mpc_solves"] = s.mpc_solves;
   return j;

@@ -130,9 +130,16 @@ void load_control(const JsonView& root, const std::string& path, Scenario& s) {
   k.first_instant_s =
       c->number_or("first_instant_s", k.first_instant_s, Range::closed(0.0, s.duration_s), "s");
   if (auto a = c->find("agc")) {
-    a->expect_object({"integral_gain_per_s", "period_s"});
-    k.agc_integral_gain =
-        a->number_or("integral_gain_per_s", k.agc_integral_gain, Range::open_closed(0.0, 100.0), "1/s");
+    a->expect_object({"integral_gain_per_s", "period_s", "allow_unstable"});
+    const auto gain = a->find("integral_gain_per_s");
+    k.agc_gain_rule = !gain || (gain->json().is_string() && gain->json().get<std::string>() == "rule");
+    if (!k.agc_gain_rule) {
+      if (!gain->json().is_number())
+        gain->fail("a number in (0, 100] (1/s), or \"rule\" (the gain rule of docs/closed_loop.md)");
+      k.agc_integral_gain =
+          a->number("integral_gain_per_s", Range::open_closed(0.0, 100.0), "1/s");
+    }
+    k.agc_allow_unstable = a->boolean_or("allow_unstable", false);
     k.agc_period_s = a->number_or("period_s", k.agc_period_s, Range::open_closed(0.0, 1e4), "s");
     if (k.agc_period_s < kMinAgcPeriodS) {
       a->at("period_s", "").fail(

@@ -87,7 +87,11 @@ struct ControlSpec {
   std::string controller_path;  ///< ffr.controller/1 (MPC; and the limits for the metrics)
   double first_instant_s = 1.0; ///< first SCADA instant (MPC solve or AGC dispatch)
   double agc_period_s = 4.0;
-  double agc_integral_gain = 0.1;  ///< K_I, 1/s
+  double agc_integral_gain = 0.1;  ///< K_I, 1/s (when !agc_gain_rule)
+  /// K_I,i from the gain rule (closedloop/pi_agc.hpp): `integral_gain_per_s` absent or "rule".
+  bool agc_gain_rule = true;
+  /// Run an AGC loop whose sampled-data spectral radius is above 1 (`agc.allow_unstable`).
+  bool agc_allow_unstable = false;
   std::string backend = "goldfarb-idnani";
   /// ΔP̂(0) per region (region name -> pu), the rest 0.
   std::vector<std::pair<std::string, double>> initial_disturbance;
