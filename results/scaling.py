@@ -4,6 +4,12 @@
 
 Usage: scaling.py --ffr FFR --out DIR [--regions 4,8,16,32,64,100] [--topology ring]
 
+The primary design is UFLS-constrained (configs/primary/scaling.json). While design-primary has
+one design step for every region, the step is the grid's smallest dimensioning incident (written
+per grid into DIR/nN/primary-settings.json); once the settings name the incident event
+(nadir_constraint.event), the file is used as it is. The closed-loop run's event is R1's
+dimensioning incident.
+
 Writes DIR/scaling.md (table), DIR/scaling.csv and DIR/scaling.png (log-log wall time per stage
 against N). design-controller runs without the Ipopt reference solve (--no-reference-solve), so that
 its time is the design. A stage that ffr refuses (the dense MPC QP too large) is reported with
@@ -56,21 +62,37 @@ def main():
         d = os.path.join(args.out, f"n{n}")
         os.makedirs(d, exist_ok=True)
         f = lambda name: os.path.join(d, name)  # noqa: E731
+        row = {"N": n}
+        wall, mem, rc, err = run_measured([ffr, "make-grid", "--regions", str(n), "--topology",
+                                           args.topology, "--seed", "1", "-q", "-o",
+                                           f("grid.json")])
+        row["make-grid_s"], row["make-grid_mib"] = wall, mem
+        row["make-grid_note"] = "" if rc == 0 else err.splitlines()[0][:300] if err else f"exit {rc}"
+        if rc != 0:
+            print(f"N = {n}: make-grid failed: {row['make-grid_note']}", file=sys.stderr)
+            continue
+        with open(f("grid.json")) as fh:
+            grid = json.load(fh)
+        incidents = [r["dimensioning_incident_pu"] for r in grid["regions"]]
+        row["smallest_incident_pu"] = min(incidents)
+        settings = os.path.join(CONFIGS, "primary", "scaling.json")
+        with open(settings) as fh:
+            primary_settings = json.load(fh)
+        if "event" not in primary_settings.get("nadir_constraint", {}):
+            primary_settings["cost"]["disturbance_pu"] = -min(incidents)
+            settings = f("primary-settings.json")
+            atomic.write_text(settings, json.dumps(primary_settings, indent=1))
         stages = [
-            ("make-grid", [ffr, "make-grid", "--regions", str(n), "--topology", args.topology,
-                           "--seed", "1", "-q", "-o", f("grid.json")]),
             ("build-model", [ffr, "build-model", f("grid.json"), "-o", f("model.json")]),
             ("reduce-model", [ffr, "reduce-model", f("grid.json"), "-q", "-o", f("reduced.json")]),
             ("design-primary", [ffr, "design-primary", f("grid.json"), "-q", "--settings",
-                                os.path.join(CONFIGS, "primary", "scaling.json"), "-o",
-                                f("primary.json")]),
+                                settings, "-o", f("primary.json")]),
             ("design-controller", [ffr, "design-controller", "--reduced", f("reduced.json"),
                                    "--primary", f("primary.json"), "--mpc",
                                    os.path.join(CONFIGS, "mpc", "generic.json"), "-q",
                                    "--no-reference-solve", "-o",
                                    f("controller.json")]),
         ]
-        row = {"N": n}
         for name, cmd in stages:
             wall, mem, rc, err = run_measured(cmd)
             row[name + "_s"], row[name + "_mib"] = wall, mem
@@ -90,7 +112,7 @@ def main():
         row["qp_rows"] = 2 * 30 * n + 2 * 28 * n + 2 * 30 * L + 4 * 30 * n + 3 * n + L
         scen = {"schema": "ffr.scenario/1", "name": f"scaling-{n}", "grid": "grid.json",
                 "duration_s": 60.0,
-                "events": [{"region": "R1", "time_s": 0.0, "magnitude_pu": -0.02}],
+                "events": [{"region": "R1", "time_s": 0.0, "magnitude_pu": -incidents[0]}],
                 "control": {"primary": "primary.json",
                             "secondary": "mpc" if has_mpc else "none",
                             "first_instant_s": 1.0}}

@@ -295,3 +295,8 @@ ffr_use_pch(ffr_tests ffr_test_pch)
 # --warn NoTests: a test whose name matches no case fails (Catch2 v2 exits 0 on "No tests ran"
 # otherwise); tests.registered checks that every TEST_CASE is a CTest test.
 catch_discover_tests(ffr_tests EXTRA_ARGS --warn NoTests)
+# make-grid's grid code and dimensioning incidents, the UFLS-constrained design on its grids, and
+# the PI-AGC stability check from the command line (issue 17, parts 5 and 6).
+add_test(NAME cli.make-grid
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/make_grid_test.sh $<TARGET_FILE:ffr>
+                 ${CMAKE_BINARY_DIR}/cli-make-grid ${PROJECT_SOURCE_DIR})

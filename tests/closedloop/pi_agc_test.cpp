@@ -124,8 +124,8 @@ Eigen::MatrixXd sampled_loop(const model::Model& m, const closedloop::LoopSystem
 
 }  // namespace
 
-TEST_CASE("PI-AGC stability: a first-order region with integral AGC has the closed-form "
-          "sampled poles", "[closedloop][agc][stability]") {
+TEST_CASE("PI-AGC stability: a first-order region with integral AGC has the closed-form sampled poles",
+          "[closedloop][agc][stability]") {
   const model::Model m = model::build_model(first_order_grid());
   REQUIRE(m.num_states() == 1);
   const auto& r = m.regions[0];
@@ -176,8 +176,8 @@ TEST_CASE("PI-AGC gain rule: the factor of a first-order region is its settled A
   }
 }
 
-TEST_CASE("PI-AGC stability: the tie-line cycle's mode at 1 is set aside, the rest of the "
-          "spectrum kept", "[closedloop][agc][stability]") {
+TEST_CASE("PI-AGC stability: the tie-line cycle's mode at 1 is set aside, the rest of the spectrum kept",
+          "[closedloop][agc][stability]") {
   const model::Model m = model::build_model(ring3_hydro());
   REQUIRE(m.num_tie_lines() == 3);
   const closedloop::LoopSystem loop = closedloop::assemble_loop(m, nullptr, nullptr, true);
@@ -274,8 +274,8 @@ TEST_CASE("PI-AGC stability: the spectral radius is the growth rate of a long CV
   }
 }
 
-TEST_CASE("PI-AGC: an unstable gain on the hydro ring is refused before the run, and the rule's "
-          "gain is stable on it and on KSA", "[closedloop][agc][rule]") {
+TEST_CASE("PI-AGC: an unstable gain on the hydro ring is refused before the run, and the rule's gain is stable on it and on KSA",
+          "[closedloop][agc][rule]") {
   closedloop::RunInputs in = ring_run(0.15, 20.0, -0.02, sim::Propagator::kZeroOrderHold);
   in.scenario.control.agc_allow_unstable = false;
   REQUIRE_THROWS_AS(closedloop::run(in), InputError);
