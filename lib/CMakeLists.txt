@@ -43,6 +43,10 @@ ffr_library(ffr_study SOURCES study/study.cpp study/backend.cpp DEPS ffr_closedl
 add_library(ffr_runtime INTERFACE)
 target_link_libraries(ffr_runtime INTERFACE ffr_io ffr_dense ffr_model ffr_sim ffr_artifacts ffr_qp
   ffr_closedloop ffr_study)
+# Grid-code checks of a region's frequency deviation (UFLS, over-frequency, windowed RoCoF,
+# recovery into the band; docs/outputs.md "Grid-code checks"). Standard library only.
+ffr_library(ffr_assess SOURCES assess/checks.cpp)
+target_link_libraries(ffr_runtime INTERFACE ffr_assess)
 
 # --- design --------------------------------------------------------------------------------
 find_package(PkgConfig REQUIRED)

@@ -281,6 +281,8 @@ foreach(case closed-loop-divergence open-loop-divergence study-divergence agc-pe
                    ${FFR_MALFORMED_OUT})
 endforeach()
 set_tests_properties(cli.limits.mpc-dt PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
+# Grid-code checks (lib/assess/checks.hpp) on analytic responses.
+ffr_test(assess_test assess/checks_test.cpp)
 
 get_property(FFR_TEST_SOURCES GLOBAL PROPERTY FFR_TEST_SOURCES)
 add_executable(ffr_tests ${FFR_TEST_SOURCES} $<TARGET_OBJECTS:ffr_test_main>)
