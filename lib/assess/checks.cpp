@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <utility>
 
 namespace ffr::assess {
 namespace {
@@ -12,6 +13,14 @@ std::string num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.4g", v);
   return buf;
+}
+
+Check make_check(std::string name, std::string unit, double limit) {
+  Check c;
+  c.name = std::move(name);
+  c.unit = std::move(unit);
+  c.limit = limit;
+  return c;
 }
 
 [[noreturn]] void bad(const std::string& what) {
@@ -76,11 +85,8 @@ double interpolate_from(const std::vector<double>& t, const std::vector<double>&
 Check level_check(const char* name, bool below, const std::vector<double>& t,
                   const std::vector<double>& f, double extreme, double extreme_time,
                   double limit) {
-  Check c;
-  c.name = name;
-  c.unit = "Hz";
+  Check c = make_check(name, "Hz", limit);
   c.value = extreme;
-  c.limit = limit;
   c.margin = below ? extreme - limit : limit - extreme;
   c.passed = c.margin >= 0.0;
   const std::string what = below ? "the UFLS deviation " : "the over-frequency deviation ";
@@ -105,10 +111,7 @@ Check level_check(const char* name, bool below, const std::vector<double>& t,
 }
 
 Check rocof_check(const std::vector<double>& t, const std::vector<double>& f, const Limits& l) {
-  Check c;
-  c.name = "rocof";
-  c.unit = "Hz/s";
-  c.limit = l.rocof_limit_hz_per_s;
+  Check c = make_check("rocof", "Hz/s", l.rocof_limit_hz_per_s);
   const double w = l.rocof_window_s;
   std::size_t cursor = 1;
   double worst = -1.0, worst_end = t.front();
@@ -133,10 +136,7 @@ Check rocof_check(const std::vector<double>& t, const std::vector<double>& f, co
 
 Check recovery_check(const std::vector<double>& t, const std::vector<double>& f,
                      double t_inc, const Limits& l) {
-  Check c;
-  c.name = "recovery";
-  c.unit = "s";
-  c.limit = l.recovery_time_s;
+  Check c = make_check("recovery", "s", l.recovery_time_s);
   const double band = l.recovery_band_hz;
   const double required_by = t_inc + l.recovery_time_s;
   const double end = t.back();
