@@ -22,10 +22,16 @@ RegionMetrics compute_region_metrics(const std::string& name, const std::vector<
   m.name = name;
   m.rocof_window_s = o.rocof_window_s;
   const std::size_t n = t.size();
+  m.min_deviation_hz = m.max_deviation_hz = f.front();
+  m.min_deviation_time_s = m.max_deviation_time_s = t.front();
   for (std::size_t k = 0; k < n; ++k) {
-    if (std::abs(f[k]) > std::abs(m.nadir_hz)) {
-      m.nadir_hz = f[k];
-      m.nadir_time_s = t[k];
+    if (f[k] < m.min_deviation_hz) {
+      m.min_deviation_hz = f[k];
+      m.min_deviation_time_s = t[k];
+    }
+    if (f[k] > m.max_deviation_hz) {
+      m.max_deviation_hz = f[k];
+      m.max_deviation_time_s = t[k];
     }
     if (std::abs(rocof[k]) > m.max_rocof_hz_per_s) {
       m.max_rocof_hz_per_s = std::abs(rocof[k]);
@@ -42,7 +48,9 @@ RegionMetrics compute_region_metrics(const std::string& name, const std::vector<
     }
   }
   m.final_deviation_hz = f.back();
-  const double band = o.settling_band_fraction * std::abs(m.nadir_hz);
+  // The band scales with the largest excursion, below or above nominal.
+  const double band = o.settling_band_fraction *
+                      std::max(std::abs(m.min_deviation_hz), std::abs(m.max_deviation_hz));
   // Last sample outside the band around the final value; settled from the next sample on.
   std::optional<std::size_t> last_out;
   for (std::size_t k = n; k-- > 0;) {

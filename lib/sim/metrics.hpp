@@ -9,17 +9,18 @@ namespace ffr::sim {
 
 struct RegionMetrics {
   std::string name;
-  double nadir_hz = 0.0;  ///< the sample of largest |Δf| (signed; negative for a net
-                          ///< load increase), Hz
-  double nadir_time_s = 0.0;
+  double min_deviation_hz = 0.0;  ///< min_k Δf_k, Hz (the nadir of an under-frequency event)
+  double min_deviation_time_s = 0.0;  ///< first sample attaining it
+  double max_deviation_hz = 0.0;      ///< max_k Δf_k, Hz (the peak of an over-frequency event)
+  double max_deviation_time_s = 0.0;  ///< first sample attaining it
   double max_rocof_hz_per_s = 0.0;  ///< max |dΔf/dt|, instantaneous (exact model derivative)
   double max_rocof_time_s = 0.0;
   double max_rocof_window_hz_per_s = 0.0;  ///< max |Δf(t) - Δf(t - w)| / w over full windows
   double rocof_window_s = 0.5;
   double final_deviation_hz = 0.0;        ///< Δf at the end of the run
   std::optional<double> settling_time_s;  ///< from t = 0 until Δf enters and stays within
-                                          ///< band·|nadir| of its final value; empty if it
-                                          ///< was still outside in the last 5 % of the run
+                                          ///< band·max(|min|, |max|) of its final value; empty
+                                          ///< if still outside in the last 5 % of the run
   bool ufls_crossed = false;              ///< Δf went below the UFLS deviation
   std::optional<double> ufls_time_s;      ///< first sample below it
 };

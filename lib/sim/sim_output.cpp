@@ -103,8 +103,10 @@ io::Json metrics_to_json(const model::Model& model, const Scenario& scenario, co
   io::Json regions = io::Json::array();
   for (const auto& m : rm.regions) {
     regions.push_back({{"name", m.name},
-                       {"nadir_hz", m.nadir_hz},
-                       {"nadir_time_s", m.nadir_time_s},
+                       {"min_deviation_hz", m.min_deviation_hz},
+                       {"min_deviation_time_s", m.min_deviation_time_s},
+                       {"max_deviation_hz", m.max_deviation_hz},
+                       {"max_deviation_time_s", m.max_deviation_time_s},
                        {"max_rocof_hz_per_s", m.max_rocof_hz_per_s},
                        {"max_rocof_time_s", m.max_rocof_time_s},
                        {"max_rocof_window_hz_per_s", m.max_rocof_window_hz_per_s},
@@ -138,9 +140,9 @@ io::Json metrics_to_json(const model::Model& model, const Scenario& scenario, co
 std::string format_metrics_table(const model::Model& model, const RunMetrics& rm) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof(line), "%-12s %10s %8s %12s %12s %10s %10s %5s\n", "region",
-                "nadir[Hz]", "at[s]", "RoCoF[Hz/s]", "RoCoF500ms", "final[Hz]", "settle[s]",
-                "UFLS");
+  std::snprintf(line, sizeof(line), "%-12s %10s %8s %10s %8s %12s %12s %10s %10s %5s\n",
+                "region", "min[Hz]", "at[s]", "max[Hz]", "at[s]", "RoCoF[Hz/s]", "RoCoF500ms",
+                "final[Hz]", "settle[s]", "UFLS");
   out += line;
   for (const auto& m : rm.regions) {
     char settle[32];
@@ -148,8 +150,10 @@ std::string format_metrics_table(const model::Model& model, const RunMetrics& rm
       std::snprintf(settle, sizeof(settle), "%.2f", *m.settling_time_s);
     else
       std::snprintf(settle, sizeof(settle), "n/a");
-    std::snprintf(line, sizeof(line), "%-12s %10.4f %8.2f %12.4f %12.4f %10.4f %10s %5s\n",
-                  m.name.c_str(), m.nadir_hz, m.nadir_time_s, m.max_rocof_hz_per_s,
+    std::snprintf(line, sizeof(line),
+                  "%-12s %10.4f %8.2f %+10.4f %8.2f %12.4f %12.4f %10.4f %10s %5s\n",
+                  m.name.c_str(), m.min_deviation_hz, m.min_deviation_time_s, m.max_deviation_hz,
+                  m.max_deviation_time_s, m.max_rocof_hz_per_s,
                   m.max_rocof_window_hz_per_s, m.final_deviation_hz, settle,
                   m.ufls_crossed ? "BELOW" : "ok");
     out += line;

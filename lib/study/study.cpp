@@ -274,9 +274,12 @@ CaseRow row_of(const closedloop::RunInputs& in, const closedloop::RunSummary& s)
   const auto& regions = s.metrics.regions;
   std::size_t w = 0;
   for (std::size_t i = 1; i < regions.size(); ++i)
-    if (regions[i].nadir_hz < regions[w].nadir_hz) w = i;
+    if (regions[i].min_deviation_hz < regions[w].min_deviation_hz) w = i;
   row.worst_region = regions[w].name;
-  row.worst_nadir_hz = regions[w].nadir_hz;
+  row.worst_min_deviation_hz = regions[w].min_deviation_hz;
+  row.worst_max_deviation_hz = regions[0].max_deviation_hz;
+  for (const auto& r : regions)
+    row.worst_max_deviation_hz = std::max(row.worst_max_deviation_hz, r.max_deviation_hz);
   for (const auto& r : regions) row.max_rocof_hz_per_s = std::max(row.max_rocof_hz_per_s, r.max_rocof_hz_per_s);
   row.settling_time_s = regions[w].settling_time_s ? *regions[w].settling_time_s : -1.0;
   row.effort = s.control_effort;
@@ -390,7 +393,8 @@ std::string rows_csv_header(const Study& st) {
   else
     for (int k = 1; k <= 2; ++k)
       for (const char* l : {"region", "time_s", "pu"}) h += ",event" + std::to_string(k) + "_" + l;
-  h += ",worst_region,worst_nadir_hz,max_rocof_hz_per_s,settling_time_s,effort,effort_squared,"
+  h += ",worst_region,worst_min_deviation_hz,worst_max_deviation_hz,max_rocof_hz_per_s,"
+       "settling_time_s,effort,effort_squared,"
        "above_ufls,scheduled_power,headroom,slew,tie_line,failed_qp_solves";
   return h;
 }
@@ -399,7 +403,8 @@ std::string rows_csv_header(const Study& st, const std::vector<Case>& cases) {
   if (cases.empty()) return rows_csv_header(st);
   std::string h = "case,variant";
   for (const auto& l : cases[0].labels) h += "," + l;
-  h += ",worst_region,worst_nadir_hz,max_rocof_hz_per_s,settling_time_s,effort,effort_squared,"
+  h += ",worst_region,worst_min_deviation_hz,worst_max_deviation_hz,max_rocof_hz_per_s,"
+       "settling_time_s,effort,effort_squared,"
        "above_ufls,scheduled_power,headroom,slew,tie_line,failed_qp_solves";
   return h;
 }
@@ -410,7 +415,9 @@ std::string rows_csv(const std::vector<CaseRow>& rows) {
     out += std::to_string(r.case_index) + "," + r.variant;
     for (const auto& v : r.values) out += "," + v;
     out += "," + r.worst_region + ",";
-    io::append_number(out, r.worst_nadir_hz);
+    io::append_number(out, r.worst_min_deviation_hz);
+    out += ",";
+    io::append_number(out, r.worst_max_deviation_hz);
     out += ",";
     io::append_number(out, r.max_rocof_hz_per_s);
     out += ",";
@@ -433,7 +440,7 @@ std::vector<CaseRow> parse_rows_csv(const std::string& text, const std::string& 
   if (!std::getline(in, line)) throw InputError(origin + ": empty; expected a header line");
   if (header) *header = line;
   const std::size_t ncols = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
-  const std::size_t nvalues = ncols - 14;
+  const std::size_t nvalues = ncols - 15;
   std::vector<CaseRow> rows;
   int line_no = 1;
   while (std::getline(in, line)) {
@@ -454,7 +461,8 @@ std::vector<CaseRow> parse_rows_csv(const std::string& text, const std::string& 
       r.variant = f[k++];
       for (std::size_t j = 0; j < nvalues; ++j) r.values.push_back(f[k++]);
       r.worst_region = f[k++];
-      r.worst_nadir_hz = std::stod(f[k++]);
+      r.worst_min_deviation_hz = std::stod(f[k++]);
+      r.worst_max_deviation_hz = std::stod(f[k++]);
       r.max_rocof_hz_per_s = std::stod(f[k++]);
       r.settling_time_s = f[k].empty() ? -1.0 : std::stod(f[k]);
       ++k;
@@ -568,7 +576,7 @@ double quantile(std::vector<double> v, double q) {
 struct VariantSummary {
   std::string name;
   int n = 0, above = 0, settled = 0, scheduled = 0, headroom = 0, slew = 0, tie = 0, failed = 0;
-  std::vector<double> nadir, settling, effort;
+  std::vector<double> min_dev, settling, effort;
 };
 
 std::vector<VariantSummary> by_variant(const Study& st, const std::vector<CaseRow>& rows) {
@@ -585,7 +593,7 @@ std::vector<VariantSummary> by_variant(const Study& st, const std::vector<CaseRo
       s.slew += r.slew;
       s.tie += r.tie;
       s.failed += r.failed_qp_solves;
-      s.nadir.push_back(r.worst_nadir_hz);
+      s.min_dev.push_back(r.worst_min_deviation_hz);
       s.effort.push_back(r.effort);
       if (r.settling_time_s >= 0) {
         ++s.settled;
@@ -605,7 +613,7 @@ std::string summary_markdown(const Study& st, const std::vector<CaseRow>& rows) 
                     (st.kind == Study::Kind::kSweep ? "sweep" : "Monte Carlo") + ", " +
                     std::to_string(sums.empty() ? 0 : sums[0].n) + " cases x " +
                     std::to_string(st.variants.size()) + " variants)\n\n";
-  out += "| variant | cases | above UFLS | worst nadir p5 / median / p95 [Hz] | settling median / "
+  out += "| variant | cases | above UFLS | worst min Δf p5 / median / p95 [Hz] | settling median / "
          "p95 [s] (settled) | effort median | scheduled | headroom | slew | tie | failed QPs |\n"
          "|---|---|---|---|---|---|---|---|---|---|---|\n";
   char line[512];
@@ -613,8 +621,8 @@ std::string summary_markdown(const Study& st, const std::vector<CaseRow>& rows) 
     std::snprintf(line, sizeof line,
                   "| %s | %d | %.1f %% | %.4f / %.4f / %.4f | %.2f / %.2f (%d) | %.4f | %d | %d | "
                   "%d | %d | %d |\n",
-                  s.name.c_str(), s.n, s.n ? 100.0 * s.above / s.n : 0.0, quantile(s.nadir, 0.05),
-                  quantile(s.nadir, 0.5), quantile(s.nadir, 0.95), quantile(s.settling, 0.5),
+                  s.name.c_str(), s.n, s.n ? 100.0 * s.above / s.n : 0.0, quantile(s.min_dev, 0.05),
+                  quantile(s.min_dev, 0.5), quantile(s.min_dev, 0.95), quantile(s.settling, 0.5),
                   quantile(s.settling, 0.95), s.settled, quantile(s.effort, 0.5), s.scheduled,
                   s.headroom, s.slew, s.tie, s.failed);
     out += line;
@@ -622,24 +630,24 @@ std::string summary_markdown(const Study& st, const std::vector<CaseRow>& rows) 
   if (st.kind == Study::Kind::kSweep) {
     out += "\nPer case (worst region):\n\n| case |";
     for (const auto& a : st.axes) out += " " + a.name + " |";
-    out += " variant | worst region | nadir [Hz] | settling [s] | effort |\n|---|";
+    out += " variant | worst region | min Δf [Hz] | settling [s] | effort |\n|---|";
     for (std::size_t k = 0; k < st.axes.size(); ++k) out += "---|";
     out += "---|---|---|---|---|\n";
     for (const auto& r : rows) {
       out += "| " + std::to_string(r.case_index) + " |";
       for (const auto& v : r.values) out += " " + v + " |";
       std::snprintf(line, sizeof line, " %s | %s | %.4f | %s | %.4f |\n", r.variant.c_str(),
-                    r.worst_region.c_str(), r.worst_nadir_hz,
+                    r.worst_region.c_str(), r.worst_min_deviation_hz,
                     r.settling_time_s >= 0 ? number_text(r.settling_time_s).c_str() : "NA",
                     r.effort);
       out += line;
     }
     for (const auto& s : sums) {
-      if (s.nadir.empty()) continue;
-      const double lo = *std::min_element(s.nadir.begin(), s.nadir.end());
-      const double hi = *std::max_element(s.nadir.begin(), s.nadir.end());
+      if (s.min_dev.empty()) continue;
+      const double lo = *std::min_element(s.min_dev.begin(), s.min_dev.end());
+      const double hi = *std::max_element(s.min_dev.begin(), s.min_dev.end());
       std::snprintf(line, sizeof line,
-                    "\n%s: worst nadir from %.4f to %.4f Hz over the sweep, a spread of %.2f %% "
+                    "\n%s: worst min Δf from %.4f to %.4f Hz over the sweep, a spread of %.2f %% "
                     "of the deepest.\n",
                     s.name.c_str(), lo, hi, 100.0 * (hi - lo) / std::abs(lo));
       out += line;
@@ -658,7 +666,7 @@ Json summary_json(const Study& st, const std::vector<CaseRow>& rows) {
     vars.push_back({{"name", s.name},
                     {"cases", s.n},
                     {"share_above_ufls", s.n ? static_cast<double>(s.above) / s.n : 0.0},
-                    {"worst_nadir_hz", {{"p5", q(s.nadir, 0.05)}, {"median", q(s.nadir, 0.5)}, {"p95", q(s.nadir, 0.95)}}},
+                    {"worst_min_deviation_hz", {{"p5", q(s.min_dev, 0.05)}, {"median", q(s.min_dev, 0.5)}, {"p95", q(s.min_dev, 0.95)}}},
                     {"settling_time_s", {{"settled", s.settled}, {"median", q(s.settling, 0.5)}, {"p95", q(s.settling, 0.95)}}},
                     {"effort", {{"median", q(s.effort, 0.5)}, {"p95", q(s.effort, 0.95)}}},
                     {"violations", {{"scheduled_power", s.scheduled}, {"headroom", s.headroom}, {"slew", s.slew}, {"tie_line", s.tie}}},

@@ -79,7 +79,9 @@ struct CaseRow {
   std::string variant;
   std::vector<std::string> values;  ///< the case's columns
   std::string worst_region;
-  double worst_nadir_hz = 0.0, max_rocof_hz_per_s = 0.0, effort = 0.0, effort_squared = 0.0;
+  double worst_min_deviation_hz = 0.0;  ///< the lowest regional min Δf (of worst_region), Hz
+  double worst_max_deviation_hz = 0.0;  ///< the highest regional max Δf, Hz
+  double max_rocof_hz_per_s = 0.0, effort = 0.0, effort_squared = 0.0;
   double settling_time_s = -1.0;  ///< of the worst region; < 0: not settled
   bool above_ufls = true;
   bool scheduled = false, headroom = false, slew = false, tie = false;
@@ -111,7 +113,7 @@ std::string shard_text(const Study& study, int shard, std::size_t first, std::si
 std::vector<CaseRow> read_shard(const Study& study, int shard, std::size_t first, std::size_t last,
                                 const std::string& path);
 
-/// The summary over every case: per variant the share above UFLS, nadir, settling and effort
+/// The summary over every case: per variant the share above UFLS, min deviation, settling and effort
 /// distributions and the violation counts (markdown text and JSON).
 std::string summary_markdown(const Study& study, const std::vector<CaseRow>& rows);
 io::Json summary_json(const Study& study, const std::vector<CaseRow>& rows);

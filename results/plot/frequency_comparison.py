@@ -6,7 +6,8 @@ Usage: frequency_comparison.py --run LABEL=OUTDIR [--run ...] --out PREFIX [--ti
 Reads OUTDIR/timeseries.csv and OUTDIR/metrics.json of each run (the output folder of
 `ffr simulate`). Writes PREFIX.png (the first run solid, the others dashed, one colour per
 region), PREFIX.csv (t_s and every run's df columns; runs must share their sample times) and
-PREFIX.md (nadir, its time, RoCoF and the UFLS verdict per run and region); prints PREFIX.md.
+PREFIX.md (the minimum and maximum deviation and their times, RoCoF and the UFLS verdict per run
+and region); prints PREFIX.md.
 """
 import argparse
 import csv
@@ -68,12 +69,15 @@ def main():
     lines = [f"### {args.title}" if args.title else "", "",
              f"UFLS limit {ufls:+.3f} Hz. RoCoF: instantaneous max |dΔf/dt| and the "
              f"{runs[0][2]['rocof_window_s']*1000:.0f} ms window average.", "",
-             "| run | region | nadir [Hz] | at [s] | RoCoF [Hz/s] | RoCoF window [Hz/s] | UFLS |",
-             "|---|---|---|---|---|---|---|"]
+             "| run | region | min Δf [Hz] | at [s] | max Δf [Hz] | at [s] | RoCoF [Hz/s] "
+             "| RoCoF window [Hz/s] | UFLS |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for label, _, metrics in runs:
         for r in metrics["regions"]:
             verdict = "**below**" if r["ufls_crossed"] else "above"
-            lines.append(f"| {label} | {r['name']} | {r['nadir_hz']:.4f} | {r['nadir_time_s']:.2f} "
+            lines.append(f"| {label} | {r['name']} | {r['min_deviation_hz']:.4f} "
+                         f"| {r['min_deviation_time_s']:.2f} | {r['max_deviation_hz']:+.4f} "
+                         f"| {r['max_deviation_time_s']:.2f} "
                          f"| {r['max_rocof_hz_per_s']:.4f} | {r['max_rocof_window_hz_per_s']:.4f} "
                          f"| {verdict} |")
     text = "\n".join(lines).lstrip("\n") + "\n"

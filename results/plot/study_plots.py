@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Plots of a study folder (`ffr study run`): box plots per variant of the worst nadir, the
-settling time and the control effort, with the share of cases above UFLS (Monte Carlo); or the
-worst nadir against the first axis (sweep).
+"""Plots of a study folder (`ffr study run`): box plots per variant of the worst (lowest) minimum
+deviation, the settling time and the control effort, with the share of cases above UFLS (Monte
+Carlo); or the worst minimum deviation against the first axis (sweep).
 
 Usage: study_plots.py STUDYDIR --out FIG.png [--title T] [--ufls HZ]
 """
@@ -32,17 +32,17 @@ def main():
         axis = header[2]
         fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
         for v in variants:
-            pts = [(float(r[axis]), float(r["worst_nadir_hz"])) for r in rows if r["variant"] == v]
+            pts = [(float(r[axis]), float(r["worst_min_deviation_hz"])) for r in rows if r["variant"] == v]
             ax.plot(*zip(*pts), "o-", label=v)
         ax.axhline(args.ufls, color="k", ls=":", lw=1, label="UFLS")
         ax.set_xlabel(axis)
-        ax.set_ylabel("worst nadir [Hz]")
+        ax.set_ylabel("worst min Δf [Hz]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
         ax.set_title(args.title)
     else:
         fig, axes = plt.subplots(1, 3, figsize=(12, 4), dpi=120)
-        series = [("worst_nadir_hz", "worst nadir [Hz]"), ("settling_time_s", "settling time [s]"),
+        series = [("worst_min_deviation_hz", "worst min Δf [Hz]"), ("settling_time_s", "settling time [s]"),
                   ("effort", "control effort 0-30 s [pu·s]")]
         for ax, (col, label) in zip(axes, series):
             data = [[float(r[col]) for r in rows if r["variant"] == v and r[col] != ""]
@@ -50,7 +50,7 @@ def main():
             ax.boxplot(data, labels=variants, showfliers=True)
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
-            if col == "worst_nadir_hz":
+            if col == "worst_min_deviation_hz":
                 ax.axhline(args.ufls, color="k", ls=":", lw=1)
                 for i, v in enumerate(variants):
                     vr = [r for r in rows if r["variant"] == v]

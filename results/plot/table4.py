@@ -4,8 +4,10 @@
 Usage: table4.py --run LABEL=OUTDIR[:REGION,...] [--run ...] --damping D=OUTDIR [...]
        --out table4.md [--fig10 fig10.png]
 
-Each --run is one row group: the regions listed (default: the region with the deepest nadir)
-with nadir, instantaneous and 0.5 s RoCoF, settling time (2 % of |nadir|), the control effort
+Each --run is one row group: the regions listed (default: the region with the lowest minimum
+deviation) with the minimum deviation min Δf (the nadir of these under-frequency events, as the
+paper's nadir column; with the maximum beside it when the run also goes well above nominal),
+instantaneous and 0.5 s RoCoF, settling time (2 % of the largest excursion), the control effort
 (∫0-30 s Σ|λ_i μ_i|) and the violated constraints, read from OUTDIR/metrics.json. The paper's
 column is its Table IV (the numbers in docs/ksa-case.md), for comparison only.
 """
@@ -47,7 +49,7 @@ def main():
     ap.add_argument("--fig10", default="")
     args = ap.parse_args()
     lines = ["### Table IV: closed loop on the full-order plant (ours) and the paper's", "",
-             "| scenario | mode | region | nadir [Hz] | RoCoF [Hz/s] | RoCoF 0.5 s [Hz/s] | "
+             "| scenario | mode | region | min Δf [Hz] | RoCoF [Hz/s] | RoCoF 0.5 s [Hz/s] | "
              "settling [s] | effort 0-30 s | violations | failed QPs | paper |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for spec in args.run:
@@ -58,15 +60,12 @@ def main():
         if regs:
             regions = [r for r in regions if r["name"] in regs.split(",")]
         else:
-            regions = [min(regions, key=lambda r: r["nadir_hz"])]
-        with open(os.path.join(folder, "timeseries.csv"), newline="") as f:
-            rows = list(csv.DictReader(f))
+            regions = [min(regions, key=lambda r: r["min_deviation_hz"])]
         for r in regions:
             st = r["settling_time_s"]
-            df = [float(x[f"df_{r['name']}_hz"]) for x in rows]
+            lo, hi = r["min_deviation_hz"], r["max_deviation_hz"]
             # A run with several load changes (scenario 8): its lowest and highest Δf.
-            nadir = (f"{min(df):.4f} / +{max(df):.4f} (min / max)" if max(df) > 0.5 * abs(min(df))
-                     else f"{r['nadir_hz']:.4f}")
+            nadir = f"{lo:.4f} / +{hi:.4f} (min / max)" if hi > 0.5 * abs(lo) else f"{lo:.4f}"
             lines.append(
                 f"| {label} | {m['mode']} | {r['name']} | {nadir} | "
                 f"{r['max_rocof_hz_per_s']:.4f} | {r['max_rocof_window_hz_per_s']:.4f} | "
@@ -74,23 +73,23 @@ def main():
                 f"{violations(m)} | {m['failed_qp_solves']} | {PAPER.get(label, '')} |")
     if args.damping:
         lines += ["", "Damping sweep (scenario 6, Central):", "",
-                  "| D_i | nadir [Hz] | settling [s] | effort |", "|---|---|---|---|"]
+                  "| D_i | min Δf [Hz] | settling [s] | effort |", "|---|---|---|---|"]
         nadirs = []
         fig, ax = plt.subplots(figsize=(8, 4), dpi=120)
         for spec in args.damping:
             d, folder = spec.split("=", 1)
             m = load(folder)
             c = m["regions"][0]
-            nadirs.append(c["nadir_hz"])
+            nadirs.append(c["min_deviation_hz"])
             st = c["settling_time_s"]
-            lines.append(f"| {d} | {c['nadir_hz']:.4f} | {'NA' if st is None else f'{st:.2f}'} | "
+            lines.append(f"| {d} | {c['min_deviation_hz']:.4f} | {'NA' if st is None else f'{st:.2f}'} | "
                          f"{m['control_effort']['abs']:.4f} |")
             with open(os.path.join(folder, "timeseries.csv"), newline="") as f:
                 rows = list(csv.DictReader(f))
             ax.plot([float(x["t_s"]) for x in rows], [float(x["df_Central_hz"]) for x in rows],
                     lw=1.2, label=f"D = {d}")
         spread = (max(nadirs) - min(nadirs)) / abs(min(nadirs))
-        lines += ["", f"Nadir spread over the damping values: {100 * spread:.2f} % of the deepest "
+        lines += ["", f"Min Δf (nadir) spread over the damping values: {100 * spread:.2f} % of the deepest "
                   "(paper: under 4 %)."]
         ax.axhline(load(args.damping[0].split('=', 1)[1])["ufls_deviation_hz"], color="k", ls=":",
                    lw=1, label="UFLS")

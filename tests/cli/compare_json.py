@@ -12,7 +12,7 @@ Tolerances and ignored fields come from a table: an object
      "ignore": [{"pattern": P, "why": "..."}, ...]}
 read from the expected file's top-level key "_compare" (which is not itself compared), from
 --table FILE, and from the command line (--tol, --ignore). A pattern is matched (fnmatch) against
-the JSON pointer of a value, e.g. /regions/*/nadir_hz; '*' also crosses '/', so /artifacts/*
+the JSON pointer of a value, e.g. /regions/*/min_deviation_hz; '*' also crosses '/', so /artifacts/*
 ignores everything below /artifacts. The first matching rule wins, in the order: command line,
 --table, the expected file's "_compare"; a number no rule names gets the default (exact if no
 table gives one). An ignored pointer is skipped with everything below it, and may be missing on

@@ -41,12 +41,12 @@ f = central(full_path, "primary_and_mpc")
 p = central(prim_path, "primary_only")
 fmt = lambda s: "not settled" if s is None else "%.2f s" % s
 print("Central, full architecture: nadir %.6f Hz at %.2f s, settling %s, final %.3g Hz"
-      % (f["nadir_hz"], f["nadir_time_s"], fmt(f["settling_time_s"]), f["steady_state_deviation_hz"]))
+      % (f["min_deviation_hz"], f["min_deviation_time_s"], fmt(f["settling_time_s"]), f["steady_state_deviation_hz"]))
 print("Central, primary only:      nadir %.6f Hz at %.2f s, settling %s, final %.3g Hz"
-      % (p["nadir_hz"], p["nadir_time_s"], fmt(p["settling_time_s"]), p["steady_state_deviation_hz"]))
+      % (p["min_deviation_hz"], p["min_deviation_time_s"], fmt(p["settling_time_s"]), p["steady_state_deviation_hz"]))
 bad = []
-gain = abs(p["nadir_hz"]) - abs(f["nadir_hz"])
-print("nadir: %.6f Hz smaller in magnitude (%.2f %%), margin %.6f Hz" % (gain, 100 * gain / abs(p["nadir_hz"]), nadir_margin))
+gain = abs(p["min_deviation_hz"]) - abs(f["min_deviation_hz"])
+print("nadir: %.6f Hz smaller in magnitude (%.2f %%), margin %.6f Hz" % (gain, 100 * gain / abs(p["min_deviation_hz"]), nadir_margin))
 if not gain >= nadir_margin:
     bad.append("nadir improves by %.6f Hz < %.6f Hz" % (gain, nadir_margin))
 if p["settling_time_s"] is None or f["settling_time_s"] is None:

@@ -60,7 +60,7 @@ for bad in truncated empty garbage edited foreign-study foreign-shard; do
     truncated) head -c $(( $(wc -c < "$out/good1.csv") * 2 / 3 )) "$out/good1.csv" > "$shard"; why="no footer line (#ffr-shard ...) at the end" ;;
     empty) : > "$shard"; why="empty; expected a shard file with its footer" ;;
     garbage) printf '\177ELF\002\001\001\000garbage' > "$shard"; why="no footer line (#ffr-shard ...) at the end" ;;
-    edited)  # one digit of the first row's worst_nadir_hz
+    edited)  # one digit of the first row's worst_min_deviation_hz
       /usr/bin/python3 - "$out/good1.csv" "$shard" <<'PY'
 import sys
 lines = open(sys.argv[1]).read().split("\n")
@@ -120,8 +120,8 @@ echo "$msg" | grep -q "/inputs/0/hash_fnv1a64: .* changed since the study was su
 # A sweep case equals the scenario it edits: D = 0.6 against s6-damping-0.6.
 "$ffr" study run "$work/configs/studies/damping-sweep.json" -q -o "$out/sweep" || fail "sweep"
 "$ffr" simulate "$work/configs/scenarios/s6-damping-0.6.json" -q -o "$out/s6" || fail "s6"
-want=$(/usr/bin/python3 -c "import json;print(repr(json.load(open('$out/s6/metrics.json'))['regions'][0]['nadir_hz']))")
+want=$(/usr/bin/python3 -c "import json;print(repr(json.load(open('$out/s6/metrics.json'))['regions'][0]['min_deviation_hz']))")
 got=$(awk -F, 'NR==2 {print $5}' "$out/sweep/cases.csv")
 /usr/bin/python3 -c "import sys; a,b=float('$want'),float('$got'); sys.exit(0 if abs(a-b)<=1e-9*abs(a) else 1)" \
-  || fail "sweep D=0.6 nadir $got, scenario s6-damping-0.6 $want"
+  || fail "sweep D=0.6 min deviation $got, scenario s6-damping-0.6 $want"
 echo "study tests passed"

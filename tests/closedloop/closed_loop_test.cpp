@@ -218,8 +218,10 @@ TEST_CASE("metrics on synthetic signals with known answers", "[closedloop][metri
     CHECK(m.max_rocof_hz_per_s == Approx(1.0));
     CHECK(m.max_rocof_window_hz_per_s == Approx(0.5).epsilon(1e-9));
   }
-  SECTION("a damped sinusoid: nadir at the first trough, settling when the envelope enters 2 %") {
-    // f = -A e^{-a t} sin(w t): nadir at tan(w t) = w / a; the envelope A e^{-a t} bounds |f|.
+  SECTION("a damped sinusoid: min at the first trough, max at the first peak, settling when the "
+          "envelope enters 2 %") {
+    // f = -A e^{-a t} sin(w t): extremes at tan(w t) = w / a, the min at the first (t_n), the max
+    // half a period later; the envelope A e^{-a t} bounds |f|.
     const double A = 0.2, a = 0.5, w = 2.0;
     for (int k = 0; k <= 6000; ++k) {
       t.push_back(0.005 * k);
@@ -229,12 +231,15 @@ TEST_CASE("metrics on synthetic signals with known answers", "[closedloop][metri
     }
     const sim::RegionMetrics m = sim::compute_region_metrics("sine", t, f, r, opt);
     const double tn = std::atan(w / a) / w;
-    CHECK(m.nadir_time_s == Approx(tn).margin(0.005));
-    CHECK(m.nadir_hz == Approx(-A * std::exp(-a * tn) * std::sin(w * tn)).epsilon(1e-4));
-    // Settling: the last time |f| >= 2 % |nadir| lies within one half-period before the time the
-    // envelope reaches it; the sampled answer must be in that bracket.
+    CHECK(m.min_deviation_time_s == Approx(tn).margin(0.005));
+    CHECK(m.min_deviation_hz == Approx(-A * std::exp(-a * tn) * std::sin(w * tn)).epsilon(1e-4));
+    const double tp = tn + M_PI / w;
+    CHECK(m.max_deviation_time_s == Approx(tp).margin(0.005));
+    CHECK(m.max_deviation_hz == Approx(A * std::exp(-a * tp) * std::sin(w * tn)).epsilon(1e-4));
+    // Settling: the last time |f| >= 2 % of the largest excursion (|min| here) lies within one
+    // half-period before the time the envelope reaches it; the sampled answer is in that bracket.
     REQUIRE(m.settling_time_s.has_value());
-    const double band = 0.02 * std::abs(m.nadir_hz);
+    const double band = 0.02 * std::abs(m.min_deviation_hz);
     const double t_env = std::log(A / band) / a;
     CHECK(*m.settling_time_s <= t_env + 0.005);
     CHECK(*m.settling_time_s >= t_env - M_PI / w);
@@ -260,8 +265,9 @@ TEST_CASE("control effort and violations of a run with a known answer", "[closed
   // Steady state of the primary: Σ λ_i u_prim,i = the part of the 0.02 pu step the IBRs carry.
   CHECK(s.control_effort > 0.0);
   CHECK_FALSE(s.slew.has_value());  // no secondary setpoint moves
-  // The UFLS verdict equals the nadir's.
-  CHECK(s.ufls.has_value() == (s.metrics.regions[0].nadir_hz < in.model.ufls_deviation_hz));
+  // The UFLS verdict equals the minimum's.
+  CHECK(s.ufls.has_value() ==
+        (s.metrics.regions[0].min_deviation_hz < in.model.ufls_deviation_hz));
 }
 
 TEST_CASE("the same seed gives the same files, byte for byte", "[closedloop][reproducible]") {

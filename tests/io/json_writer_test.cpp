@@ -41,10 +41,10 @@ TEST_CASE("write_json_atomic writes nothing when it refuses", "[io][writer]") {
   const fs::path dir = fs::temp_directory_path() / ("ffr-writer-test-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "m.json").string();
-  REQUIRE_THROWS_AS(write_json_atomic(path, Json{{"nadir_hz", kNotANumber}}), NumericalError);
+  REQUIRE_THROWS_AS(write_json_atomic(path, Json{{"min_deviation_hz", kNotANumber}}), NumericalError);
   CHECK_FALSE(fs::exists(path));
   CHECK(fs::is_empty(dir));  // no temporary file left either
-  write_json_atomic(path, Json{{"nadir_hz", 59.5}});
+  write_json_atomic(path, Json{{"min_deviation_hz", 59.5}});
   CHECK(fs::exists(path));
   fs::remove_all(dir);
 }

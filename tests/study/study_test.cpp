@@ -380,7 +380,8 @@ TEST_CASE("a shard run alone gives the rows of the full run's slice, byte for by
     CHECK(all[i].case_index == static_cast<int>(i));
     CHECK(all[i].variant == "open");
     CHECK(all[i].values == cases[i].values);
-    CHECK(all[i].worst_nadir_hz < 0.0);
+    CHECK(all[i].worst_min_deviation_hz < 0.0);
+    CHECK(all[i].worst_max_deviation_hz >= all[i].worst_min_deviation_hz);
     CHECK(all[i].failed_qp_solves == 0);
   }
   study::SubmitOptions o;
@@ -428,13 +429,15 @@ TEST_CASE("a Monte Carlo case's row is the run of the events its columns name", 
     sc["events"] = Json::array({{{"region", kKsaRegions[region]}, {"time_s", t}, {"magnitude_pu", -m}}});
     const closedloop::RunInputs in = closedloop::load_run(sim::load_scenario_document(sc, short_open_loop()), nullptr);
     const closedloop::RunSummary s = closedloop::summarise(in, closedloop::run(in));
-    double worst = 0.0, rocof = 0.0;
+    double worst = 0.0, highest = -1.0, rocof = 0.0;
     std::string where;
     for (const auto& r : s.metrics.regions) {
-      if (r.nadir_hz < worst) worst = r.nadir_hz, where = r.name;
+      if (r.min_deviation_hz < worst) worst = r.min_deviation_hz, where = r.name;
+      highest = std::max(highest, r.max_deviation_hz);
       rocof = std::max(rocof, r.max_rocof_hz_per_s);
     }
-    CHECK(rows[i].worst_nadir_hz == worst);
+    CHECK(rows[i].worst_min_deviation_hz == worst);
+    CHECK(rows[i].worst_max_deviation_hz == highest);
     CHECK(rows[i].worst_region == where);
     CHECK(rows[i].max_rocof_hz_per_s == rocof);
     CHECK(rows[i].max_rocof_hz_per_s > 0.0);
@@ -493,13 +496,14 @@ study::Study summary_study(study::Study::Kind kind) {
   return st;
 }
 
-study::CaseRow row(int i, const std::string& variant, double nadir, double settling, double effort) {
+study::CaseRow row(int i, const std::string& variant, double min_dev, double settling, double effort) {
   study::CaseRow r;
   r.case_index = i;
   r.variant = variant;
   r.values = {std::to_string(i)};
   r.worst_region = "Central";
-  r.worst_nadir_hz = nadir;
+  r.worst_min_deviation_hz = min_dev;
+  r.worst_max_deviation_hz = -0.5 * min_dev;
   r.settling_time_s = settling;
   r.effort = effort;
   r.effort_squared = effort * effort;
@@ -542,9 +546,9 @@ TEST_CASE("summary statistics of known numbers", "[study]") {
   CHECK(a["share_above_ufls"].get<double>() == Approx(18.0 / 21.0).epsilon(1e-15));
   // Sorted nadirs: -0.21, -0.20, ..., -0.01. Nearest rank: p5 = 2nd (ceil 1.05), median = 11th,
   // p95 = 20th (ceil 19.95).
-  CHECK(a["worst_nadir_hz"]["p5"].get<double>() == -0.01 * 20);
-  CHECK(a["worst_nadir_hz"]["median"].get<double>() == -0.01 * 11);
-  CHECK(a["worst_nadir_hz"]["p95"].get<double>() == -0.01 * 2);
+  CHECK(a["worst_min_deviation_hz"]["p5"].get<double>() == -0.01 * 20);
+  CHECK(a["worst_min_deviation_hz"]["median"].get<double>() == -0.01 * 11);
+  CHECK(a["worst_min_deviation_hz"]["p95"].get<double>() == -0.01 * 2);
   // Settled: k = 1, 3, ..., 21 -> 11, 13, ..., 31 s; median the 6th = 21 s, p95 the 11th = 31 s.
   CHECK(a["settling_time_s"]["settled"] == 11);
   CHECK(a["settling_time_s"]["median"].get<double>() == 21.0);
@@ -558,9 +562,9 @@ TEST_CASE("summary statistics of known numbers", "[study]") {
   CHECK(b["share_above_ufls"].get<double>() == 1.0);
   // Four nadirs -0.1, -0.2, -0.3, -0.4: p5 = 1st, median = 2nd (the lower middle: nearest rank,
   // not the mean of the two middle values), p95 = 4th.
-  CHECK(b["worst_nadir_hz"]["p5"].get<double>() == Approx(-0.4).margin(1e-15));
-  CHECK(b["worst_nadir_hz"]["median"].get<double>() == Approx(-0.3).margin(1e-15));
-  CHECK(b["worst_nadir_hz"]["p95"].get<double>() == Approx(-0.1).margin(1e-15));
+  CHECK(b["worst_min_deviation_hz"]["p5"].get<double>() == Approx(-0.4).margin(1e-15));
+  CHECK(b["worst_min_deviation_hz"]["median"].get<double>() == Approx(-0.3).margin(1e-15));
+  CHECK(b["worst_min_deviation_hz"]["p95"].get<double>() == Approx(-0.1).margin(1e-15));
   // Nothing settled: the quantiles are null, not NaN.
   CHECK(b["settling_time_s"] == Json{{"settled", 0}, {"median", nullptr}, {"p95", nullptr}});
   CHECK(b["violations"] == Json{{"scheduled_power", 0}, {"headroom", 4}, {"slew", 0}, {"tie_line", 4}});
@@ -584,7 +588,7 @@ TEST_CASE("summary quantiles are the nearest-rank quantiles for every count", "[
       rows.push_back(row(static_cast<int>(i), "a", x, 5.0, 1.0));
     }
     INFO("n = " << n);
-    const Json q = study::summary_json(st, rows)["variants"][0]["worst_nadir_hz"];
+    const Json q = study::summary_json(st, rows)["variants"][0]["worst_min_deviation_hz"];
     CHECK(q["p5"].get<double>() == nearest_rank(nadirs, 5));
     CHECK(q["median"].get<double>() == nearest_rank(nadirs, 50));
     CHECK(q["p95"].get<double>() == nearest_rank(nadirs, 95));
@@ -597,12 +601,12 @@ TEST_CASE("a sweep summary lists every case and the nadir spread", "[study]") {
                                       row(1, "a", -0.2, 10.0, 0.5), row(1, "b", -0.3, -1.0, 0.25)};
   const std::string md = study::summary_markdown(st, rows);
   CHECK_THAT(md, Contains("### Study hand (sweep, 2 cases x 2 variants)"));
-  CHECK_THAT(md, Contains("| case | k | variant | worst region | nadir [Hz] | settling [s] | effort |"));
+  CHECK_THAT(md, Contains("| case | k | variant | worst region | min Δf [Hz] | settling [s] | effort |"));
   CHECK_THAT(md, Contains("| 0 | 0 | a | Central | -0.2500 | 12.5 | 0.5000 |"));
   CHECK_THAT(md, Contains("| 0 | 0 | b | Central | -0.3000 | NA | 0.2500 |"));
   // (hi - lo) / |lo| = 0.05 / 0.25 = 20 %; b has no spread.
-  CHECK_THAT(md, Contains("a: worst nadir from -0.2500 to -0.2000 Hz over the sweep, a spread of 20.00 % of the deepest."));
-  CHECK_THAT(md, Contains("b: worst nadir from -0.3000 to -0.3000 Hz over the sweep, a spread of 0.00 % of the deepest."));
+  CHECK_THAT(md, Contains("a: worst min Δf from -0.2500 to -0.2000 Hz over the sweep, a spread of 20.00 % of the deepest."));
+  CHECK_THAT(md, Contains("b: worst min Δf from -0.3000 to -0.3000 Hz over the sweep, a spread of 0.00 % of the deepest."));
   CHECK(study::summary_json(st, rows)["kind"] == "sweep");
 }
 
@@ -616,7 +620,8 @@ TEST_CASE("result rows survive the shard file round trip exactly", "[study]") {
   rows[1].failed_qp_solves = 4;
   const std::string header = study::rows_csv_header(st, {});
   CHECK(header ==
-        "case,variant,k,worst_region,worst_nadir_hz,max_rocof_hz_per_s,settling_time_s,effort,"
+        "case,variant,k,worst_region,worst_min_deviation_hz,worst_max_deviation_hz,"
+        "max_rocof_hz_per_s,settling_time_s,effort,"
         "effort_squared,above_ufls,scheduled_power,headroom,slew,tie_line,failed_qp_solves");
   const std::string text = header + "\n" + study::rows_csv(rows);
   std::string got_header;
@@ -628,7 +633,8 @@ TEST_CASE("result rows survive the shard file round trip exactly", "[study]") {
     CHECK(back[i].variant == rows[i].variant);
     CHECK(back[i].values == rows[i].values);
     // Numbers are written with 10 significant digits: equal to 5e-10 relative, not bit for bit.
-    CHECK(close10(back[i].worst_nadir_hz, rows[i].worst_nadir_hz));
+    CHECK(close10(back[i].worst_min_deviation_hz, rows[i].worst_min_deviation_hz));
+    CHECK(close10(back[i].worst_max_deviation_hz, rows[i].worst_max_deviation_hz));
     CHECK(close10(back[i].settling_time_s, rows[i].settling_time_s));
     CHECK(close10(back[i].effort, rows[i].effort));
     CHECK(close10(back[i].effort_squared, rows[i].effort_squared));
@@ -638,13 +644,14 @@ TEST_CASE("result rows survive the shard file round trip exactly", "[study]") {
     CHECK(back[i].headroom == rows[i].headroom);
     CHECK(back[i].failed_qp_solves == rows[i].failed_qp_solves);
   }
-  CHECK(back[0].worst_nadir_hz == -0.03333333333);  // the text written: -0.03333333333
+  CHECK(back[0].worst_min_deviation_hz == -0.03333333333);
+  CHECK(back[0].worst_max_deviation_hz == 0.01666666667);  // the text written: -0.03333333333
   CHECK(back[0].settling_time_s == 12.34567890);
   // Written again, the rows give the same text: the shard file is a fixed point.
   CHECK(study::rows_csv(back) == study::rows_csv(rows));
   REQUIRE_THROWS_WITH(study::parse_rows_csv(header + "\n0,a,0,Central,-0.1\n", "shard.csv", nullptr),
-                      Contains("shard.csv: line 2: 5 fields; expected 15"));
-  REQUIRE_THROWS_WITH(study::parse_rows_csv(header + "\n0,a,0,Central,deep,1,,1,1,1,0,0,0,0,0\n",
+                      Contains("shard.csv: line 2: 5 fields; expected 16"));
+  REQUIRE_THROWS_WITH(study::parse_rows_csv(header + "\n0,a,0,Central,deep,0.1,1,,1,1,1,0,0,0,0,0\n",
                                             "shard.csv", nullptr),
                       Contains("shard.csv: line 2: not a result row"));
   REQUIRE_THROWS_WITH(study::parse_rows_csv("", "shard.csv", nullptr),
@@ -806,7 +813,7 @@ std::string edit_one_value(const std::string& text) {
   std::string out = text;
   const auto row = out.find('\n') + 1;                // the first row
   std::size_t comma = row;
-  for (int k = 0; k < 9; ++k) comma = out.find(',', comma) + 1;  // worst_nadir_hz is field 9
+  for (int k = 0; k < 9; ++k) comma = out.find(',', comma) + 1;  // worst_min_deviation_hz is field 9
   const std::size_t digit = out.find(',', comma) - 1;             // its last digit
   out[digit] = out[digit] == '9' ? '8' : static_cast<char>(out[digit] + 1);
   return out;
