@@ -66,3 +66,7 @@ target_link_libraries(ffr_design INTERFACE ffr_lti ffr_primary ffr_qp_ipopt ffr_
 
 add_library(ffr_lib INTERFACE)
 target_link_libraries(ffr_lib INTERFACE ffr_runtime ffr_design)
+# ffr assess (docs/assess.md): contingency set x controller variants in closed loop, judged by
+# the grid-code checks (ffr_assess) and the operating limits; the report. The design tool only.
+ffr_library(ffr_assessment SOURCES assess/assessment.cpp DEPS ffr_assess ffr_closedloop Threads::Threads)
+target_link_libraries(ffr_lib INTERFACE ffr_assessment)

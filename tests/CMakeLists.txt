@@ -295,3 +295,7 @@ ffr_use_pch(ffr_tests ffr_test_pch)
 # --warn NoTests: a test whose name matches no case fails (Catch2 v2 exits 0 on "No tests ran"
 # otherwise); tests.registered checks that every TEST_CASE is a CTest test.
 catch_discover_tests(ffr_tests EXTRA_ARGS --warn NoTests)
+# ffr assess (docs/assess.md; tests/cli/assess_test.sh): Central's incident re-checked from the
+# same run by ffr simulate (tests/assess/recompute.py), a tightened code, runs that fail, bad input.
+add_test(NAME cli.assess COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
+set_tests_properties(cli.assess PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)

@@ -2,7 +2,8 @@ add_library(ffr_cli_main OBJECT cli_main.cpp)
 target_link_libraries(ffr_cli_main PUBLIC ffr_io CLI11::CLI11 PRIVATE ffr_warnings)
 
 add_executable(ffr ffr_main.cpp cmd_build_model.cpp cmd_simulate.cpp cmd_reduce_model.cpp
-  cmd_design_primary.cpp cmd_design_controller.cpp cmd_study.cpp cmd_make_grid.cpp)
+  cmd_design_primary.cpp cmd_design_controller.cpp cmd_study.cpp cmd_make_grid.cpp
+  cmd_assess.cpp)
 target_link_libraries(ffr PRIVATE ffr_lib ffr_cli_main CLI11::CLI11 ffr_warnings)
 
 # The separate runner: the runtime libraries only.

@@ -14,6 +14,7 @@ void register_design_primary(CLI::App& app);
 void register_reduce_model(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_study(CLI::App& app);
+void register_assess(CLI::App& app);
 
 
 }  // namespace ffr::tools

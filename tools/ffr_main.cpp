@@ -28,5 +28,6 @@ int main(int argc, char** argv) {
   ffr::tools::register_reduce_model(app);
   ffr::tools::register_simulate(app);
   ffr::tools::register_study(app);
+  ffr::tools::register_assess(app);
   return ffr::tools::run_cli(app, argc, argv);
 }
