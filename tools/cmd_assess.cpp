@@ -45,7 +45,7 @@ void assess_cmd(AssessOptions& o) {
   if (!a.controller_path.empty()) inputs.push_back(a.controller_path);
   if (!o.file.empty()) inputs.push_back(o.file);
   for (const auto& c : a.contingencies) {
-    inputs.push_back(c.scenario_path);
+    if (c.from_file) inputs.push_back(c.scenario_path);
     if (!c.controller_path.empty()) inputs.push_back(c.controller_path);
   }
   folder.check_inputs(inputs);

@@ -294,7 +294,8 @@ Assessment load_assessment(const std::string& path, const Overrides& flags) {
                       {"events", Json::array({Json{{"region", rname}, {"time_s", 0.0},
                                                    {"magnitude_pu", -incident_pu}}})},
                       {"output", Json{{"step_s", step_s}, {"rocof_window_s", a.limits.rocof_window_s}}}};
-    c.scenario_path = path.empty() ? a.grid_path : a.file;
+    // Messages about the generated scenario name the contingency (it has no file of its own).
+    c.scenario_path = (path.empty() ? a.grid_path : a.file) + " (contingency " + c.name + ")";
     c.last_incident_s = 0.0;
     c.duration_s = kMinDurationS;
     a.contingencies.push_back(std::move(c));
@@ -322,6 +323,7 @@ Assessment load_assessment(const std::string& path, const Overrides& flags) {
   for (const auto& [spath, from, ctl] : extra) {
     Contingency c;
     c.controller_path = ctl;
+    c.from_file = true;
     c.scenario = io::parse_json_file(spath);
     if (!c.scenario.is_object()) JsonView(c.scenario, spath).fail("an ffr.scenario/1 object");
     c.scenario_path = spath;

@@ -27,7 +27,10 @@ struct Variant {
 struct Contingency {
   std::string name, source;  ///< source: "dimensioning incident of REGION" or the scenario file
   io::Json scenario;         ///< the scenario document (paths absolute), before the variant's control
-  std::string scenario_path; ///< the file messages about it name (and its paths resolve against)
+  /// The scenario file (a listed scenario), or what messages about a generated incident name
+  /// (every path in `scenario` is absolute).
+  std::string scenario_path;
+  bool from_file = false;  ///< a listed scenario file
   double last_incident_s = 0.0;  ///< the last step event: the recovery clock starts there
   double duration_s = 0.0;
   std::string controller_path;  ///< this contingency's controller ("": the assessment's)
