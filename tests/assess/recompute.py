@@ -12,7 +12,9 @@ records), computed here from the samples alone, independently of lib/assess:
                        to the end (interpolated crossing after the last sample outside), minus t_inc;
   ufls, over_frequency, rocof, recovery margins: the signed margins of docs/assess.md section 4;
   headroom             min over samples of min(mu + P*, 1 - P* - mu) + 10 x the QP feasibility
-                       tolerance (controller.json), per region.
+                       tolerance (controller.json), per region;
+  operating limits     metrics.json's violations (the run summary) against the headroom, slew,
+                       scheduled-power and tie-line checks, and the failed QP solves.
 
 Tolerances (named): the CSV holds 10 significant digits, so a deviation agrees to 1e-9 Hz
 (DEV_TOL), a RoCoF (a difference over w >= 0.1 s) to 1e-8 Hz/s (ROCOF_TOL), a recovery time (a
@@ -123,6 +125,35 @@ def main():
         for key in ("min_deviation_hz", "max_deviation_hz"):
             if key in mr:
                 near(mr["name"] + " metrics.json " + key, rr[key], mr[key], DEV_TOL)
+    # The operating limits against metrics.json's violations (closedloop::summarise: the worst
+    # excess over the run and where): a limit it reports violated fails at that region or line
+    # with margin = -worst excess (1e-12, the same doubles), and is the worst margin of its kind;
+    # a limit it reports met passes everywhere.
+    viol = m["violations"]
+    for key in ("scheduled_power", "headroom", "slew", "tie_line"):
+        if key == "tie_line":
+            found = [(ch["detail"].split()[1], ch) for ch in run["network_checks"] if ch["name"] == key]
+        else:
+            found = [(r["region"], ch) for r in run["regions"] for ch in r["checks"] if ch["name"] == key]
+        if not found:
+            errors.append(f"no {key} checks")
+            continue
+        v = viol[key]
+        if v is False:
+            bad = [w for w, ch in found if not ch["passed"]]
+            if bad:
+                errors.append(f"{key}: metrics.json reports none, the report fails {bad}")
+        else:
+            at = [ch for w, ch in found if w == v["where"]]
+            if not at or at[0]["passed"]:
+                errors.append(f"{key}: metrics.json reports {v}, the report does not fail {v['where']}")
+            else:
+                near(key + " margin at " + v["where"], at[0]["margin"], -v["worst_excess"], 1e-12)
+                near(key + " time at " + v["where"], at[0]["time_s"], v["time_s"], 1e-9)
+            worst = min(ch["margin"] for w, ch in found)
+            near(key + " worst margin", worst, -v["worst_excess"], 1e-12)
+    if run["failed_qp_solves"] != m["failed_qp_solves"]:
+        errors.append(f"failed_qp_solves {run['failed_qp_solves']}, metrics.json {m['failed_qp_solves']}")
     for e in errors:
         print(e)
     if not errors:
