@@ -241,6 +241,10 @@ Assessment load_assessment(const std::string& path, const Overrides& flags) {
       a.variants.push_back(parse_variant(JsonView(s, origin)));
     }
   }
+  // The design under assessment: the full architecture unless the file says otherwise; with no
+  // required variant at all (e.g. --variants pi-agc), every variant is judged.
+  if (std::none_of(a.variants.begin(), a.variants.end(), [](const Variant& v) { return v.required; }))
+    for (auto& v : a.variants) v.required = true;
   if (a.controller_path.empty()) {
     for (std::size_t i = 0; i < a.variants.size(); ++i) {
       if (a.variants[i].mode != Mode::kFull) continue;
