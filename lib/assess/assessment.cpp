@@ -123,28 +123,6 @@ Json variant_document(const Assessment& a, const Contingency& c, const Variant& 
   return doc;
 }
 
-// TEMPORARY until the grid-code commit is merged (then read directly).
-struct CodeValues {
-  double ufls_hz, over_hz, rocof, window, band, rec;
-  std::string source;
-};
-template <class G>
-auto code_of(const G& g, int) -> decltype(g.grid_code.rocof_window_s, CodeValues{}) {
-  const auto& c = g.grid_code;
-  return {c.ufls_threshold_hz, c.over_frequency_threshold_hz, c.rocof_limit_hz_per_s, c.rocof_window_s,
-          c.recovery_band_hz, c.recovery_time_s, c.source};
-}
-template <class G>
-CodeValues code_of(const G& g, long) {
-  return {g.ufls_threshold_hz, 2 * g.f0_hz - g.ufls_threshold_hz, 0.5, 0.5, 0.05, 30.0, "scaffold"};
-}
-template <class R>
-auto incident_of(const R& r, int) -> decltype(r.dimensioning_incident_pu, std::pair<double, bool>{}) {
-  return {r.dimensioning_incident_pu, r.dimensioning_incident_given};
-}
-template <class R>
-std::pair<double, bool> incident_of(const R&, long) { return {0.02, true}; }
-
 }  // namespace
 
 Assessment load_assessment(const std::string& path, const Overrides& flags) {
@@ -186,12 +164,12 @@ Assessment load_assessment(const std::string& path, const Overrides& flags) {
   const model::Grid grid = model::load_grid(a.grid_path);
 
   // The grid code: the grid's, with the assessment's what-if overrides.
-  const CodeValues gc = code_of(grid, 0);
-  double ufls_hz = gc.ufls_hz, over_hz = gc.over_hz;
-  a.limits.rocof_limit_hz_per_s = gc.rocof;
-  a.limits.rocof_window_s = gc.window;
-  a.limits.recovery_band_hz = gc.band;
-  a.limits.recovery_time_s = gc.rec;
+  const model::GridCode& gc = grid.grid_code;
+  double ufls_hz = gc.ufls_threshold_hz, over_hz = gc.over_frequency_threshold_hz;
+  a.limits.rocof_limit_hz_per_s = gc.rocof_limit_hz_per_s;
+  a.limits.rocof_window_s = gc.rocof_window_s;
+  a.limits.recovery_band_hz = gc.recovery_band_hz;
+  a.limits.recovery_time_s = gc.recovery_time_s;
   a.limits_source = a.grid_path + ": /grid_code" + (gc.source.empty() ? "" : " (" + gc.source + ")");
   if (auto g = root.find("grid_code")) {
     g->expect_object({"ufls_threshold_hz", "over_frequency_threshold_hz", "rocof_limit_hz_per_s",
@@ -288,7 +266,8 @@ Assessment load_assessment(const std::string& path, const Overrides& flags) {
                                     [&](const model::Region& g) { return g.name == rname; });
     Contingency c;
     c.name = "incident-" + rname;
-    const auto [incident_pu, incident_given] = incident_of(reg, 0);
+    const double incident_pu = reg.dimensioning_incident_pu;
+    const bool incident_given = reg.dimensioning_incident_given;
     c.source = "dimensioning incident of " + rname + " (" + num(incident_pu) + " pu" +
                (incident_given ? "" : ", defaulted to the largest unit") + ")";
     c.scenario = Json{{"schema", "ffr.scenario/1"},
@@ -591,11 +570,11 @@ std::string reason(const Check& c, const Limits& l) {
   const std::string at = c.time_s ? " at t = " + fixed(*c.time_s, 2) + " s" : "";
   const std::string by = " (margin " + num(c.margin) + " " + c.unit + ")";
   if (c.name == "ufls")
-    return "frequency fell to " + fixed(c.value, 4) + " Hz" + at + ", below the UFLS deviation " +
-           fixed(c.limit, 4) + " Hz: load shedding would trip" + by;
+    return "frequency fell to " + fixed(c.value, 4) + " Hz, crossing the UFLS deviation " +
+           fixed(c.limit, 4) + " Hz" + at + ": load shedding would trip" + by;
   if (c.name == "over_frequency")
-    return "frequency rose to +" + fixed(c.value, 4) + " Hz" + at + ", above the over-frequency deviation +" +
-           fixed(c.limit, 4) + " Hz" + by;
+    return "frequency rose to +" + fixed(c.value, 4) + " Hz, crossing the over-frequency deviation +" +
+           fixed(c.limit, 4) + " Hz" + at + by;
   if (c.name == "rocof")
     return "RoCoF over the " + num(l.rocof_window_s) + " s window reached " + fixed(c.value, 4) +
            " Hz/s" + at + ", above the limit " + fixed(c.limit, 4) + " Hz/s" + by;
