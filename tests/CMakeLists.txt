@@ -302,3 +302,7 @@ catch_discover_tests(ffr_tests EXTRA_ARGS --warn NoTests)
 add_test(NAME cli.make-grid
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/make_grid_test.sh $<TARGET_FILE:ffr>
                  ${CMAKE_BINARY_DIR}/cli-make-grid ${PROJECT_SOURCE_DIR})
+# ffr assess (docs/assess.md; tests/cli/assess_test.sh): Central's incident re-checked from the
+# same run by ffr simulate (tests/assess/recompute.py), a tightened code, runs that fail, bad input.
+add_test(NAME cli.assess COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
+set_tests_properties(cli.assess PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
