@@ -13,13 +13,13 @@ OUT     ?= ksa
 GRID_2030 := $(CONFIGS)/ksa-2030.json
 GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
 
-.PHONY: all headline fig2 fig5 fig6 table2 table3 table4 figs studies monte-carlo clean
+.PHONY: all headline fig2 fig5 fig6 table2 table3 table4 figs studies monte-carlo assessment clean
 .DELETE_ON_ERROR:
 
 all: headline
 
 headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)/controller.md \
-          $(OUT)/table4.md figs studies
+          $(OUT)/table4.md figs studies $(OUT)/assessment/assessment.json
 	@echo
 	@echo "================ ffr: KSA headline results ================"
 	@cat $(OUT)/table2.md
@@ -35,6 +35,8 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/table4.md
 	@echo
 	@cat $(OUT)/damping-sweep/summary.md
+	@echo
+	@cat $(OUT)/assessment/assessment.md
 	@echo "Figures and CSV in results/$(OUT)/"
 
 table2: $(OUT)/table2.md
@@ -161,6 +163,14 @@ $(OUT)/fig11.png: $(OUT)/runs/s7-multi-area/metrics.json $(FIG)
 $(OUT)/fig12.png: $(OUT)/runs/s8-pseudorandom/metrics.json $(FIG)
 	$(PYTHON) $(FIG) --run $(<D) --out $@ --regions Southern \
 	  --title "Fig. 12: Southern, multilevel pseudorandom load steps with noise"
+
+# Grid-code assessment (docs/assess.md): each region's dimensioning incident alone and scenario
+# 7, for the full architecture, primary only and PI-AGC, judged against the grid's code.
+assessment: $(OUT)/assessment/assessment.json
+$(OUT)/assessment/assessment.json: $(CONFIGS)/assessments/ksa-2030.json $(GRID_2030) \
+    $(OUT)/primary-ufls.json $(OUT)/controller-ufls.json $(OUT)/controller-ufls-wide.json \
+    $(SCEN)/s7-multi-area.json $(FFR)
+	$(FFR) assess $< -q -j 2 -o $(@D)
 
 # Studies (docs/study.md): the damping sweep (in the main job) and the Monte Carlo contingency
 # study (`make -C results monte-carlo`, 600 closed-loop runs: not a paper result, so not in the

@@ -411,12 +411,23 @@ std::vector<Check> constraint_checks(const closedloop::RunInputs& in, const clos
       }
     }
     auto& out = per_region[static_cast<std::size_t>(i)];
+    // A worst sample before the first SCADA instant is the primary control's own response: the
+    // secondary layer has not acted yet and cannot limit it (the reason, in words).
+    const double first = in.scenario.control.first_instant_s;
+    auto before_first = [&](const Worst& w) {
+      return w.margin < 0.0 && w.t < first
+                 ? "; the worst sample is before the first SCADA instant (" + num(first) +
+                       " s): the primary control's own response to the event, which the "
+                       "secondary layer cannot limit"
+                 : std::string();
+    };
     out.push_back(make_check("headroom", head, "pu of the IBR rating",
-                             "IBR injection mu within its headroom [-P*, 1 - P*] (P* = " + num(lim.p_star) + ")"));
+                             "IBR injection mu within its headroom [-P*, 1 - P*] (P* = " +
+                                 num(lim.p_star) + ")" + before_first(head)));
     out.push_back(make_check("slew", slew, "pu of the IBR rating per step",
                              "secondary setpoint move per step within the slew limit"));
     out.push_back(make_check("scheduled_power", sched, "pu of the region base",
-                             "lambda |mu| within the scheduled band"));
+                             "lambda |mu| within the scheduled band" + before_first(sched)));
   }
   std::vector<Check> net;
   for (int l = 0; l < L; ++l) {
