@@ -4,11 +4,9 @@
 
 Usage: scaling.py --ffr FFR --out DIR [--regions 4,8,16,32,64,100] [--topology ring]
 
-The primary design is UFLS-constrained (configs/primary/scaling.json). While design-primary has
-one design step for every region, the step is the grid's smallest dimensioning incident (written
-per grid into DIR/nN/primary-settings.json); once the settings name the incident event
-(nadir_constraint.event), the file is used as it is. The closed-loop run's event is R1's
-dimensioning incident.
+The primary design is UFLS-constrained (configs/primary/scaling.json): each region's isolated
+nadir for its own dimensioning incident stays above UFLS + 0.01 Hz. The closed-loop run's event
+is R1's dimensioning incident.
 
 Writes DIR/scaling.md (table), DIR/scaling.csv and DIR/scaling.png (log-log wall time per stage
 against N). design-controller runs without the Ipopt reference solve (--no-reference-solve), so that
@@ -76,12 +74,6 @@ def main():
         incidents = [r["dimensioning_incident_pu"] for r in grid["regions"]]
         row["smallest_incident_pu"] = min(incidents)
         settings = os.path.join(CONFIGS, "primary", "scaling.json")
-        with open(settings) as fh:
-            primary_settings = json.load(fh)
-        if "event" not in primary_settings.get("nadir_constraint", {}):
-            primary_settings["cost"]["disturbance_pu"] = -min(incidents)
-            settings = f("primary-settings.json")
-            atomic.write_text(settings, json.dumps(primary_settings, indent=1))
         stages = [
             ("build-model", [ffr, "build-model", f("grid.json"), "-o", f("model.json")]),
             ("reduce-model", [ffr, "reduce-model", f("grid.json"), "-q", "-o", f("reduced.json")]),

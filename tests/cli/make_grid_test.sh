@@ -6,8 +6,8 @@
 #  - every region has an incident in (0, its largest machine / S_T], and a region whose incident
 #    was reduced says so in its note;
 #  - oracle for make-grid's a-priori feasibility estimate: design-primary with the nadir
-#    constraint (at the grid's smallest incident, the existing constraint's single design step)
-#    succeeds, and every region's designed isolated nadir (primary.json) is above UFLS + margin;
+#    constraint at each region's own incident succeeds, and every region's designed isolated
+#    nadir for its incident (primary.json event_nadir_with_ibr_hz) is above UFLS + margin;
 #  - the hydro ring (tests/data/ring3-hydro.json) with its primary: K_I = 0.15 refused (exit 2,
 #    one line naming the spectral radius, the gain and the period, nothing written), "rule" runs
 #    with metrics.json's agc.stable true and spectral_radius < 1.
@@ -40,10 +40,9 @@ for r in g["regions"]:
     assert 0 < d <= nominal * (1 + 1e-12), (r["name"], d, nominal)
     assert (d < nominal * (1 - 1e-12)) == ("reduced by make-grid" in r.get("note", "")), r["name"]
     d_min = min(d_min, d)
-if "event" not in s["nadir_constraint"]:
-    s["cost"]["disturbance_pu"] = -d_min
 json.dump(s, open(sys.argv[3], "w"))
 assert s["nadir_constraint"]["enabled"] is True
+assert s["nadir_constraint"]["event"] == "dimensioning_incident"
 PY
   p="$work/p-$n-$topo-$seed-$f0.json"
   "$ffr" design-primary "$g" --settings "$settings" -q -o "$p" > "$work/dp.log" 2>&1 ||
@@ -53,9 +52,12 @@ import json, sys
 p = json.load(open(sys.argv[1])); g = json.load(open(sys.argv[2])); s = json.load(open(sys.argv[3]))
 ufls = g["grid_code"]["ufls_threshold_hz"] - g["f0_hz"]
 margin = s["nadir_constraint"]["margin_hz"]
+incidents = {r["name"]: r["dimensioning_incident_pu"] for r in g["regions"]}
 for r in p["regions"]:
+    # The constraint is at the region's own incident (nadir_event_pu = -incident, exactly).
+    assert r["nadir_event_pu"] == -incidents[r["name"]], (r["name"], r["nadir_event_pu"])
     # 1e-6 Hz: the solver's constraint tolerance on the nadir.
-    assert r["nadir_with_ibr_hz"] >= ufls + margin - 1e-6, (r["name"], r["nadir_with_ibr_hz"], ufls + margin)
+    assert r["event_nadir_with_ibr_hz"] >= ufls + margin - 1e-6, (r["name"], r["event_nadir_with_ibr_hz"], ufls + margin)
 PY
 done
 
