@@ -721,7 +721,7 @@ std::string report_markdown(const Assessment& a, const std::vector<RunVerdict>& 
          num(l.rocof_window_s) + " s, back inside +-" + num(l.recovery_band_hz) + " Hz within " +
          num(l.recovery_time_s) + " s of the last incident and staying there.\n\n";
   out += std::string("**Verdict: ") + (required_passed(a, runs) ? "PASS" : "FAIL") +
-         "** (every contingency for the required variants:";
+         "** (the verdict asks that every contingency pass for the required variants:";
   for (const auto& v : a.variants) if (v.required) out += " " + v.name;
   out += ").\n\n| contingency | source | worst region Δf min / max [Hz] |";
   for (const auto& v : a.variants) out += " " + v.name + " |";
