@@ -73,5 +73,6 @@ add_library(ffr_lib INTERFACE)
 target_link_libraries(ffr_lib INTERFACE ffr_runtime ffr_design)
 # ffr assess (docs/assess.md): contingency set x controller variants in closed loop, judged by
 # the grid-code checks (ffr_assess) and the operating limits; the report. The design tool only.
-ffr_library(ffr_assessment SOURCES assess/assessment.cpp DEPS ffr_assess ffr_closedloop Threads::Threads)
+ffr_library(ffr_assessment SOURCES assess/assessment.cpp assess/assessment_folder.cpp
+  DEPS ffr_assess ffr_closedloop ffr_study Threads::Threads)
 target_link_libraries(ffr_lib INTERFACE ffr_assessment)

@@ -26,11 +26,6 @@ struct StudyOptions {
   bool dry_run = false;
 };
 
-int default_threads() {
-  const unsigned n = std::thread::hardware_concurrency();
-  return n == 0 ? 1 : static_cast<int>(n);
-}
-
 void plan_cmd(const StudyOptions& o) {
   const study::Study st = study::load_study(o.study);
   // The count without the cases: each case is planned on its own (by its index), so a study of
@@ -69,17 +64,10 @@ void print_summary(const study::StudyFolder& f, bool quiet) {
               f.dir.c_str());
 }
 
-std::string self_executable() {
-  std::error_code ec;
-  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) throw RuntimeError("cannot find the path of the running ffr (/proc/self/exe): " + ec.message());
-  return p.string();
-}
-
 study::SubmitOptions submit_options(const StudyOptions& o) {
   study::SubmitOptions s;
   s.backend = o.backend;
-  s.threads = o.threads > 0 ? o.threads : default_threads();
+  s.threads = o.threads > 0 ? o.threads : machine_threads();
   s.shard_size = o.shard_size;
   s.slurm.partition = o.partition;
   s.slurm.time_limit = o.time_limit;
@@ -151,7 +139,7 @@ void status_cmd(const StudyOptions& o) {
 void resubmit_cmd(const StudyOptions& o) {
   io::set_interrupt_outputs(o.dir.c_str());
   const study::StudyFolder f = study::open_study_folder(o.dir);
-  const auto shards = study::resubmit(f, o.threads > 0 ? o.threads : default_threads(), o.quiet);
+  const auto shards = study::resubmit(f, o.threads > 0 ? o.threads : machine_threads(), o.quiet);
   if (o.quiet) return;
   if (shards.empty()) {
     std::printf("nothing to resubmit: every shard of %s is done, pending or running\n", f.dir.c_str());
@@ -173,6 +161,18 @@ void collect_cmd(const StudyOptions& o) {
 }
 
 }  // namespace
+
+int machine_threads() {
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+std::string self_executable() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw RuntimeError("cannot find the path of the running ffr (/proc/self/exe): " + ec.message());
+  return p.string();
+}
 
 void register_study(CLI::App& app) {
   auto opts = std::make_shared<StudyOptions>();

@@ -16,5 +16,9 @@ void register_simulate(CLI::App& app);
 void register_study(CLI::App& app);
 void register_assess(CLI::App& app);
 
+/// The machine's hardware threads (1 if unknown): the default worker count.
+int machine_threads();
+/// The absolute path of the running ffr (/proc/self/exe): what Slurm array tasks run.
+std::string self_executable();
 
 }  // namespace ffr::tools

@@ -237,7 +237,7 @@ Assessment load_assessment(const std::string& path, const Overrides& flags) {
   a.first_instant_s = root.number_or("first_instant_s", 1.0, Range::closed(0.0, 600.0), "s");
   a.threads = static_cast<int>(root.integer_or("threads", 0, 0, 1024));
   if (flags.threads > 0) a.threads = flags.threads;
-  a.backend = root.choice_or("backend", "local", {"local"});
+  a.backend = root.choice_or("backend", "local", {"local", "slurm"});
 
   // Contingencies: each region's dimensioning incident alone, then the listed scenarios.
   std::vector<std::string> incident_regions;
@@ -523,22 +523,30 @@ RunVerdict run_one(const Assessment& a, const Contingency& c, const Variant& v,
 }  // namespace
 
 std::vector<RunVerdict> run_assessment(const Assessment& a, int threads, bool progress) {
-  const std::size_t nv = a.variants.size(), n = a.contingencies.size() * nv;
+  return run_assessment(a, threads, progress, 0, a.contingencies.size());
+}
+
+std::vector<RunVerdict> run_assessment(const Assessment& a, int threads, bool progress, std::size_t first,
+                                       std::size_t last) {
+  last = std::min(last, a.contingencies.size());
+  first = std::min(first, last);
+  const std::size_t nv = a.variants.size(), n = (last - first) * nv;
   // The artifacts loaded once, before the workers share the cache (as ffr study does).
   closedloop::ArtifactCache cache;
   {
     Variant probe;
     probe.mode = Mode::kPrimaryOnly;
-    for (const auto& c : a.contingencies)
-      (void)closedloop::load_run(
-          sim::load_scenario_document(variant_document(a, c, probe), c.scenario_path), &cache);
+    for (std::size_t c = first; c < last; ++c)
+      (void)closedloop::load_run(sim::load_scenario_document(variant_document(a, a.contingencies[c], probe),
+                                                             a.contingencies[c].scenario_path),
+                                 &cache);
   }
   std::vector<RunVerdict> runs(n);
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex print;
   auto worker = [&] {
     for (std::size_t k; (k = next.fetch_add(1)) < n;) {
-      const Contingency& c = a.contingencies[k / nv];
+      const Contingency& c = a.contingencies[first + k / nv];
       const Variant& v = a.variants[k % nv];
       const auto t0 = std::chrono::steady_clock::now();
       runs[k] = run_one(a, c, v, &cache);
@@ -599,6 +607,101 @@ std::string reason(const Check& c, const Limits& l) {
 
 }  // namespace
 
+Json run_json(const RunVerdict& r, bool with_trace) {
+  Json regions = Json::array();
+  for (const auto& ra : r.regions) {
+    Json checks = Json::array();
+    for (const auto& ch : ra.checks) checks.push_back(check_json(ch));
+    regions.push_back({{"region", ra.region}, {"min_deviation_hz", ra.min_deviation_hz},
+                       {"min_deviation_time_s", ra.min_deviation_time_s},
+                       {"max_deviation_hz", ra.max_deviation_hz},
+                       {"max_deviation_time_s", ra.max_deviation_time_s},
+                       {"passed", ra.passed}, {"checks", checks}});
+  }
+  Json net = Json::array();
+  for (const auto& ch : r.constraints) net.push_back(check_json(ch));
+  Json j{{"variant", r.variant},
+         {"status", !r.ran ? "failed_run" : r.passed ? "passed" : "failed"},
+         {"passed", r.passed}, {"ran", r.ran},
+         {"failure", r.ran ? Json(nullptr) : Json(r.failure)},
+         {"mpc_solves", r.mpc_solves}, {"failed_qp_solves", r.failed_qp_solves},
+         {"regions", regions}, {"network_checks", net}, {"scenario", r.scenario}};
+  if (with_trace) {
+    j["contingency"] = r.contingency;
+    j["trace"] = {{"region", r.trace_region}, {"t_s", r.trace_t_s}, {"df_hz", r.trace_df_hz}};
+  }
+  return j;
+}
+
+namespace {
+
+Check check_from_json(const Json& j) {
+  Check c;
+  c.name = j.at("name").get<std::string>();
+  c.passed = j.at("passed").get<bool>();
+  c.value = j.at("value").get<double>();
+  c.limit = j.at("limit").get<double>();
+  c.margin = j.at("margin").get<double>();
+  c.unit = j.at("unit").get<std::string>();
+  if (!j.at("time_s").is_null()) c.time_s = j.at("time_s").get<double>();
+  c.detail = j.at("detail").get<std::string>();
+  return c;
+}
+
+}  // namespace
+
+RunVerdict run_from_json(const Json& j, const std::string& origin) {
+  try {
+    RunVerdict r;
+    r.contingency = j.at("contingency").get<std::string>();
+    r.variant = j.at("variant").get<std::string>();
+    r.ran = j.at("ran").get<bool>();
+    r.passed = j.at("passed").get<bool>();
+    if (!r.ran) r.failure = j.at("failure").get<std::string>();
+    r.mpc_solves = j.at("mpc_solves").get<int>();
+    r.failed_qp_solves = j.at("failed_qp_solves").get<int>();
+    for (const auto& g : j.at("regions")) {
+      RegionAssessment ra;
+      ra.region = g.at("region").get<std::string>();
+      ra.min_deviation_hz = g.at("min_deviation_hz").get<double>();
+      ra.min_deviation_time_s = g.at("min_deviation_time_s").get<double>();
+      ra.max_deviation_hz = g.at("max_deviation_hz").get<double>();
+      ra.max_deviation_time_s = g.at("max_deviation_time_s").get<double>();
+      ra.passed = g.at("passed").get<bool>();
+      for (const auto& c : g.at("checks")) ra.checks.push_back(check_from_json(c));
+      r.regions.push_back(std::move(ra));
+    }
+    for (const auto& c : j.at("network_checks")) r.constraints.push_back(check_from_json(c));
+    r.scenario = j.at("scenario");
+    const Json& tr = j.at("trace");
+    r.trace_region = tr.at("region").get<std::string>();
+    r.trace_t_s = tr.at("t_s").get<std::vector<double>>();
+    r.trace_df_hz = tr.at("df_hz").get<std::vector<double>>();
+    if (r.trace_t_s.size() != r.trace_df_hz.size()) throw InputError("the trace's t_s and df_hz differ in length");
+    return r;
+  } catch (const Json::exception& e) {
+    throw InputError(origin + ": not a run verdict written by ffr assess (" + e.what() + ")");
+  } catch (const InputError& e) {
+    throw InputError(origin + ": not a run verdict written by ffr assess (" + e.what() + ")");
+  }
+}
+
+std::vector<std::string> assessment_inputs(const Assessment& a) {
+  std::vector<std::string> out;
+  auto add = [&](const std::string& p) {
+    if (!p.empty() && std::find(out.begin(), out.end(), p) == out.end()) out.push_back(p);
+  };
+  add(a.file);
+  add(a.grid_path);
+  add(a.primary_path);
+  add(a.controller_path);
+  for (const auto& c : a.contingencies) {
+    if (c.from_file) add(c.scenario_path);
+    add(c.controller_path);
+  }
+  return out;
+}
+
 bool required_passed(const Assessment& a, const std::vector<RunVerdict>& runs) {
   for (const auto& r : runs) {
     const Variant* v = variant_of(a, r.variant);
@@ -633,24 +736,7 @@ Json report_json(const Assessment& a, const std::vector<RunVerdict>& runs) {
       const RunVerdict& r = runs[c * nv + v];
       if (r.passed) passed_by.push_back(r.variant);
       if (a.variants[v].required && !r.passed) req = false;
-      Json regions = Json::array();
-      for (const auto& ra : r.regions) {
-        Json checks = Json::array();
-        for (const auto& ch : ra.checks) checks.push_back(check_json(ch));
-        regions.push_back({{"region", ra.region}, {"min_deviation_hz", ra.min_deviation_hz},
-                           {"min_deviation_time_s", ra.min_deviation_time_s},
-                           {"max_deviation_hz", ra.max_deviation_hz},
-                           {"max_deviation_time_s", ra.max_deviation_time_s},
-                           {"passed", ra.passed}, {"checks", checks}});
-      }
-      Json net = Json::array();
-      for (const auto& ch : r.constraints) net.push_back(check_json(ch));
-      rs.push_back({{"variant", r.variant},
-                    {"status", !r.ran ? "failed_run" : r.passed ? "passed" : "failed"},
-                    {"passed", r.passed}, {"ran", r.ran},
-                    {"failure", r.ran ? Json(nullptr) : Json(r.failure)},
-                    {"mpc_solves", r.mpc_solves}, {"failed_qp_solves", r.failed_qp_solves},
-                    {"regions", regions}, {"network_checks", net}, {"scenario", r.scenario}});
+      rs.push_back(run_json(r, false));
     }
     conts.push_back({{"name", k.name}, {"source", k.source}, {"events", k.scenario.value("events", Json::array())},
                      {"last_incident_s", k.last_incident_s}, {"duration_s", k.duration_s},

@@ -80,6 +80,18 @@ struct RunVerdict {
 
 /// Runs every contingency × variant on `threads` threads (results in that order).
 std::vector<RunVerdict> run_assessment(const Assessment& a, int threads, bool progress);
+/// The same for the contingencies [first, last) alone (a shard of an assessment folder).
+std::vector<RunVerdict> run_assessment(const Assessment& a, int threads, bool progress, std::size_t first,
+                                       std::size_t last);
+
+/// One run as the runs[] entries of assessment.json; with `with_trace` also its contingency and
+/// its figure trace (a shard file of an assessment folder: docs/assess.md).
+io::Json run_json(const RunVerdict& r, bool with_trace);
+/// The inverse of run_json(r, true); InputError naming `origin` if `j` is not one.
+RunVerdict run_from_json(const io::Json& j, const std::string& origin);
+/// The files an assessment reads (the file itself, the grid, the artifacts, listed scenarios
+/// and their controllers), each once, absolute.
+std::vector<std::string> assessment_inputs(const Assessment& a);
 
 io::Json report_json(const Assessment& a, const std::vector<RunVerdict>& runs);
 std::string report_markdown(const Assessment& a, const std::vector<RunVerdict>& runs);

@@ -165,33 +165,28 @@ class LocalBackend final : public Backend {
 // ---------------------------------------------------------------------------------------------
 // Slurm backend: a job array of shards, submitted with sbatch, queried with squeue and sacct.
 
-std::string sbatch_script_path(const StudyFolder& f) { return f.dir + "/slurm/study.sbatch"; }
-std::string jobs_path(const StudyFolder& f) { return f.dir + "/slurm/jobs.json"; }
-
-std::string sbatch_script(const StudyFolder& f) {
-  const std::string logs = f.dir + "/slurm/logs";
-  std::string s;
-  s += "#!/bin/bash\n";
-  s += "# Written by ffr study submit: one array task per shard of study '" + f.study.name + "'\n";
-  s += "# (" + std::to_string(f.num_cases) + " cases in " + std::to_string(f.shards) +
-       " shards of " + std::to_string(f.study.shard_size) +
-       "). The array index is the shard; ffr study resubmit passes --array itself.\n";
-  s += "#SBATCH --job-name=ffr-" + f.study.name + "\n";
-  s += "#SBATCH --output=" + logs + "/shard-%a.job-%A.out\n";
-  s += "#SBATCH --array=0-" + std::to_string(f.shards - 1) + "\n";
-  s += "#SBATCH --ntasks=1\n";
-  s += "#SBATCH --cpus-per-task=" + std::to_string(f.slurm.cpus_per_task) + "\n";
-  if (!f.slurm.time_limit.empty()) s += "#SBATCH --time=" + f.slurm.time_limit + "\n";
-  if (!f.slurm.partition.empty()) s += "#SBATCH --partition=" + f.slurm.partition + "\n";
-  s += "exec " + shell_quote(f.slurm.ffr_executable) + " study run-shard --shard \"$SLURM_ARRAY_TASK_ID\" -j " +
-       std::to_string(f.slurm.cpus_per_task) + " -o " + shell_quote(f.dir) + "\n";
-  return s;
+JobArray study_array(const StudyFolder& f) {
+  JobArray a;
+  a.dir = f.dir;
+  a.job_name = "ffr-" + f.study.name;
+  a.script_file = "study.sbatch";
+  a.comment = "Written by ffr study submit: one array task per shard of study '" + f.study.name + "'\n(" +
+              std::to_string(f.num_cases) + " cases in " + std::to_string(f.shards) + " shards of " +
+              std::to_string(f.study.shard_size) +
+              "). The array index is the shard; ffr study resubmit passes --array itself.";
+  a.tasks = f.shards;
+  a.slurm = f.slurm;
+  a.command = shell_quote(f.slurm.ffr_executable) + " study run-shard --shard \"$SLURM_ARRAY_TASK_ID\" -j " +
+              std::to_string(f.slurm.cpus_per_task) + " -o " + shell_quote(f.dir);
+  return a;
 }
 
-Json read_jobs(const StudyFolder& f) {
-  if (!is_file(jobs_path(f))) return Json::array();
-  Json j = io::parse_json_file(jobs_path(f));
-  if (!j.is_array()) throw InputError(jobs_path(f) + ": expected an array of submissions");
+std::string jobs_path(const std::string& dir) { return dir + "/slurm/jobs.json"; }
+
+Json read_jobs(const std::string& dir) {
+  if (!is_file(jobs_path(dir))) return Json::array();
+  Json j = io::parse_json_file(jobs_path(dir));
+  if (!j.is_array()) throw InputError(jobs_path(dir) + ": expected an array of submissions");
   return j;
 }
 
@@ -251,64 +246,127 @@ void for_each_record(const std::vector<std::string>& argv, Fn&& fn) {
 class SlurmBackend final : public Backend {
  public:
   void submit(const StudyFolder& f, const std::vector<int>& shards, bool quiet) override {
-    io::ensure_directory(f.dir + "/slurm");
-    io::ensure_directory(f.dir + "/slurm/logs");
-    if (!is_file(sbatch_script_path(f))) io::write_file_atomic(sbatch_script_path(f), sbatch_script(f));
-    const std::string array = range_list(shards);
-    std::string out;
-    const int rc = run_program({"sbatch", "--parsable", "--array=" + array, sbatch_script_path(f)}, &out);
-    if (rc != 0) {
-      throw RuntimeError("sbatch " + sbatch_script_path(f) + " --array=" + array + " failed (exit " +
-                         std::to_string(rc) + "): " +
-                         (out.empty() ? std::string("no output") : first_line(out)) +
-                         (rc == 127 ? " (is sbatch on PATH? this must run where Slurm is; or use --backend local)" : ""));
-    }
-    std::string job = first_line(last_line(out));
-    job = job.substr(0, job.find(';'));
-    if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos)
-      throw RuntimeError("sbatch --parsable printed '" + first_line(out) + "'; expected a job id");
-    Json jobs = read_jobs(f);
-    jobs.push_back({{"job_id", job}, {"shards", shards}, {"array", array}});
-    io::write_json_atomic(jobs_path(f), jobs);
+    const std::string job = submit_job_array(study_array(f), shards);
     if (!quiet)
       std::fprintf(stderr, "study %s: submitted Slurm job %s, array %s (%zu shard%s)\n",
-                   f.study.name.c_str(), job.c_str(), array.c_str(), shards.size(),
+                   f.study.name.c_str(), job.c_str(), range_list(shards).c_str(), shards.size(),
                    shards.size() == 1 ? "" : "s");
   }
-
-  std::map<int, ShardStatus> query(const StudyFolder& f) override {
-    std::map<int, ShardStatus> out;
-    const Json jobs = read_jobs(f);
-    // Later submissions override earlier ones for the shards they contain.
-    for (const auto& sub : jobs) {
-      const std::string job = sub.value("job_id", "");
-      if (job.empty()) continue;
-      std::map<int, ShardStatus> seen;
-      auto record = [&](const std::string& id, const std::string& state_text, const std::string& reason) {
-        std::string state = state_text.substr(0, state_text.find(' '));  // "CANCELLED by 0"
-        for (int k : array_indices(id, job)) {
-          ShardStatus s;
-          s.shard = k;
-          s.job = job + "_" + std::to_string(k);
-          s.state = slurm_state(state);
-          s.detail = state + (reason.empty() || reason == "None" ? "" : " (" + reason + ")");
-          seen[k] = s;
-        }
-      };
-      // Accounting first (it keeps finished tasks); it is off on many small clusters.
-      for_each_record({"sacct", "-n", "-P", "-X", "-j", job, "-o", "JobID,State,ExitCode"},
-                      [&](const std::string& id, const std::string& state, const std::string& code) {
-                        record(id, state, code == "0:0" || code.empty() ? "" : "exit " + code);
-                      });
-      // The controller's view: live tasks, and finished ones until MinJobAge.
-      for_each_record({"squeue", "-h", "-r", "-t", "all", "-j", job, "-o", "%i|%T|%r"}, record);
-      for (const auto& [k, s] : seen) out[k] = s;
-    }
-    return out;
-  }
+  std::map<int, ShardStatus> query(const StudyFolder& f) override { return query_job_array(f.dir); }
 };
 
 }  // namespace
+
+std::string sbatch_script(const JobArray& a) {
+  const std::string logs = a.dir + "/slurm/logs";
+  std::string s = "#!/bin/bash\n";
+  std::stringstream comment(a.comment);
+  for (std::string line; std::getline(comment, line);) s += "# " + line + "\n";
+  s += "#SBATCH --job-name=" + a.job_name + "\n";
+  s += "#SBATCH --output=" + logs + "/shard-%a.job-%A.out\n";
+  s += "#SBATCH --array=0-" + std::to_string(a.tasks - 1) + "\n";
+  s += "#SBATCH --ntasks=1\n";
+  s += "#SBATCH --cpus-per-task=" + std::to_string(a.slurm.cpus_per_task) + "\n";
+  if (!a.slurm.time_limit.empty()) s += "#SBATCH --time=" + a.slurm.time_limit + "\n";
+  if (!a.slurm.partition.empty()) s += "#SBATCH --partition=" + a.slurm.partition + "\n";
+  s += "exec " + a.command + "\n";
+  return s;
+}
+
+void write_sbatch_script(const JobArray& a) {
+  io::ensure_directory(a.dir + "/slurm");
+  io::ensure_directory(a.dir + "/slurm/logs");
+  io::write_file_atomic(a.dir + "/slurm/" + a.script_file, sbatch_script(a));
+}
+
+std::string submit_job_array(const JobArray& a, const std::vector<int>& tasks) {
+  const std::string script = a.dir + "/slurm/" + a.script_file;
+  if (!is_file(script)) write_sbatch_script(a);
+  const std::string array = range_list(tasks);
+  std::string out;
+  const int rc = run_program({"sbatch", "--parsable", "--array=" + array, script}, &out);
+  if (rc != 0) {
+    throw RuntimeError("sbatch " + script + " --array=" + array + " failed (exit " + std::to_string(rc) + "): " +
+                       (out.empty() ? std::string("no output") : first_line(out)) +
+                       (rc == 127 ? " (is sbatch on PATH? this must run where Slurm is; or use --backend local)" : ""));
+  }
+  std::string job = first_line(last_line(out));
+  job = job.substr(0, job.find(';'));
+  if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos)
+    throw RuntimeError("sbatch --parsable printed '" + first_line(out) + "'; expected a job id");
+  Json jobs = read_jobs(a.dir);
+  jobs.push_back({{"job_id", job}, {"shards", tasks}, {"array", array}});
+  io::write_json_atomic(jobs_path(a.dir), jobs);
+  return job;
+}
+
+std::map<int, ShardStatus> query_job_array(const std::string& dir) {
+  std::map<int, ShardStatus> out;
+  const Json jobs = read_jobs(dir);
+  // Later submissions override earlier ones for the shards they contain.
+  for (const auto& sub : jobs) {
+    const std::string job = sub.value("job_id", "");
+    if (job.empty()) continue;
+    std::map<int, ShardStatus> seen;
+    auto record = [&](const std::string& id, const std::string& state_text, const std::string& reason) {
+      std::string state = state_text.substr(0, state_text.find(' '));  // "CANCELLED by 0"
+      for (int k : array_indices(id, job)) {
+        ShardStatus s;
+        s.shard = k;
+        s.job = job + "_" + std::to_string(k);
+        s.state = slurm_state(state);
+        s.detail = state + (reason.empty() || reason == "None" ? "" : " (" + reason + ")");
+        seen[k] = s;
+      }
+    };
+    // Accounting first (it keeps finished tasks); it is off on many small clusters.
+    for_each_record({"sacct", "-n", "-P", "-X", "-j", job, "-o", "JobID,State,ExitCode"},
+                    [&](const std::string& id, const std::string& state, const std::string& code) {
+                      record(id, state, code == "0:0" || code.empty() ? "" : "exit " + code);
+                    });
+    // The controller's view: live tasks, and finished ones until MinJobAge.
+    for_each_record({"squeue", "-h", "-r", "-t", "all", "-j", job, "-o", "%i|%T|%r"}, record);
+    for (const auto& [k, s] : seen) out[k] = s;
+  }
+  return out;
+}
+
+ShardStatus task_status(const std::string& dir, int k, const std::string& result_file, const std::string& invalid,
+                        const std::string& error_file, const std::map<int, ShardStatus>& sched) {
+  ShardStatus s;
+  s.shard = k;
+  const auto q = sched.find(k);
+  if (q != sched.end()) s.job = q->second.job;
+  if (is_file(result_file) && invalid.empty()) {
+    s.state = ShardState::kDone;
+    s.detail = fs::relative(result_file, dir).string();
+  } else if (q != sched.end() &&
+             (q->second.state == ShardState::kPending || q->second.state == ShardState::kRunning)) {
+    s.state = q->second.state;
+    s.detail = q->second.detail;
+  } else if (!invalid.empty()) {
+    s.state = ShardState::kFailed;
+    s.detail = "invalid shard file: " + invalid;
+  } else if (is_file(error_file)) {
+    s.state = ShardState::kFailed;
+    s.detail = first_line(read_text(error_file));
+  } else if (q != sched.end()) {
+    s.state = q->second.state == ShardState::kDone ? ShardState::kFailed : q->second.state;
+    s.detail = q->second.state == ShardState::kDone ? "the task ended without writing its shard file"
+                                                    : q->second.detail;
+    // The task's log usually says why (e.g. Slurm's "CANCELLED AT ..." line).
+    const std::string log = dir + "/slurm/logs/shard-" + std::to_string(k) + ".job-" +
+                            q->second.job.substr(0, q->second.job.find('_')) + ".out";
+    if (is_file(log)) {
+      const std::string tail = last_line(read_text(log));
+      if (!tail.empty()) s.detail += ": " + tail;
+    }
+  } else {
+    s.state = ShardState::kMissing;
+    s.detail = "no shard file and no task known to the scheduler";
+  }
+  return s;
+}
 
 std::size_t StudyFolder::first_case(int shard) const { return shard_range(study, num_cases, shard).first; }
 std::size_t StudyFolder::end_case(int shard) const { return shard_range(study, num_cases, shard).second; }
@@ -351,21 +409,26 @@ long slurm_max_array_size() {
   return parse_max_array_size(out);
 }
 
-void check_array_size(const Study& st, std::size_t n, int max_index, long limit, const std::string& dir) {
+void check_array_size(const ArrayItems& w, int max_index, long limit, const std::string& dir) {
   if (limit <= 0 || max_index < limit) return;
-  const int shards = num_shards(st, n);
+  const std::size_t n = w.count;
+  const int shards = static_cast<int>((n + static_cast<std::size_t>(w.shard_size) - 1) / static_cast<std::size_t>(w.shard_size));
   const std::size_t fit = (n + static_cast<std::size_t>(limit) - 1) / static_cast<std::size_t>(limit);
-  std::string msg = "study " + st.name + ": " + std::to_string(shards) + " shards of " +
-                    std::to_string(st.shard_size) + " cases need Slurm array indices up to " +
+  std::string msg = w.kind + " " + w.name + ": " + std::to_string(shards) + " shards of " +
+                    std::to_string(w.shard_size) + " " + w.items + " need Slurm array indices up to " +
                     std::to_string(max_index) + "; the cluster's MaxArraySize is " + std::to_string(limit) +
                     " (indices 0-" + std::to_string(limit - 1) + ", scontrol show config): ";
   if (dir.empty())
     msg += "use --shard-size " + std::to_string(fit) + " or more (at most " + std::to_string(limit) +
-           " shards for " + std::to_string(n) + " cases), or ask for a larger MaxArraySize; nothing was submitted";
+           " shards for " + std::to_string(n) + " " + w.items + "), or ask for a larger MaxArraySize; nothing was submitted";
   else
-    msg += dir + " cannot be run on this cluster as planned: submit the study again into a new folder with --shard-size " +
+    msg += dir + " cannot be run on this cluster as planned: submit the " + w.kind + " again into a new folder with --shard-size " +
            std::to_string(fit) + " or more; nothing was submitted";
   throw InputError(msg);
+}
+
+void check_array_size(const Study& st, std::size_t n, int max_index, long limit, const std::string& dir) {
+  check_array_size(ArrayItems{"study", st.name, "cases", st.shard_size, n}, max_index, limit, dir);
 }
 
 std::string shell_quote(const std::string& s) {
@@ -484,11 +547,7 @@ StudyFolder submit(const std::string& study_path, const std::string& dir, const 
   std::vector<int> all(static_cast<std::size_t>(f.shards));
   for (int k = 0; k < f.shards; ++k) all[static_cast<std::size_t>(k)] = k;
   if (o.dry_run) {
-    if (o.backend == "slurm") {
-      io::ensure_directory(f.dir + "/slurm");
-      io::ensure_directory(f.dir + "/slurm/logs");
-      io::write_file_atomic(sbatch_script_path(f), sbatch_script(f));
-    }
+    if (o.backend == "slurm") write_sbatch_script(study_array(f));
     return f;
   }
   backend->submit(f, all, o.quiet);
@@ -522,10 +581,6 @@ std::vector<ShardStatus> status(const StudyFolder& f) {
   auto sched = make_backend(f.backend, 1)->query(f);
   std::vector<ShardStatus> out;
   for (int k = 0; k < f.shards; ++k) {
-    ShardStatus s;
-    s.shard = k;
-    const auto q = sched.find(k);
-    if (q != sched.end()) s.job = q->second.job;
     // A shard file is done only if it passes its checks (footer, hash, cases): a truncated,
     // empty, edited or foreign file is a failed shard, to resubmit.
     std::string invalid;
@@ -539,36 +594,7 @@ std::vector<ShardStatus> status(const StudyFolder& f) {
         if (paren != std::string::npos) invalid = invalid.substr(0, paren);
       }
     }
-    if (is_file(f.shard_file(k)) && invalid.empty()) {
-      s.state = ShardState::kDone;
-      s.detail = fs::relative(f.shard_file(k), f.dir).string();
-    } else if (q != sched.end() &&
-               (q->second.state == ShardState::kPending || q->second.state == ShardState::kRunning)) {
-      s.state = q->second.state;
-      s.detail = q->second.detail;
-    } else if (!invalid.empty()) {
-      s.state = ShardState::kFailed;
-      s.detail = "invalid shard file: " + invalid;
-    } else if (is_file(f.error_file(k))) {
-      s.state = ShardState::kFailed;
-      s.detail = first_line(read_text(f.error_file(k)));
-    } else if (q != sched.end()) {
-      s.state = q->second.state == ShardState::kDone ? ShardState::kFailed : q->second.state;
-      s.detail = q->second.state == ShardState::kDone
-                     ? "the task ended without writing its shard file"
-                     : q->second.detail;
-      // The task's log usually says why (e.g. Slurm's "CANCELLED AT ..." line).
-      const std::string log = f.dir + "/slurm/logs/shard-" + std::to_string(k) + ".job-" +
-                              q->second.job.substr(0, q->second.job.find('_')) + ".out";
-      if (is_file(log)) {
-        const std::string tail = last_line(read_text(log));
-        if (!tail.empty()) s.detail += ": " + tail;
-      }
-    } else {
-      s.state = ShardState::kMissing;
-      s.detail = "no shard file and no task known to the scheduler";
-    }
-    out.push_back(s);
+    out.push_back(task_status(f.dir, k, f.shard_file(k), invalid, f.error_file(k), sched));
   }
   return out;
 }

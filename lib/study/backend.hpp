@@ -50,6 +50,15 @@ long slurm_max_array_size();
 /// shard size that would fit.
 void check_array_size(const Study& study, std::size_t num_cases, int max_index, long limit,
                       const std::string& what);
+/// What a job array holds, for check_array_size's message ("study NAME: 8 shards of 5 cases").
+struct ArrayItems {
+  std::string kind;   ///< "study", "assessment": also "submit the KIND again"
+  std::string name;
+  std::string items;  ///< "cases", "contingencies"
+  int shard_size = 1;
+  std::size_t count = 0;
+};
+void check_array_size(const ArrayItems& what, int max_index, long limit, const std::string& dir);
 
 /// An opened study folder: the study as planned (the shard size of plan.json), its number of
 /// cases (each shard plans its own: a folder of 1e7 cases opens at once), and the backend
@@ -83,6 +92,34 @@ struct ShardStatus {
   std::string job;     ///< the scheduler's id of the task (e.g. "12_3"); empty if none
   std::string detail;  ///< the output file, the error, or the scheduler's reason
 };
+
+/// A Slurm job array kept in DIR/slurm/: the script (DIR/slurm/SCRIPT), every submission
+/// (DIR/slurm/jobs.json) and each task's log (DIR/slurm/logs/shard-K.job-J.out). The plumbing of
+/// the slurm backend, shared by ffr study and ffr assess: one array task per shard.
+struct JobArray {
+  std::string dir;
+  std::string job_name;     ///< sbatch --job-name
+  std::string script_file;  ///< the script's name in DIR/slurm/
+  std::string comment;      ///< lines written as "# ..." after the shebang
+  int tasks = 0;            ///< the array 0 to tasks - 1
+  SlurmOptions slurm;
+  std::string command;      ///< what each task execs; "$SLURM_ARRAY_TASK_ID" is the shard
+};
+std::string sbatch_script(const JobArray& a);
+/// Writes the script (and DIR/slurm/logs).
+void write_sbatch_script(const JobArray& a);
+/// Submits the array tasks `tasks` with `sbatch --parsable` (writing the script first if it is
+/// missing), records the submission in jobs.json and returns the job id. RuntimeError if sbatch
+/// fails or prints no job id.
+std::string submit_job_array(const JobArray& a, const std::vector<int>& tasks);
+/// What sacct and squeue know of every task of every submission recorded in DIR/slurm/jobs.json
+/// (later submissions override earlier ones).
+std::map<int, ShardStatus> query_job_array(const std::string& dir);
+/// Shard k's state: done if `result_file` exists and `invalid` is empty (the owner's reason why
+/// the file is not acceptable); else pending/running as the scheduler says; else failed with
+/// the invalid file, the `error_file`, or the scheduler's state and the task's log; else missing.
+ShardStatus task_status(const std::string& dir, int k, const std::string& result_file, const std::string& invalid,
+                        const std::string& error_file, const std::map<int, ShardStatus>& sched);
 
 /// One backend. query() returns what the scheduler knows of each shard (by shard index);
 /// the shard files are read by status(), not by the backend.

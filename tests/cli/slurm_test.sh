@@ -10,6 +10,8 @@
 #  2. A slower 40-case study (one variant, 600 s runs, 4 shards): one running array task is
 #     cancelled with scancel; status reports it CANCELLED with its cases, collect refuses naming
 #     them, resubmit reruns only that shard, and the summary then equals the local run's.
+#  3. ffr assess --backend slurm: the KSA contingencies as a 3-task array; the collected
+#     assessment equals the local one byte for byte; an array above MaxArraySize is refused.
 # Exit 77 (skipped, reason printed) only when the daemons cannot start here.
 set -u
 ffr=$1; src=$2; work=$3
@@ -166,4 +168,39 @@ echo "--- status after resubmit:"; cat "$out/cancel.status"
 same_summary "$out/cancel-local" "$out/cancel"
 [ "$(/usr/bin/python3 -c "import json;print(len(json.load(open('$out/cancel/slurm/jobs.json'))))")" -eq 2 ] \
   || fail "resubmit should have made exactly one more job"
+# 3. ffr assess --backend slurm (docs/assess.md section 8): the KSA contingencies in shards of 2
+#    (array 0-2) on the cluster; the collected report equals the local run's byte for byte. One
+#    contingency per task (5 shards > MaxArraySize 4) is refused before anything is written.
+cat > "$out/assess.json" <<JSON
+{"schema": "ffr.assessment/1", "name": "ksa-slurm",
+ "grid": "$work/configs/ksa-2030.json", "primary": "$work/results/ksa/primary-ufls.json",
+ "controller": "$work/results/ksa/controller-ufls.json", "variants": ["full", "primary-only"],
+ "scenarios": [{"scenario": "$work/configs/scenarios/s7-multi-area.json",
+                "controller": "$work/results/ksa/controller-ufls-wide.json"}]}
+JSON
+msg=$("$ffr" assess "$out/assess.json" --backend slurm -q -o "$out/assess-too-many" 2>&1); rc=$?
+[ $rc -eq 2 ] || fail "assess with 5 shards above MaxArraySize 4: exit $rc: $msg"
+echo "$msg" | grep -qxF "error: assessment ksa-slurm: 5 shards of 1 contingencies need Slurm array indices up to 4; the cluster's MaxArraySize is 4 (indices 0-3, scontrol show config): use --shard-size 2 or more (at most 4 shards for 5 contingencies), or ask for a larger MaxArraySize; nothing was submitted" \
+  || fail "assess above MaxArraySize: $msg"
+[ ! -e "$out/assess-too-many" ] || fail "a refused assessment left a folder"
+"$ffr" assess "$out/assess.json" -q -j 2 -o "$out/assess-local" || fail "local assessment"
+t0=$(now)
+"$ffr" assess "$out/assess.json" --backend slurm --shard-size 2 --time 10:00 -o "$out/assess" || fail "slurm assessment"
+rc=1
+for _ in $(seq 1500); do
+  "$ffr" assess status "$out/assess" > "$out/assess.status" 2>&1; rc=$?
+  [ $rc -eq 0 ] && break
+  [ $rc -eq 3 ] || break
+  sleep 0.2
+done
+[ $rc -eq 0 ] || { cat "$out/assess.status"; fail "assess status did not reach exit 0 (last exit $rc)"; }
+t1=$(now)
+echo "--- ffr assess status:"; cat "$out/assess.status"
+grep -q "^#SBATCH --array=0-2$" "$out/assess/slurm/assess.sbatch" || fail "the assess script has no 3-task array"
+"$ffr" assess collect "$out/assess" -q || fail "assess collect"
+for f in assessment.json assessment.md assessment.svg; do
+  cmp "$out/assess-local/$f" "$out/assess/$f" || fail "$f differs between the local and the Slurm assessment"
+done
+echo "assessment on Slurm (submit to every shard done) $(elapsed "$t0" "$t1") s; report identical to the local run's"
+
 echo "slurm tests passed"
