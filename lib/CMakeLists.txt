@@ -25,7 +25,7 @@ ffr_library(ffr_model SOURCES model/turbine_model.cpp model/steam_reheat.cpp mod
   DEPS ffr_io)
 ffr_library(ffr_sim SOURCES sim/cvode_integrator.cpp sim/scenario.cpp sim/open_loop.cpp
   sim/metrics.cpp sim/sim_output.cpp
-  DEPS ffr_model SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+  DEPS ffr_model ffr_assess SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
        SUNDIALS::sunlinsoldense_shared)
 # The artifacts that pass between the stages, each one C++ type with its reader and writer, and
 # the primary filter block F_i(s) they describe.

@@ -108,28 +108,16 @@ void assess_status_cmd(const AssessOptions& o) {
   const assess::AssessmentFolder f = assess::open_assessment_folder(o.dir);
   const auto shards = assess::assessment_status(f);
   std::printf("%s", assess::format_assessment_status(f, shards).c_str());
-  bool live = false, lost = false;
-  for (const auto& s : shards) {
-    const bool l = s.state == study::ShardState::kPending || s.state == study::ShardState::kRunning;
-    live = live || l;
-    lost = lost || (!l && s.state != study::ShardState::kDone);
-  }
-  exit_status() = live ? 3 : lost ? 4 : 0;
+  exit_status() = study::status_exit_code(shards);
 }
 
 void assess_resubmit_cmd(const AssessOptions& o) {
   io::set_interrupt_outputs(o.dir.c_str());
   const assess::AssessmentFolder f = assess::open_assessment_folder(o.dir);
   const auto shards = assess::resubmit_assessment(f, o.quiet);
-  if (o.quiet) return;
-  if (shards.empty()) {
-    std::printf("nothing to resubmit: every shard of %s is done, pending or running\n", f.dir.c_str());
-    return;
-  }
-  std::string list;
-  for (int k : shards) list += (list.empty() ? "" : ", ") + std::to_string(k);
-  std::printf("resubmitted %zu shard%s (%s) of assessment %s; follow with: ffr assess status %s\n", shards.size(),
-              shards.size() == 1 ? "" : "s", list.c_str(), f.assessment.name.c_str(), f.dir.c_str());
+  if (!o.quiet)
+    std::fputs(study::resubmit_report("assessment " + f.assessment.name, "ffr assess status", f.dir, shards, false)
+                   .c_str(), stdout);
 }
 
 void assess_collect_cmd(const AssessOptions& o) {

@@ -127,29 +127,16 @@ void status_cmd(const StudyOptions& o) {
   const study::StudyFolder f = study::open_study_folder(o.dir);
   const auto shards = study::status(f);
   std::printf("%s", study::format_status(f, shards).c_str());
-  bool live = false, lost = false;
-  for (const auto& s : shards) {
-    live = live || s.state == study::ShardState::kPending || s.state == study::ShardState::kRunning;
-    lost = lost || (s.state != study::ShardState::kDone && s.state != study::ShardState::kPending &&
-                    s.state != study::ShardState::kRunning);
-  }
-  exit_status() = live ? 3 : lost ? 4 : 0;
+  exit_status() = study::status_exit_code(shards);
 }
 
 void resubmit_cmd(const StudyOptions& o) {
   io::set_interrupt_outputs(o.dir.c_str());
   const study::StudyFolder f = study::open_study_folder(o.dir);
   const auto shards = study::resubmit(f, o.threads > 0 ? o.threads : machine_threads(), o.quiet);
-  if (o.quiet) return;
-  if (shards.empty()) {
-    std::printf("nothing to resubmit: every shard of %s is done, pending or running\n", f.dir.c_str());
-    return;
-  }
-  std::string list;
-  for (int k : shards) list += (list.empty() ? "" : ", ") + std::to_string(k);
-  std::printf("resubmitted %zu shard%s (%s) of study %s%s\n", shards.size(), shards.size() == 1 ? "" : "s",
-              list.c_str(), f.study.name.c_str(),
-              f.backend == "local" ? " and collected" : ("; follow with: ffr study status " + f.dir).c_str());
+  if (!o.quiet)
+    std::fputs(study::resubmit_report("study " + f.study.name, "ffr study status", f.dir, shards,
+                                      f.backend == "local").c_str(), stdout);
 }
 
 void collect_cmd(const StudyOptions& o) {

@@ -100,16 +100,8 @@ std::size_t AssessmentFolder::first(int shard) const {
   return std::min(assessment.contingencies.size(), static_cast<std::size_t>(shard) * static_cast<std::size_t>(shard_size));
 }
 std::size_t AssessmentFolder::end(int shard) const { return first(shard + 1); }
-std::string AssessmentFolder::shard_file(int shard) const {
-  char name[64];
-  std::snprintf(name, sizeof name, "/shards/shard-%05d.json", shard);
-  return dir + name;
-}
-std::string AssessmentFolder::error_file(int shard) const {
-  char name[64];
-  std::snprintf(name, sizeof name, "/shards/shard-%05d.error", shard);
-  return dir + name;
-}
+std::string AssessmentFolder::shard_file(int shard) const { return study::shard_path(dir, shard, "json"); }
+std::string AssessmentFolder::error_file(int shard) const { return study::shard_path(dir, shard, "error"); }
 
 study::JobArray AssessmentFolder::job_array() const {
   study::JobArray j;

@@ -187,24 +187,34 @@ Check recovery_check(const std::vector<double>& t, const std::vector<double>& f,
 
 }  // namespace
 
+Extrema extrema(const std::vector<double>& t, const std::vector<double>& f) {
+  Extrema e;
+  e.min = e.max = f.front();
+  e.min_time_s = e.max_time_s = t.front();
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    if (f[k] < e.min) {
+      e.min = f[k];
+      e.min_time_s = t[k];
+    }
+    if (f[k] > e.max) {
+      e.max = f[k];
+      e.max_time_s = t[k];
+    }
+  }
+  return e;
+}
+
 RegionAssessment assess_region(const std::string& region, const std::vector<double>& t,
                                const std::vector<double>& f, double last_incident_s,
                                const Limits& limits) {
   validate(region, t, f, last_incident_s, limits);
   RegionAssessment a;
   a.region = region;
-  a.min_deviation_hz = a.max_deviation_hz = f.front();
-  a.min_deviation_time_s = a.max_deviation_time_s = t.front();
-  for (std::size_t k = 1; k < t.size(); ++k) {
-    if (f[k] < a.min_deviation_hz) {
-      a.min_deviation_hz = f[k];
-      a.min_deviation_time_s = t[k];
-    }
-    if (f[k] > a.max_deviation_hz) {
-      a.max_deviation_hz = f[k];
-      a.max_deviation_time_s = t[k];
-    }
-  }
+  const Extrema e = extrema(t, f);
+  a.min_deviation_hz = e.min;
+  a.min_deviation_time_s = e.min_time_s;
+  a.max_deviation_hz = e.max;
+  a.max_deviation_time_s = e.max_time_s;
   a.checks.push_back(level_check("ufls", true, t, f, a.min_deviation_hz, a.min_deviation_time_s,
                                  limits.ufls_deviation_hz));
   a.checks.push_back(level_check("over_frequency", false, t, f, a.max_deviation_hz,

@@ -42,6 +42,13 @@ struct RegionAssessment {
 /// sizes that differ, fewer than 2 samples, non-increasing t, or a non-finite value; also on
 /// limits of the wrong sign, a last incident outside [t_s.front(), t_s.back()] and a run
 /// shorter than one RoCoF window (nothing to judge RoCoF on).
+/// The lowest and the highest sample of f over t, each at its first occurrence (t and f
+/// non-empty, of one length): the minimum and maximum deviation of metrics.json and of assess.
+struct Extrema {
+  double min = 0.0, min_time_s = 0.0, max = 0.0, max_time_s = 0.0;
+};
+Extrema extrema(const std::vector<double>& t, const std::vector<double>& f);
+
 RegionAssessment assess_region(const std::string& region, const std::vector<double>& t_s,
                                const std::vector<double>& df_hz, double last_incident_s,
                                const Limits& limits);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "assess/checks.hpp"
+
 namespace ffr::sim {
 
 double interpolate(const std::vector<double>& t, const std::vector<double>& y, double at) {
@@ -22,17 +24,12 @@ RegionMetrics compute_region_metrics(const std::string& name, const std::vector<
   m.name = name;
   m.rocof_window_s = o.rocof_window_s;
   const std::size_t n = t.size();
-  m.min_deviation_hz = m.max_deviation_hz = f.front();
-  m.min_deviation_time_s = m.max_deviation_time_s = t.front();
+  const assess::Extrema e = assess::extrema(t, f);
+  m.min_deviation_hz = e.min;
+  m.min_deviation_time_s = e.min_time_s;
+  m.max_deviation_hz = e.max;
+  m.max_deviation_time_s = e.max_time_s;
   for (std::size_t k = 0; k < n; ++k) {
-    if (f[k] < m.min_deviation_hz) {
-      m.min_deviation_hz = f[k];
-      m.min_deviation_time_s = t[k];
-    }
-    if (f[k] > m.max_deviation_hz) {
-      m.max_deviation_hz = f[k];
-      m.max_deviation_time_s = t[k];
-    }
     if (std::abs(rocof[k]) > m.max_rocof_hz_per_s) {
       m.max_rocof_hz_per_s = std::abs(rocof[k]);
       m.max_rocof_time_s = t[k];

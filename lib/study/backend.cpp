@@ -373,15 +373,31 @@ std::size_t StudyFolder::end_case(int shard) const { return shard_range(study, n
 std::vector<Case> StudyFolder::shard_cases(int shard) const {
   return plan(study, first_case(shard), end_case(shard));
 }
-std::string StudyFolder::shard_file(int shard) const {
+std::string shard_path(const std::string& dir, int shard, const char* ext) {
   char name[64];
-  std::snprintf(name, sizeof name, "/shards/shard-%05d.csv", shard);
+  std::snprintf(name, sizeof name, "/shards/shard-%05d.%s", shard, ext);
   return dir + name;
 }
-std::string StudyFolder::error_file(int shard) const {
-  char name[64];
-  std::snprintf(name, sizeof name, "/shards/shard-%05d.error", shard);
-  return dir + name;
+std::string StudyFolder::shard_file(int shard) const { return shard_path(dir, shard, "csv"); }
+std::string StudyFolder::error_file(int shard) const { return shard_path(dir, shard, "error"); }
+
+std::string resubmit_report(const std::string& what, const std::string& status_command, const std::string& dir,
+                            const std::vector<int>& shards, bool collected) {
+  if (shards.empty()) return "nothing to resubmit: every shard of " + dir + " is done, pending or running\n";
+  std::string list;
+  for (int k : shards) list += (list.empty() ? "" : ", ") + std::to_string(k);
+  return "resubmitted " + std::to_string(shards.size()) + " shard" + (shards.size() == 1 ? "" : "s") + " (" + list +
+         ") of " + what + (collected ? " and collected" : "; follow with: " + status_command + " " + dir) + "\n";
+}
+
+int status_exit_code(const std::vector<ShardStatus>& shards) {
+  bool live = false, lost = false;
+  for (const auto& s : shards) {
+    const bool l = s.state == ShardState::kPending || s.state == ShardState::kRunning;
+    live = live || l;
+    lost = lost || (!l && s.state != ShardState::kDone);
+  }
+  return live ? 3 : lost ? 4 : 0;
 }
 
 long parse_max_array_size(const std::string& text) {

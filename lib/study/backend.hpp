@@ -93,6 +93,16 @@ struct ShardStatus {
   std::string detail;  ///< the output file, the error, or the scheduler's reason
 };
 
+/// DIR/shards/shard-NNNNN.EXT: a shard's file (csv, json, error).
+std::string shard_path(const std::string& dir, int shard, const char* ext);
+/// The exit status of `status`: 0 complete, 3 some shard pending or running, 4 else (failed or
+/// missing shards).
+int status_exit_code(const std::vector<ShardStatus>& shards);
+/// What `resubmit` prints: the shards resubmitted (or that there was nothing to do), then that
+/// they were collected (local) or the status command to follow them with.
+std::string resubmit_report(const std::string& what, const std::string& status_command, const std::string& dir,
+                            const std::vector<int>& shards, bool collected);
+
 /// A Slurm job array kept in DIR/slurm/: the script (DIR/slurm/SCRIPT), every submission
 /// (DIR/slurm/jobs.json) and each task's log (DIR/slurm/logs/shard-K.job-J.out). The plumbing of
 /// the slurm backend, shared by ffr study and ffr assess: one array task per shard.
