@@ -306,6 +306,12 @@ add_test(NAME cli.make-grid
 # same run by ffr simulate (tests/assess/recompute.py), a tightened code, runs that fail, bad input.
 add_test(NAME cli.assess COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.assess PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
+# The README's pipeline as written, in an empty folder (tests/cli/readme_pipeline_test.sh): every
+# command runs, and its scenario-4 run reproduces the recorded answer.
+add_test(NAME cli.readme-pipeline
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/readme_pipeline_test.sh $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-readme-pipeline)
+set_tests_properties(cli.readme-pipeline PROPERTIES COST 20)
 # ffr assess --backend slurm folders, every shard run by hand (tests/cli/assess_folder_test.sh):
 # the collected report equals the local one byte for byte; invalid shards; refusals.
 add_test(NAME cli.assess.folder COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_folder_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})

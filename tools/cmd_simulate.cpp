@@ -5,6 +5,7 @@
 
 #include "closedloop/simulate.hpp"
 #include "commands.hpp"
+#include "simulate_options.hpp"
 #include "io/interrupt.hpp"
 
 namespace ffr::tools {
@@ -17,16 +18,7 @@ void register_simulate(CLI::App& app) {
       "Run an ffr.scenario/1 file against the full-order plant: open loop (CVODE), or with a "
       "control block in closed loop (primary, observer, MPC or PI-AGC); write timeseries.csv, "
       "metrics.json and, with an MPC, mpc_log.csv into OUTDIR.");
-  sub->add_option("SCENARIO", opts->scenario, "scenario (ffr.scenario/1 JSON)")->required();
-  sub->add_option("-o,--output", opts->output_dir, "output folder (created if missing)")
-      ->required();
-  sub->add_flag("--accept-edited", opts->accept_edited,
-                "run a primary.json or controller.json whose content no longer matches its recorded "
-                "payload hash (edited by hand); metrics.json records that it did");
-  sub->add_flag("-q,--quiet", *quiet, "no progress and no table");
-  sub->add_option("--max-memory-gb", opts->max_memory_gb,
-                  "refuse a run whose samples would take more memory than this (GB, default 2)")
-      ->check(CLI::Range(1e-3, 1e6));
+  add_simulate_options(*sub, *opts, *quiet);
   sub->callback([opts, quiet] {
     io::set_interrupt_outputs(opts->output_dir.c_str());
     opts->progress = !*quiet;

@@ -8,6 +8,7 @@
 
 #include "cli_main.hpp"
 #include "closedloop/simulate.hpp"
+#include "simulate_options.hpp"
 #include "ffr/version.hpp"
 #include "io/interrupt.hpp"
 
@@ -22,16 +23,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("ffr-run ") + ffr::kVersion);
   ffr::closedloop::SimulateOptions options;
   bool quiet = false;
-  app.add_option("SCENARIO", options.scenario, "scenario (ffr.scenario/1 JSON)")->required();
-  app.add_option("-o,--output", options.output_dir, "output folder (created if missing)")
-      ->required();
-  app.add_flag("--accept-edited", options.accept_edited,
-               "run a primary.json or controller.json whose content no longer matches its recorded "
-                "payload hash (edited by hand); metrics.json records that it did");
-  app.add_flag("-q,--quiet", quiet, "no progress and no table");
-  app.add_option("--max-memory-gb", options.max_memory_gb,
-                 "refuse a run whose samples would take more memory than this (GB, default 2)")
-      ->check(CLI::Range(1e-3, 1e6));
+  ffr::tools::add_simulate_options(app, options, quiet);
   app.callback([&] {
     ffr::io::set_interrupt_outputs(options.output_dir.c_str());
     options.progress = !quiet;

@@ -2,9 +2,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <tuple>
 
 #include "closedloop/closed_loop.hpp"
 #include "closedloop/run_output.hpp"
+#include "io/errors.hpp"
+#include "io/json_reader.hpp"
 #include "io/json_writer.hpp"
 #include "io/output_guard.hpp"
 #include "model/grid.hpp"
@@ -35,8 +39,8 @@ class Progress {
   Clock::time_point start_, last_;
 };
 
-std::string closed_loop(const SimulateOptions& o) {
-  const RunInputs in = load_run(o.scenario, io::ReadOptions{o.accept_edited});
+std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario) {
+  const RunInputs in = load_run(std::move(scenario), nullptr, io::ReadOptions{o.accept_edited});
   // The folder is checked and locked before the work: a second run into it fails at once.
   io::RunFolder folder("-o", o.output_dir, sim::run_file_names());
   folder.check_inputs({o.scenario, in.scenario.grid_path, in.scenario.control.primary_path,
@@ -92,13 +96,35 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
   return out;
 }
 
+// The scenario with the command line's --grid, --primary and --controller in place of its own.
+sim::Scenario load_with_overrides(const SimulateOptions& o) {
+  if (o.grid.empty() && o.primary.empty() && o.controller.empty()) return sim::load_scenario(o.scenario);
+  io::Json doc = io::parse_json_file(o.scenario);
+  if (!doc.is_object()) return sim::load_scenario(o.scenario);  // its own message
+  auto path = [](const std::string& option, const std::string& p) {
+    const std::string problem = io::input_file_problem(p);
+    if (!problem.empty()) throw InputError(option + ": got \"" + p + "\"; expected a file (" + problem + ")");
+    return std::filesystem::absolute(p).lexically_normal().string();
+  };
+  if (!o.grid.empty()) doc["grid"] = path("--grid", o.grid);
+  for (const auto& [option, value, key] : {std::tuple<const char*, const std::string&, const char*>{"--primary", o.primary, "primary"},
+                                          {"--controller", o.controller, "controller"}}) {
+    if (value.empty()) continue;
+    if (!doc.contains("control") || !doc["control"].is_object())
+      throw InputError(std::string(option) + ": " + o.scenario +
+                       " has no control block (an open-loop run uses no " + key + "): nothing to replace");
+    doc["control"][key] = path(option, value);
+  }
+  return sim::load_scenario_document(doc, o.scenario);
+}
+
 }  // namespace
 
 std::string simulate(const SimulateOptions& o) {
-  sim::Scenario scenario = sim::load_scenario(o.scenario);
+  sim::Scenario scenario = load_with_overrides(o);
   if (scenario.control.present || !scenario.pseudorandom.empty() || !scenario.noise.empty() ||
       !scenario.profiles.empty() || !scenario.grid_set.empty())
-    return closed_loop(o);
+    return closed_loop(o, std::move(scenario));
   return open_loop(o, std::move(scenario));
 }
 

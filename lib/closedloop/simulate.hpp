@@ -20,6 +20,10 @@ struct SimulateOptions {
   /// The most memory the run's samples may take (GB; sim::kDefaultMaxRunMemoryGb): a larger run
   /// is refused before it starts (`--max-memory-gb`).
   double max_memory_gb = 2.0;
+  /// `--grid`, `--primary`, `--controller`: files (relative to the working directory) that
+  /// replace the scenario's grid and control.primary / control.controller (empty: the
+  /// scenario's). A pipeline's own artifacts run with the shipped scenarios this way.
+  std::string grid, primary, controller;
 };
 
 /// Runs the scenario and writes its outputs into options.output_dir. Returns the report (the

@@ -269,6 +269,19 @@ std::string format_controller_report(const ControllerDesign& d) {
                 embedding_name(c.prediction.embedding), static_cast<int>(c.prediction.Phi.rows()),
                 c.prediction_error_exact_hz, c.prediction_error_tustin_hz);
   out += line;
+  // What the two figures mean (docs/controller.md, "Prediction model and the primary embedding").
+  const double band = c.settings.frequency_band_hz, tustin = c.prediction_error_tustin_hz;
+  std::string verdict;
+  if (!std::isfinite(tustin) || tustin > 0.5 * c.f0_hz)
+    verdict = "diverges: its predicted frequency grows without bound where the continuous loop settles";
+  else if (tustin > band)
+    verdict = "is " + format_number(tustin / band) + " times the +-" + format_number(band) + " Hz band the MPC keeps";
+  else
+    verdict = "is within the +-" + format_number(band) + " Hz band the MPC keeps";
+  out += "  (the largest |df| error over the horizon after a -0.02 pu step in each region, u = 0, against the "
+         "matrix exponential of the continuous loop; the paper's Tustin discretisation of each F_i at dt " +
+         format_number(c.settings.dt_s) + " s " + verdict + "; the " + embedding_name(c.prediction.embedding) +
+         " embedding is used)\n";
   std::snprintf(line, sizeof line,
                 "QP: %d variables (%d moves, %d slacks), %d constraints, %d parameters\n",
                 c.qp.num_variables(), c.qp.num_moves, c.qp.num_slacks, c.qp.num_constraints(),
