@@ -311,7 +311,8 @@ def build(rep):
     rep.add("", "The paper's type totals against the sums of its region entries: " +
             ("; ".join(bad) if bad else "all agree (to 0.05 GW)") + ".")
     h_s = 5.0 * rep.pv("table2/gas_diesel/Southern") / rep.pv("table2/total/Southern")
-    rep.why([(["table2.inertia.Southern"],
+    h_ours = rep.src("model-2030.json", f"/regions/{rep.region('model-2030.json', 'Southern')}/inertia_h_s")[0]
+    rep.why([(["table2.inertia.Southern"] if abs(h_ours - h_s) < 5e-4 else [],
               f"H_i Southern: the paper's own capacities give 5 s × {rep.pv('table2/gas_diesel/Southern'):.1f} GW "
               f"/ {rep.pv('table2/total/Southern'):.1f} GW = {h_s:.3f} s (eq. (5), H = 5 s for every "
               "synchronous unit); ours is computed from them, the paper prints another value. "
@@ -387,12 +388,15 @@ def build(rep):
     rep.add("", "The UFLS-constrained design the closed-loop runs use, and the isolated nadirs: " +
             rep.output_link(TABLES["table3"]) + ".")
     diffs = [f"table3.{k}.{r}" for k, _, _ in names for r in PAPER_REGIONS]
+    prim = rep._load("primary.json")["regions"]
+    costlier = all(r["reference"]["cost"] > r["cost"] for r in prim)
     rep.why([(diffs,
               "Every parameter: the optimum depends on the plant, and the paper gives no "
               "turbine-governor data; ours are typical literature values (" +
-              case(4, "4. Turbine-governor models (the paper gives no parameters)") + "). In our "
-              "model the paper's θ costs more than our optimum (rows *J at the paper's θ*), so the "
-              "paper's point is not the optimum of our model. Further open choices move it: the "
+              case(4, "4. Turbine-governor models (the paper gives no parameters)") + ")." +
+              (" In our model the paper's θ costs more than our optimum in every region (rows *J at "
+               "the paper's θ*), so the paper's point is not the optimum of our model." if costlier else "") +
+              " Further open choices move it: the "
               "unit of Δf in the cost (pu), the horizon T = 20 s and T_d = T_c = 0.1 s (" +
               case(7, "7. Primary control (paper Sec. IV-A; `configs/primary/*.json`)") + ", " +
               cl("configs/primary/ksa-2030.json") + "). Which of them accounts for how much of the "
@@ -421,7 +425,8 @@ def build(rep):
             "region above UFLS (paper column: the UFLS deviation, Sec. III-D). The bound is checked "
             "for our optimum of the paper's problem and for our UFLS-constrained design (isolated "
             "nadir ≥ UFLS + 0.01 Hz, beyond the paper).")
-    rep.why([([f"fig5.primary.json.{r}" for r in ("Central", "Eastern", "Southern", "Western")],
+    holds = all(rep.rows[f"fig5.primary-ufls.json.{r}"] == "holds" for r in ("Central", "Eastern", "Southern", "Western"))
+    rep.why([([f"fig5.primary.json.{r}" for r in ("Central", "Eastern", "Southern", "Western")] if holds else [],
               "Paper's problem below UFLS: with our turbine data the paper's two claims (an interior "
               "optimum of its cost, every isolated region above UFLS) do not both hold (" +
               case(7, "7. Primary control (paper Sec. IV-A; `configs/primary/*.json`)") + ", open "
@@ -454,7 +459,8 @@ def build(rep):
     rep.add("", "ρ is stored as a fraction; the difference column compares 100 × ours with the "
             "paper's percentage. Every region's HSVs, bound, H∞ error and RMSE: " +
             rep.output_link(TABLES["fig6"]) + ".")
-    rep.why([(["fig6.rho"],
+    rho2 = 100 * rep.src("reduced.json", f"/regions/{w}/rho_squared")[0]
+    rep.why([(["fig6.rho"] if abs(rho2 - rep.pv("fig6/rho_r3_western_percent")) < 0.01 else [],
               "ρ(3): the paper's eq. (61) ratio of HSV sums gives less than its 99.99 % for our "
               "model; the ratio of *squared* HSVs (ρ₂) is within 0.01 percentage points of it, so "
               "the paper's number matches the squared form. Both are reported (" +
@@ -469,6 +475,7 @@ def build(rep):
     s4p = "runs/s4-central-paper-primary/metrics.json"
     s7, s8 = "runs/s7-multi-area/metrics.json", "runs/s8-pseudorandom/metrics.json"
     c4 = rep.region(s4, "Central")
+    ufls = rep.pv("text/ufls_deviation_hz")
     closed = (cl("docs/closed_loop.md", "5. The paper's scenarios (configs/scenarios, results/Makefile)",
                  "docs/closed_loop.md §5") + ", " + cl("configs/scenarios/s4-central.json"))
     plant = case(4, "4. Turbine-governor models (the paper gives no parameters)")
@@ -488,7 +495,9 @@ def build(rep):
     rep.add("", "Paper: the frequency stays above UFLS and is regulated to nominal within about "
             "three seconds. Ours stays above UFLS; its settling time (2 % of the largest excursion, "
             "as Table IV) is the row above.")
-    rep.why([(["fig7.Central", "fig7.paperprim"],
+    pp = rep.src(s4p, f"/regions/{rep.region(s4p, 'Central')}/min_deviation_hz")[0]
+    ours4 = rep.src(s4, f"/regions/{c4}/min_deviation_hz")[0]
+    rep.why([(["fig7.Central", "fig7.paperprim"] if pp < ours4 and pp < ufls else [],
               "Nadir: our runs use the UFLS-constrained primary design (" + closed + "); with our "
               "optimum of the paper's own problem the nadir is deeper and crosses UFLS (row "
               "*paper-problem primary*). Neither equals the paper's: the primary gains and the "
@@ -531,10 +540,16 @@ def build(rep):
             rep.row("fig9.ufls", "Central crosses UFLS", s5, "/violations/ufls", key="fig9/crosses_ufls"),
             rep.row("fig9.openloop", "min Δf Central without any IBR support (Fig. 2) [Hz]", "fig2-2030/metrics.json",
                     f"/regions/{rep.region('fig2-2030/metrics.json', 'Central')}/min_deviation_hz"),
-            rep.row("fig9.time", "time of the Central nadir [s]", s5, f"/regions/{c5}/min_deviation_time_s", dec=2)]
+            rep.row("fig9.time", "time of the Central nadir [s]", s5, f"/regions/{c5}/min_deviation_time_s", dec=2),
+            rep.row("fig9.first", "first MPC instant [s]", "runs/s5-central-no-primary/mpc_log.csv", "/0/t_s",
+                    key="fig7/first_mpc_s", dec=2, paper_dec=0)]
     rep.table(rows)
-    rep.why([(["fig9.nadir"],
-              "Nadir: the first MPC command (t = 1 s) comes after the nadir (row *time*), so the "
+    t_nadir = rep.src(s5, f"/regions/{c5}/min_deviation_time_s")[0]
+    t_first = float(rep.src("runs/s5-central-no-primary/mpc_log.csv", "/0/t_s")[0])
+    open_nadir = rep.src("fig2-2030/metrics.json", f"/regions/{rep.region('fig2-2030/metrics.json', 'Central')}/min_deviation_hz")[0]
+    same_nadir = abs(open_nadir - rep.src(s5, f"/regions/{c5}/min_deviation_hz")[0]) < 5e-5
+    rep.why([(["fig9.nadir"] if t_nadir < t_first and same_nadir else [],
+              "Nadir: the first MPC command comes after the nadir (rows *time* and *first MPC*), so the "
               "nadir is that of the grid without IBR support (row *Fig. 2*): the difference is the "
               "plant, whose turbine data the paper does not give (" + plant + "), not the MPC.")])
 
@@ -629,9 +644,14 @@ def build(rep):
             "first number and our maximum with the second, unsigned. The paper's settling time "
             "there is NA, as ours would be. All scenarios and the baselines (PI-AGC, primary only): " +
             rep.output_link(TABLES["table4"]) + ".")
+    hp = rep.pv("table2/inertia_h_s/Central") + 0.005
+    below = all(rep.pv(f"table4/{k}/rocof_hz_per_s") < 60.0 * 0.02 / (2 * hp) for k in ("s4", "s5"))
+    grid45 = all(abs(s * 45 - round(s * 45)) < 0.01 for s in settle)
+    band5 = rep.src(os.path.relpath(os.path.join(REPO, "configs/mpc/ksa-2030-no-primary.json"), rep.ksa),
+                    "/scheduled_band_pu")[0]
     rep.why([(["t4.s4.nadir"], "s4 nadir: as Fig. 7 above (primary design and plant)."),
              (["t4.s5.nadir"], "s5 nadir: as Fig. 9 above (the plant; the MPC acts after the nadir)."),
-             (["t4.s4.rocof", "t4.s5.rocof", "t4.s7W.rocof", "t4.s7E.rocof"],
+             (["t4.s4.rocof", "t4.s5.rocof", "t4.s7W.rocof", "t4.s7E.rocof"] if below else [],
               f"Max RoCoF: right after a 0.02 pu step in Central nothing but inertia acts, so the "
               f"slope there is f0 ΔP / (2 H_C) = 60 × 0.02 / (2 × {h_c:.4f}) = {rocof0:.4f} Hz/s, and a "
               f"maximum over time cannot be smaller. With the paper's own H_C (printed {rep.pv('table2/inertia_h_s/Central'):.2f}, "
@@ -643,18 +663,19 @@ def build(rep):
               "the smaller differences of scenario 7. Our 0.5 s window "
               "average is in " + rep.output_link(TABLES["table4"]) + "."),
              (["t4.s4.settle", "t4.s5.settle", "t4.s7W.settle", "t4.s7E.settle"],
-              "Settling: same definition as the paper (footnote 2); not known why the times differ. "
-              "The paper's settling times are multiples of 1/45 s (" +
-              ", ".join(f"{s:g} = {round(s * 45):d}/45" for s in settle) + "), so its samples "
-              "were probably 1/45 s apart (ours 0.01 s); that cannot account for differences of "
-              "seconds."),
+              "Settling: same definition as the paper (footnote 2); not known why the times differ." +
+              (" The paper's settling times are multiples of 1/45 s (" +
+               ", ".join(f"{s:g} = {round(s * 45):d}/45" for s in settle) + "), so its samples were "
+               "perhaps 1/45 s apart (ours 0.01 s); that cannot account for differences of seconds."
+               if grid45 else "")),
              (["t4.s4.effort", "t4.s5.effort", "t4.s7W.effort", "t4.s8.effort"],
               "Control effort: our reading of an undefined metric (" +
               case(10, "10. Scenarios (paper Secs. III-D and V) and the metrics") + "); the scenario "
               "8 value also depends on its seeded draw."),
              (["t4.s5.sched"],
               "s5 scheduled power: the paper reports it violated, ours is not. We do not know why: "
-              "in ours the MPC-only loop keeps λ_i|μ_i| within ±0.015 pu (violation definition in " +
+              f"in ours the MPC-only loop keeps λ_i|μ_i| within ±{band5:g} pu (`scheduled_band_pu` of " +
+              cl("configs/mpc/ksa-2030-no-primary.json") + "; violation definition in " +
               cl("docs/closed_loop.md", "4. Outputs", "docs/closed_loop.md §4") + "); the paper "
               "does not say how its violation was measured."),
              (["t4.s7W.nadir", "t4.s7E.nadir"], "s7 nadirs: as Fig. 11 above."),
