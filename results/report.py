@@ -288,6 +288,8 @@ def build(rep):
     rep.heading("Table I", "pre-RES energy generation mix of the KSA grid")
     rows, absent = mix_table(rep, "table1", "model-pre-res.json", "configs/ksa-pre-res.json")
     rep.table(rows)
+    rep.add("", "The capacities are inputs: the grid files transcribe the paper's Tables I and II, "
+            "and these rows check the transcription as `ffr build-model` read it.")
     rep.add("", "Not in our grid: " + "; ".join(absent) + ". A 0.0 GW unit is left out of the grid "
             "file (it would only add states no input reaches; " +
             case(2, "2. Regions and installed capacity (paper Tables I and II)") + ").")
