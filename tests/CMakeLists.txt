@@ -306,6 +306,12 @@ add_test(NAME cli.make-grid
 # same run by ffr simulate (tests/assess/recompute.py), a tightened code, runs that fail, bad input.
 add_test(NAME cli.assess COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.assess PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
+# results/report.py (docs/outputs.md section 5): the paper's tables and figures in its order,
+# every "ours" number re-read from its source file, every link target present.
+add_test(NAME report.ksa
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/report/report_test.py $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK} ${CMAKE_BINARY_DIR}/report-test)
+set_tests_properties(report.ksa PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 10)
 # The README's pipeline as written, in an empty folder (tests/cli/readme_pipeline_test.sh): every
 # command runs, and its scenario-4 run reproduces the recorded answer.
 add_test(NAME cli.readme-pipeline
