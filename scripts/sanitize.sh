@@ -16,6 +16,7 @@
 #   (FFR_TEST_AGREEMENT_VECTORS): the full 200 are checked by the normal build. The Slurm test's
 #   cancelled study runs 120 s cases instead of 600 s (FFR_TEST_SLURM_CANCEL_S): instrumented,
 #   a shard still lasts longer than the normal build's.
+# - The tests labelled sanitizer_skip are left out (docs/hardening.md section 2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-asan}
@@ -32,6 +33,9 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$supp/ubsa
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export FFR_TEST_AGREEMENT_VECTORS=${FFR_TEST_AGREEMENT_VECTORS:-5}
 export FFR_TEST_SLURM_CANCEL_S=${FFR_TEST_SLURM_CANCEL_S:-120.0}
-ctest --test-dir "$build" --output-on-failure -j2
+# Tests labelled sanitizer_skip check text, figures or packaging, and every C++ path they run is
+# run under ASan by other tests (tests/CMakeLists.txt gives each one's reason); CI's 30 minutes
+# are spent on the rest.
+ctest --test-dir "$build" --output-on-failure -j2 -LE sanitizer_skip
 t2=$(date +%s)
 echo "sanitize: build $((t1 - t0)) s, tests $((t2 - t1)) s, every test passed under ASan + UBSan"

@@ -318,6 +318,10 @@ add_test(NAME cli.readme-pipeline
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/readme_pipeline_test.sh $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-readme-pipeline)
 set_tests_properties(cli.readme-pipeline PROPERTIES COST 20)
+# Left out of the sanitizer pass (scripts/sanitize.sh): report.ksa checks a Python script's text,
+# and the ffr runs it makes are the scenarios cli.simulate.* runs; cli.readme-pipeline runs the
+# stages the fixture and cli.simulate.s4-central run, in another folder.
+set_tests_properties(report.ksa cli.readme-pipeline PROPERTIES LABELS sanitizer_skip)
 # ffr assess --backend slurm folders, every shard run by hand (tests/cli/assess_folder_test.sh):
 # the collected report equals the local one byte for byte; invalid shards; refusals.
 add_test(NAME cli.assess.folder COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_folder_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
