@@ -4,7 +4,7 @@
 /// no NaN or infinity (nlohmann would write `null`), and a non-finite number in an artifact is a
 /// numerical failure upstream, so it is refused with the file and the JSON pointer:
 ///
-///   out/metrics.json: /regions/0/nadir_hz: got NaN; refusing to write a non-finite number ...
+///   out/metrics.json: /regions/0/min_deviation_hz: got NaN; refusing to write a non-finite number ...
 #include <optional>
 #include <string>
 

@@ -375,7 +375,7 @@ Scenario load_scenario_document(const io::Json& doc, const std::string& path,
                                              Range::open_closed(0.0, s.duration_s), "s");
     s.output.settling_band_fraction =
         out->number_or("settling_band_fraction", s.output.settling_band_fraction,
-                       Range::open(0.0, 1.0), "fraction of |nadir|");
+                       Range::open(0.0, 1.0), "fraction of the largest excursion max(|min|, |max|) of df");
   }
   load_disturbances(root, path, s);
   check_total_disturbance(s, origins);
