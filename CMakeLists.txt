@@ -85,8 +85,15 @@ if(FFR_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
+# The tests need Catch2 (Debian catch2; scripts/setup.sh installs it, not --runtime): without it
+# the tree builds (ffr, ffr-run, the libraries), and says that it has no tests.
 if(FFR_BUILD_TESTS)
-  enable_testing()
-  find_package(Catch2 2.13 REQUIRED)
-  add_subdirectory(tests)
+  find_package(Catch2 2.13 QUIET)
+  if(Catch2_FOUND)
+    enable_testing()
+    add_subdirectory(tests)
+  else()
+    message(WARNING "Catch2 2.13 (Debian catch2) not found: the test suite is not built "
+                    "(install it with `bash scripts/setup.sh`, or configure with -DFFR_BUILD_TESTS=OFF)")
+  endif()
 endif()
