@@ -85,6 +85,8 @@ if(FFR_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
+include(cmake/install.cmake)
+
 # The tests need Catch2 (Debian catch2; scripts/setup.sh installs it, not --runtime): without it
 # the tree builds (ffr, ffr-run, the libraries), and says that it has no tests.
 if(FFR_BUILD_TESTS)

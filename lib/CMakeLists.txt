@@ -9,8 +9,13 @@
 function(ffr_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/lib ${CMAKE_BINARY_DIR}/generated)
-  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ffr_warnings)
+  # Installed (cmake/install.cmake, docs/install.md): the headers under include/ffr, which is on
+  # the path too because they include each other as "io/errors.hpp"; ffr_warnings is the tree's.
+  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/lib>
+    $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated> $<INSTALL_INTERFACE:include/ffr>
+    $<INSTALL_INTERFACE:include>)
+  target_compile_features(${name} PUBLIC cxx_std_20)
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE $<BUILD_INTERFACE:ffr_warnings>)
   ffr_use_pch(${name} ffr_io ${FFR_PCH_LIB})
 endfunction()
 
