@@ -71,6 +71,11 @@ def main():
         got = parse(path)
         if int(got["states"]) != n:
             failures.append(f"{path}: states {got['states']}, model.json has {n}")
+        if got["version"] != model["ffr_version"]:
+            failures.append(f"{path}: version {got['version']}, the installed ffr is {model['ffr_version']}")
+        # The run ends at the scenario's duration (sim::sample_times ends on it exactly).
+        if not abs(float(got["t_end_s"]) - scenario["duration_s"]) <= 1e-9 * scenario["duration_s"]:
+            failures.append(f"{path}: the run ended at {got['t_end_s']} s, not {scenario['duration_s']} s")
         for k, name in enumerate(model["output_names"]):
             y = float(got[f"y.{name}"])
             err = abs(y - y_ss[k])
@@ -78,7 +83,8 @@ def main():
             if not err <= TOL_Y * max(abs(y_ss)):
                 failures.append(f"{path}: y.{name} = {y!r}, expected {y_ss[k]!r} within "
                                 f"{TOL_Y} x {max(abs(y_ss)):.3g}")
-        hsv = np.array([float(got[f"hsv.{k}"]) for k in range(sum(1 for key in got if key.startswith("hsv.")))])
+        count = sum(1 for key in got if key.startswith("hsv."))
+        hsv = np.array([float(got[f"hsv.{k}"]) for k in range(count)])
         if hsv.size != n:
             failures.append(f"{path}: {hsv.size} Hankel singular values, expected {n}")
             continue

@@ -5,9 +5,6 @@
 // `name value` lines: the outputs at the end of the run and the Hankel singular values.
 #include <cstdio>
 #include <exception>
-#include <string>
-#include <vector>
-
 #include <ffr/io/errors.hpp>
 #include <ffr/lti/gramians.hpp>
 #include <ffr/model/grid.hpp>
@@ -15,6 +12,8 @@
 #include <ffr/sim/open_loop.hpp>
 #include <ffr/sim/scenario.hpp>
 #include <ffr/version.hpp>
+#include <string>
+#include <vector>
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -23,7 +22,8 @@ int main(int argc, char** argv) {
   }
   try {
     ffr::sim::Scenario scenario = ffr::sim::load_scenario(argv[1]);
-    const ffr::model::Model model = ffr::model::build_model(ffr::model::load_grid(scenario.grid_path));
+    const ffr::model::Model model =
+        ffr::model::build_model(ffr::model::load_grid(scenario.grid_path));
     std::vector<std::string> regions;
     for (const auto& region : model.regions) regions.push_back(region.name);
     ffr::sim::resolve_events(scenario, regions);
