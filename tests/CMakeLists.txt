@@ -318,4 +318,4 @@ add_test(NAME install.consumer
                  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/install-consumer
                  ${CMAKE_INSTALL_LIBDIR}
                  ${CMAKE_CXX_COMPILER} "${CMAKE_GENERATOR}" "${CMAKE_MAKE_PROGRAM}" "${FFR_CONSUMER_FLAGS}")
-set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 300 COST 20)
+set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 600 COST 20)

@@ -43,6 +43,15 @@ found=$(sed -n 's/^ffr_DIR:PATH=//p' "$work/cmake-build/CMakeCache.txt")
 
 step "build the consumer with pkg-config"
 export PKG_CONFIG_PATH=$prefix/$libdir/pkgconfig
+# The run-time set links no design dependency (docs/architecture.md); every file has the version.
+runtime_libs=$(pkg-config --libs ffr-runtime)
+case "$runtime_libs" in *slicot* | *nlopt* | *ipopt* | *lapack* | *ffr_lti* | *ffr_mpc*)
+  fail "pkg-config --libs ffr-runtime names a design library: $runtime_libs" ;;
+esac
+version=$("$prefix/bin/ffr" --version | awk '{print $2}')
+for pc in ffr-runtime ffr-design ffr; do
+  [ "$(pkg-config --modversion $pc)" = "$version" ] || fail "$pc.pc has version $(pkg-config --modversion $pc), ffr --version $version"
+done
 # shellcheck disable=SC2046,SC2086  # the flags are words
 $cxx $flags "$here/consumer/main.cpp" $(pkg-config --cflags --libs ffr-design) -o "$work/pkgconfig-consumer" \
   > "$work/pkgconfig.log" 2>&1 || { cat "$work/pkgconfig.log"; pkg-config --cflags --libs ffr-design; fail "pkg-config build"; }
