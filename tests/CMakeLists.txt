@@ -209,6 +209,19 @@ add_test(NAME runner.same-outputs
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/runner_same_outputs.sh $<TARGET_FILE:ffr>
                  $<TARGET_FILE:ffr-run> ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
 set_tests_properties(runner.same-outputs PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
+# The installed tree (docs/install.md; tests/install/consumer_test.sh): cmake --install into a
+# temporary prefix, a consumer built against it with find_package(ffr) and with pkg-config, by
+# this tree's compiler and sanitizer flags; its numbers checked against numpy (oracle.py).
+set(FFR_CONSUMER_FLAGS "")
+if(FFR_SANITIZE)
+  string(JOIN " " FFR_CONSUMER_FLAGS ${FFR_SANITIZE_FLAGS})
+endif()
+add_test(NAME install.consumer
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer_test.sh ${CMAKE_COMMAND}
+                 ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/install-consumer
+                 ${CMAKE_INSTALL_LIBDIR}
+                 ${CMAKE_CXX_COMPILER} "${CMAKE_GENERATOR}" "${CMAKE_MAKE_PROGRAM}" "${FFR_CONSUMER_FLAGS}")
+set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 600 COST 20)
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # The full architecture against primary control alone on scenario 4 (Central nadir, settling).
@@ -306,16 +319,3 @@ add_test(NAME cli.make-grid
 # same run by ffr simulate (tests/assess/recompute.py), a tightened code, runs that fail, bad input.
 add_test(NAME cli.assess COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.assess PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
-# The installed tree (docs/install.md; tests/install/consumer_test.sh): cmake --install into a
-# temporary prefix, a consumer built against it with find_package(ffr) and with pkg-config, by
-# this tree's compiler and sanitizer flags; its numbers checked against numpy (oracle.py).
-set(FFR_CONSUMER_FLAGS "")
-if(FFR_SANITIZE)
-  string(JOIN " " FFR_CONSUMER_FLAGS ${FFR_SANITIZE_FLAGS})
-endif()
-add_test(NAME install.consumer
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer_test.sh ${CMAKE_COMMAND}
-                 ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/install-consumer
-                 ${CMAKE_INSTALL_LIBDIR}
-                 ${CMAKE_CXX_COMPILER} "${CMAKE_GENERATOR}" "${CMAKE_MAKE_PROGRAM}" "${FFR_CONSUMER_FLAGS}")
-set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 600 COST 20)
