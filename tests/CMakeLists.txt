@@ -221,7 +221,10 @@ add_test(NAME install.consumer
                  ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/install-consumer
                  ${CMAKE_INSTALL_LIBDIR}
                  ${CMAKE_CXX_COMPILER} "${CMAKE_GENERATOR}" "${CMAKE_MAKE_PROGRAM}" "${FFR_CONSUMER_FLAGS}")
-set_tests_properties(install.consumer PROPERTIES LABELS install TIMEOUT 600 COST 20)
+# Left out of the sanitizer pass (label sanitizer_skip): it checks packaging (the installed
+# layout, the CMake package, the .pc files); the C++ its consumer runs (a CVODE run, SLICOT's
+# Hankel singular values) is run under the sanitizers by the unit and CLI tests.
+set_tests_properties(install.consumer PROPERTIES LABELS "install;sanitizer_skip" TIMEOUT 600 COST 20)
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # The full architecture against primary control alone on scenario 4 (Central nadir, settling).
