@@ -1,9 +1,12 @@
 # Reproduces the paper's tables and figures for the KSA case from scratch:
 #   make -C results            everything (prints the headline tables)
-#   make -C results fig2       paper Fig. 2 only
+#   make -C results fig2       paper Fig. 2 only (its runs, then that figure alone)
+#   make -C results figs       every figure (docs/plot.md)
 #   make -C results clean      removes the generated folder
 # Incremental: a stage re-runs only when its inputs (configs, the ffr binary) changed.
 # Safe with -j2. Stage artifacts are the pipeline's JSON files in $(OUT)/, inspectable.
+# Every figure is drawn by ONE process (plot/figures.py: one matplotlib start-up) once all the
+# runs it reads exist; the table scripts need no matplotlib.
 
 FFR     ?= ../build/ffr
 PYTHON  ?= /usr/bin/python3
@@ -37,12 +40,9 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/damping-sweep/summary.md
 	@echo
 	@cat $(OUT)/assessment/assessment.md
-	@echo "Figures and CSV in results/$(OUT)/"
+	@echo "Figures (PDF and PNG; captions in figures.md) and CSV in results/$(OUT)/"
 
 table2: $(OUT)/table2.md
-fig2: $(OUT)/fig2.png
-fig6: $(OUT)/fig6.png
-fig5: $(OUT)/fig5.png
 table3: $(OUT)/table3.md
 
 $(FFR):
@@ -67,7 +67,7 @@ $(OUT)/fig2-2030/metrics.json: $(CONFIGS)/scenarios/fig2-ksa-2030.json $(GRID_20
 $(OUT)/fig2-pre-res/metrics.json: $(CONFIGS)/scenarios/fig2-ksa-pre-res.json $(GRID_PRE) $(FFR) | $(OUT)
 	$(FFR) simulate $< -q -o $(@D)
 
-$(OUT)/fig2.png $(OUT)/fig2.csv $(OUT)/fig2.md &: $(OUT)/fig2-2030/metrics.json $(OUT)/fig2-pre-res/metrics.json plot/frequency_comparison.py
+$(OUT)/fig2.csv $(OUT)/fig2.md &: $(OUT)/fig2-2030/metrics.json $(OUT)/fig2-pre-res/metrics.json plot/frequency_comparison.py
 	$(PYTHON) plot/frequency_comparison.py --run 2030=$(OUT)/fig2-2030 \
 	  --run pre-RES=$(OUT)/fig2-pre-res --out $(OUT)/fig2 \
 	  --title "Fig. 2: 0.02 pu load step in Central, no IBR support" > /dev/null
@@ -83,20 +83,16 @@ $(OUT)/primary-ufls.json $(OUT)/primary-ufls-responses.csv &: $(GRID_2030) $(PRI
 	$(FFR) design-primary $< --settings $(PRIMARY_UFLS_SETTINGS) -q -o $(OUT)/primary-ufls.json \
 	  --responses $(OUT)/primary-ufls-responses.csv
 
-$(OUT)/table3.md $(OUT)/fig5.png &: $(OUT)/primary.json $(OUT)/primary-ufls.json plot/primary_table3_fig5.py
-	$(PYTHON) plot/primary_table3_fig5.py \
-	  --design paper-problem=$(OUT)/primary.json=$(OUT)/primary-responses.csv \
-	  --design UFLS-constrained=$(OUT)/primary-ufls.json=$(OUT)/primary-ufls-responses.csv \
-	  --out $(OUT)/table3 > /dev/null
-	mv $(OUT)/table3.png $(OUT)/fig5.png
+$(OUT)/table3.md: $(OUT)/primary.json $(OUT)/primary-ufls.json plot/primary_table3.py
+	$(PYTHON) plot/primary_table3.py --design paper-problem=$(OUT)/primary.json \
+	  --design UFLS-constrained=$(OUT)/primary-ufls.json --out $@ > /dev/null
 
 # Stage: reduced model (paper Sec. IV-C), and Fig. 6 for the Western region.
 $(OUT)/reduced.json $(OUT)/responses/step_Western.csv &: $(GRID_2030) $(FFR) | $(OUT)
 	$(FFR) reduce-model $< -q -o $(OUT)/reduced.json --responses $(OUT)/responses
 
-$(OUT)/fig6.png $(OUT)/fig6.md &: $(OUT)/reduced.json $(OUT)/responses/step_Western.csv plot/reduction_fig6.py
-	$(PYTHON) plot/reduction_fig6.py $(OUT)/reduced.json $(OUT)/responses --region Western \
-	  --out $(OUT)/fig6 > /dev/null
+$(OUT)/fig6.md: $(OUT)/reduced.json plot/reduction_table.py
+	$(PYTHON) plot/reduction_table.py $(OUT)/reduced.json --out $@ > /dev/null
 
 clean:
 	rm -rf $(OUT)
@@ -135,8 +131,8 @@ $(OUT)/runs/%/metrics.json: $(SCEN)/%.json $(GRID_2030) $(CL_ARTIFACTS) $(FFR)
 	$(FFR) simulate $< -q -o $(@D)
 
 table4: $(OUT)/table4.md
-$(OUT)/table4.md $(OUT)/fig10.png &: $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) plot/table4.py
-	$(PYTHON) plot/table4.py --out $(OUT)/table4.md --fig10 $(OUT)/fig10.png \
+$(OUT)/table4.md: $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) plot/table4.py
+	$(PYTHON) plot/table4.py --out $(OUT)/table4.md \
 	  --run s4-central=$(OUT)/runs/s4-central \
 	  --run s4-central-paper-primary=$(OUT)/runs/s4-central-paper-primary \
 	  --run s4-central-primary-only=$(OUT)/runs/s4-central-primary-only \
@@ -146,23 +142,33 @@ $(OUT)/table4.md $(OUT)/fig10.png &: $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/met
 	  --run s8-pseudorandom=$(OUT)/runs/s8-pseudorandom:Southern \
 	  $(foreach d,0.6 0.7 0.8 0.9 1.0,--damping $(d)=$(OUT)/runs/s6-damping-$(d)) > /dev/null
 
-FIG := plot/closed_loop_figure.py
-figs: $(OUT)/fig7.png $(OUT)/fig8.png $(OUT)/fig9.png $(OUT)/fig10.png $(OUT)/fig11.png $(OUT)/fig12.png
-$(OUT)/fig7.png: $(OUT)/runs/s4-central/metrics.json $(FIG)
-	$(PYTHON) $(FIG) --run $(<D) --out $@ --signals frequency --tmax 30 \
-	  --title "Fig. 7: full architecture, 0.02 pu load step in Central"
-$(OUT)/fig8.png: $(OUT)/runs/s4-central/metrics.json $(FIG)
-	$(PYTHON) $(FIG) --run $(<D) --out $@ --signals power --regions Central --tmax 30 \
-	  --title "Fig. 8: IBR injection in Central (primary, MPC, total)"
-$(OUT)/fig9.png: $(OUT)/runs/s5-central-no-primary/metrics.json $(FIG)
-	$(PYTHON) $(FIG) --run $(<D) --out $@ --tmax 30 \
-	  --title "Fig. 9: scenario 4 without primary control (MPC only)"
-$(OUT)/fig11.png: $(OUT)/runs/s7-multi-area/metrics.json $(FIG)
-	$(PYTHON) $(FIG) --run $(<D) --out $@ --tmax 40 \
-	  --title "Fig. 11: 0.02 pu in Western at 0 s, 0.025 pu in Eastern at 3 s"
-$(OUT)/fig12.png: $(OUT)/runs/s8-pseudorandom/metrics.json $(FIG)
-	$(PYTHON) $(FIG) --run $(<D) --out $@ --regions Southern \
-	  --title "Fig. 12: Southern, multilevel pseudorandom load steps with noise"
+# Every figure of the main job (docs/plot.md), drawn by one process once every run it reads
+# exists: OUT/NAME.pdf and OUT/NAME.png, the captions in figures.md and the manifest
+# figures.json (the target: written last). `make fig2` (fig5, fig6, ...) makes that figure's
+# inputs and draws it alone.
+PLOT := plot/figures.py plot/style.py plot/fig_runs.py plot/fig_design.py plot/fig_study.py \
+        plot/runs.py plot/atomic.py
+FIGURE_INPUTS := $(OUT)/model-2030.json $(OUT)/fig2-2030/metrics.json $(OUT)/fig2-pre-res/metrics.json \
+                 $(OUT)/primary.json $(OUT)/primary-ufls.json $(OUT)/reduced.json \
+                 $(OUT)/controller-ufls.json $(OUT)/controller-no-primary.json \
+                 $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) $(OUT)/damping-sweep/summary.md
+FIGURES := fig2 fig5 fig6 fig6-bode fig7 fig8 fig9 fig10 fig11 fig12 damping-sweep
+figs: $(OUT)/figures.json
+$(OUT)/figures.json $(OUT)/figures.md &: $(FIGURE_INPUTS) $(PLOT)
+	$(PYTHON) plot/figures.py main $(OUT)
+.PHONY: $(FIGURES)
+fig2: $(OUT)/fig2-2030/metrics.json $(OUT)/fig2-pre-res/metrics.json
+fig5: $(OUT)/primary.json $(OUT)/primary-ufls.json
+fig6 fig6-bode: $(OUT)/model-2030.json $(OUT)/reduced.json
+fig7: $(OUT)/runs/s4-central/metrics.json $(OUT)/fig2-2030/metrics.json
+fig8: $(OUT)/runs/s4-central/metrics.json
+fig9: $(OUT)/runs/s5-central-no-primary/metrics.json $(OUT)/fig2-2030/metrics.json
+fig10: $(foreach d,0.6 0.7 0.8 0.9 1.0,$(OUT)/runs/s6-damping-$(d)/metrics.json)
+fig11: $(OUT)/runs/s7-multi-area/metrics.json
+fig12: $(OUT)/runs/s8-pseudorandom/metrics.json
+damping-sweep: $(OUT)/damping-sweep/summary.md $(OUT)/model-2030.json
+$(FIGURES):
+	$(PYTHON) plot/figures.py main $(OUT) --only $@
 
 # Grid-code assessment (docs/assess.md): each region's dimensioning incident alone and scenario
 # 7, for the full architecture, primary only and PI-AGC, judged against the grid's code.
@@ -177,8 +183,8 @@ $(OUT)/assessment/assessment.json: $(CONFIGS)/assessments/ksa-2030.json $(GRID_2
 # main job). MC_N sets the number of cases (default: the study file's 200), e.g. MC_N=1000.
 STUDIES := $(CONFIGS)/studies
 MC_N ?=
-studies: $(OUT)/damping-sweep/summary.md $(OUT)/damping-sweep.png
-monte-carlo: $(OUT)/monte-carlo/summary.md $(OUT)/monte-carlo.png
+studies: $(OUT)/damping-sweep/summary.md
+monte-carlo: $(OUT)/monte-carlo/summary.md $(OUT)/monte-carlo.pdf
 $(OUT)/damping-sweep/summary.md: $(STUDIES)/damping-sweep.json $(SCEN)/s4-central.json $(CL_ARTIFACTS) $(FFR)
 	$(FFR) study run $< -q -o $(@D)
 $(OUT)/monte-carlo.json: $(STUDIES)/monte-carlo.json
@@ -186,10 +192,9 @@ $(OUT)/monte-carlo.json: $(STUDIES)/monte-carlo.json
 	else sed 's|"\.\./scenarios/|"$(abspath $(SCEN))/|g' $< > $@.tmp; fi; mv $@.tmp $@
 $(OUT)/monte-carlo/summary.md: $(OUT)/monte-carlo.json $(SCEN)/s4-central.json $(SCEN)/s4-central-pi-agc.json $(SCEN)/s4-central-primary-only.json $(CL_ARTIFACTS) $(FFR)
 	$(FFR) study run $< -q -o $(@D)
-$(OUT)/damping-sweep.png: $(OUT)/damping-sweep/summary.md plot/study_plots.py
-	$(PYTHON) plot/study_plots.py $(OUT)/damping-sweep --out $@ --title "Damping sweep (scenario 6)"
-$(OUT)/monte-carlo.png: $(OUT)/monte-carlo/summary.md plot/study_plots.py
-	$(PYTHON) plot/study_plots.py $(OUT)/monte-carlo --out $@ --title "Monte Carlo contingencies"
+# The Monte Carlo figure, PDF and PNG (the damping sweep's is in figures.json).
+$(OUT)/monte-carlo.pdf $(OUT)/monte-carlo.png &: $(OUT)/monte-carlo/summary.md $(PLOT)
+	$(PYTHON) plot/figures.py study $(OUT)/monte-carlo -o $(OUT)/monte-carlo.pdf -o $(OUT)/monte-carlo.png
 
 # Scaling study (not part of the main job: about a minute and a half): synthetic ring grids of
 # 4-100 regions through the whole pipeline and one 60 s closed-loop run each.

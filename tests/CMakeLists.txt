@@ -306,3 +306,24 @@ add_test(NAME cli.make-grid
 # same run by ffr simulate (tests/assess/recompute.py), a tightened code, runs that fail, bad input.
 add_test(NAME cli.assess COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.assess PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
+# Figures (docs/plot.md): the main job's plotting (results/plot/figures.py) on run folders the
+# fixture makes from the ksa_artifacts copy (tests/cli/figure_inputs.sh), every figure checked as
+# printed (tests/cli/check_figures.py). The python3 with matplotlib
+# and numpy: Debian's (scripts/setup.sh), the one ffr plot and results/Makefile use by default.
+if(EXISTS /usr/bin/python3)
+  set(FFR_PLOT_PYTHON_DEFAULT /usr/bin/python3)
+else()
+  set(FFR_PLOT_PYTHON_DEFAULT python3)
+endif()
+set(FFR_PLOT_PYTHON ${FFR_PLOT_PYTHON_DEFAULT} CACHE STRING "python3 with matplotlib and numpy for the figure tests")
+set(FFR_FIGURES_OUT ${CMAKE_BINARY_DIR}/cli-figures)
+add_test(NAME fixture.figure-inputs
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figure_inputs.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK}
+                 ${FFR_FIGURES_OUT})
+set_tests_properties(fixture.figure-inputs PROPERTIES FIXTURES_SETUP figure_inputs
+                     FIXTURES_REQUIRED ksa_artifacts)
+# About 3-4 s: every figure of the main job, PDF and PNG (the thing tested), in two processes.
+add_test(NAME figures.main-job
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figures_test.sh ${FFR_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}
+                 ${FFR_FIGURES_OUT})
+set_tests_properties(figures.main-job PROPERTIES FIXTURES_REQUIRED figure_inputs COST 15)

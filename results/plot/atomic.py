@@ -28,8 +28,3 @@ def open_atomic(path, mode="w", **kwargs):
 def write_text(path, text):
     with open_atomic(path) as f:
         f.write(text)
-
-
-def save_png(fig, path):
-    with open_atomic(path, "wb") as f:
-        fig.savefig(f, format="png")

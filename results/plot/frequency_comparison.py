@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
-"""Regional frequency deviations of several ffr runs on one figure, with the UFLS line.
+"""Regional frequency deviations of several ffr runs side by side: a CSV and a table (the figure
+is figures.py's).
 
 Usage: frequency_comparison.py --run LABEL=OUTDIR [--run ...] --out PREFIX [--title T]
 
 Reads OUTDIR/timeseries.csv and OUTDIR/metrics.json of each run (the output folder of
-`ffr simulate`). Writes PREFIX.png (the first run solid, the others dashed, one colour per
-region), PREFIX.csv (t_s and every run's df columns; runs must share their sample times) and
-PREFIX.md (the minimum and maximum deviation and their times, RoCoF and the UFLS verdict per run
-and region); prints PREFIX.md.
+`ffr simulate`). Writes PREFIX.csv (t_s and every run's df columns; runs must share their sample
+times) and PREFIX.md (the minimum and maximum deviation and their times, RoCoF and the UFLS
+verdict per run and region); prints PREFIX.md.
 """
 import argparse
 import csv
@@ -16,10 +16,6 @@ import sys
 
 import atomic  # noqa: E402  (results/plot/atomic.py)
 import runs as runs_mod  # noqa: E402  (results/plot/runs.py)
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 
 def main():
@@ -35,24 +31,9 @@ def main():
         label, folder = spec.split("=", 1)
         runs.append((label, *runs_mod.read_run(folder)[:2]))
 
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=120)
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     regions = [r["name"] for r in runs[0][2]["regions"]]
-    for k, (label, cols, metrics) in enumerate(runs):
-        style = "-" if k == 0 else "--"
-        for i, name in enumerate(regions):
-            ax.plot(cols["t_s"], cols[f"df_{name}_hz"], style, color=colours[i % len(colours)],
-                    lw=1.4, label=f"{name} ({label})")
     ufls = runs[0][2]["ufls_deviation_hz"]
-    ax.axhline(ufls, color="k", lw=1.0, ls=":", label=f"UFLS ({ufls:+.2f} Hz)")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("frequency deviation Δf [Hz]")
-    ax.set_title(args.title)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="lower right")
-    fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    atomic.save_png(fig, args.out + ".png")
 
     t = runs[0][1]["t_s"]
     for label, cols, _ in runs[1:]:

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""Table IV: our closed-loop metrics beside the paper's, and the damping sweep (Fig. 10).
+"""Table IV: our closed-loop metrics beside the paper's, and the damping sweep (the table of
+Fig. 10; the figure is figures.py's).
 
 Usage: table4.py --run LABEL=OUTDIR[:REGION,...] [--run ...] --damping D=OUTDIR [...]
-       --out table4.md [--fig10 fig10.png]
+       --out table4.md
 
 Each --run is one row group: the regions listed (default: the region with the lowest minimum
 deviation) with the minimum deviation min Δf (the nadir of these under-frequency events, as the
@@ -12,15 +13,10 @@ instantaneous and 0.5 s RoCoF, settling time (2 % of the largest excursion), the
 column is its Table IV (the numbers in docs/ksa-case.md), for comparison only.
 """
 import argparse
-import csv
 import json
 import os
 
 import atomic  # noqa: E402
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 # The paper's Table IV as the case sheet quotes it (nadir Hz, RoCoF Hz/s, settling s, effort).
 PAPER = {
@@ -46,7 +42,6 @@ def main():
     ap.add_argument("--run", action="append", default=[])
     ap.add_argument("--damping", action="append", default=[])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--fig10", default="")
     args = ap.parse_args()
     lines = ["### Table IV: closed loop on the full-order plant (ours) and the paper's", "",
              "| scenario | mode | region | min Δf [Hz] | RoCoF [Hz/s] | RoCoF 0.5 s [Hz/s] | "
@@ -75,7 +70,6 @@ def main():
         lines += ["", "Damping sweep (scenario 6, Central):", "",
                   "| D_i | min Δf [Hz] | settling [s] | effort |", "|---|---|---|---|"]
         nadirs = []
-        fig, ax = plt.subplots(figsize=(8, 4), dpi=120)
         for spec in args.damping:
             d, folder = spec.split("=", 1)
             m = load(folder)
@@ -84,24 +78,9 @@ def main():
             st = c["settling_time_s"]
             lines.append(f"| {d} | {c['min_deviation_hz']:.4f} | {'NA' if st is None else f'{st:.2f}'} | "
                          f"{m['control_effort']['abs']:.4f} |")
-            with open(os.path.join(folder, "timeseries.csv"), newline="") as f:
-                rows = list(csv.DictReader(f))
-            ax.plot([float(x["t_s"]) for x in rows], [float(x["df_Central_hz"]) for x in rows],
-                    lw=1.2, label=f"D = {d}")
         spread = (max(nadirs) - min(nadirs)) / abs(min(nadirs))
         lines += ["", f"Min Δf (nadir) spread over the damping values: {100 * spread:.2f} % of the deepest "
                   "(paper: under 4 %)."]
-        ax.axhline(load(args.damping[0].split('=', 1)[1])["ufls_deviation_hz"], color="k", ls=":",
-                   lw=1, label="UFLS")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("Δf Central [Hz]")
-        ax.set_xlim(0, 20)
-        ax.set_title("Fig. 10: scenario 4 with D_i = 0.6 ... 1.0")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        if args.fig10:
-            atomic.save_png(fig, args.fig10)
     text = "\n".join(lines) + "\n"
     atomic.write_text(args.out, text)
     print(text, end="")

@@ -1,47 +1,36 @@
 #!/usr/bin/env python3
-"""Paper Table III and Fig. 5 from `ffr design-primary` outputs.
+"""Paper Table III from `ffr design-primary` outputs (Fig. 5 is figures.py's).
 
-Usage: primary_table3_fig5.py --design LABEL=PRIMARY.json=RESPONSES.csv [--design ...] --out PREFIX
+Usage: primary_table3.py --design LABEL=PRIMARY.json [--design ...] --out TABLE.md
 
-The first design is the main one. Writes PREFIX.md (per design: our optimum beside the reference
+The first design is the main one. Writes TABLE.md (per design: our optimum beside the reference
 (paper Table III) with K_eff, M_eff, the cost of both and the isolated nadirs with and without
-IBR against UFLS), PREFIX.png (Fig. 5: each region isolated, 0.02 pu step, without IBR dashed,
-each design solid, UFLS line) and prints PREFIX.md.
+IBR against UFLS) and prints it.
 """
 import argparse
-import csv
 import json
-import os
 import sys
 
 import atomic  # noqa: E402  (results/plot/atomic.py)
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--design", action="append", required=True, help="LABEL=PRIMARY.json=RESPONSES.csv")
+    ap.add_argument("--design", action="append", required=True, help="LABEL=PRIMARY.json")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     designs = []
     for spec in args.design:
         parts = spec.split("=")
-        if len(parts) != 3:
-            sys.exit(f"error: --design {spec!r}: expected LABEL=PRIMARY.json=RESPONSES.csv")
-        label, pj, rc = parts
+        if len(parts) != 2:
+            sys.exit(f"error: --design {spec!r}: expected LABEL=PRIMARY.json")
+        label, pj = parts
         with open(pj) as f:
-            prim = json.load(f)
-        with open(rc, newline="") as f:
-            rows = list(csv.reader(f))
-        cols = {h: [float(r[i]) for r in rows[1:]] for i, h in enumerate(rows[0])}
-        designs.append((label, prim, cols))
+            designs.append((label, json.load(f)))
 
     ufls = designs[0][1]["nadir_constraint"]["ufls_deviation_hz"]
     lines = ["### Primary design (paper Sec. IV-A, Table III)", ""]
-    for label, prim, _ in designs:
+    for label, prim in designs:
         c = prim["cost"]
         nc = prim["nadir_constraint"]
         lines += [f"**{label}**: J = (1/T)∫ μ1 Δf² + μ2 (dΔf/dt)² + μ3 u² dt, T = {c['horizon_s']:g} s, "
@@ -70,24 +59,7 @@ def main():
                       "; ".join(sorted({r['representative_rule'].split('; ', 1)[1] for r in prim['regions']})) + "."]
         lines.append("")
     text = "\n".join(lines)
-    atomic.write_text(args.out + ".md", text)
-
-    regions = [r["name"] for r in designs[0][1]["regions"]]
-    fig, axes = plt.subplots(2, (len(regions) + 1) // 2, figsize=(9, 6), dpi=120, squeeze=False)
-    for ax, name in zip(axes.flat, regions):
-        t = designs[0][2]["t_s"]
-        ax.plot(t, designs[0][2][f"df_{name}_without_ibr_hz"], "k--", lw=1.2, label="without IBR")
-        for label, _, cols in designs:
-            ax.plot(cols["t_s"], cols[f"df_{name}_with_ibr_hz"], "-", lw=1.4, label=f"with IBR ({label})")
-        ax.axhline(ufls, color="r", lw=1.0, ls=":", label="UFLS")
-        ax.set_title(f"{name} (isolated)")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("Δf [Hz]")
-        ax.grid(True, alpha=0.3)
-    axes.flat[0].legend(fontsize=7)
-    fig.suptitle("Fig. 5: 0.02 pu load step, each region isolated")
-    fig.tight_layout()
-    atomic.save_png(fig, args.out + ".png")
+    atomic.write_text(args.out, text)
     sys.stdout.write(text)
 
 
