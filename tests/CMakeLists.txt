@@ -308,7 +308,7 @@ add_test(NAME cli.assess COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_test.sh 
 set_tests_properties(cli.assess PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
 # Figures (docs/plot.md): the main job's plotting (results/plot/figures.py) on run folders the
 # fixture makes from the ksa_artifacts copy (tests/cli/figure_inputs.sh), every figure checked as
-# printed (tests/cli/check_figures.py). The python3 with matplotlib
+# printed (tests/cli/check_figures.py), and `ffr plot` on those runs. The python3 with matplotlib
 # and numpy: Debian's (scripts/setup.sh), the one ffr plot and results/Makefile use by default.
 if(EXISTS /usr/bin/python3)
   set(FFR_PLOT_PYTHON_DEFAULT /usr/bin/python3)
@@ -327,3 +327,7 @@ add_test(NAME figures.main-job
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figures_test.sh ${FFR_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}
                  ${FFR_FIGURES_OUT})
 set_tests_properties(figures.main-job PROPERTIES FIXTURES_REQUIRED figure_inputs COST 15)
+add_test(NAME cli.plot
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
+                 ${PROJECT_SOURCE_DIR} ${FFR_FIGURES_OUT})
+set_tests_properties(cli.plot PROPERTIES FIXTURES_REQUIRED figure_inputs COST 10)

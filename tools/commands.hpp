@@ -15,6 +15,7 @@ void register_reduce_model(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_study(CLI::App& app);
 void register_assess(CLI::App& app);
+void register_plot(CLI::App& app);
 
 
 }  // namespace ffr::tools

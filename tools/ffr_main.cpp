@@ -29,5 +29,6 @@ int main(int argc, char** argv) {
   ffr::tools::register_simulate(app);
   ffr::tools::register_study(app);
   ffr::tools::register_assess(app);
+  ffr::tools::register_plot(app);
   return ffr::tools::run_cli(app, argc, argv);
 }
