@@ -321,12 +321,14 @@ add_test(NAME fixture.figure-inputs
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figure_inputs.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK}
                  ${FFR_FIGURES_OUT})
 set_tests_properties(fixture.figure-inputs PROPERTIES FIXTURES_SETUP figure_inputs
-                     FIXTURES_REQUIRED ksa_artifacts)
-# About 3-4 s: every figure of the main job, PDF and PNG (the thing tested), in two processes.
+                     FIXTURES_REQUIRED ksa_artifacts COST 25)
+# Over the usual few seconds, for a reason: it draws every figure of the main job as PDF and PNG
+# (the thing tested) in two processes, and the Monte Carlo figure: about 10 s CPU, 5-6 s on two
+# cores (python, not sanitized: the same under ASan).
 add_test(NAME figures.main-job
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figures_test.sh ${FFR_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}
                  ${FFR_FIGURES_OUT})
-set_tests_properties(figures.main-job PROPERTIES FIXTURES_REQUIRED figure_inputs COST 15)
+set_tests_properties(figures.main-job PROPERTIES FIXTURES_REQUIRED figure_inputs COST 20)
 add_test(NAME cli.plot
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
                  ${PROJECT_SOURCE_DIR} ${FFR_FIGURES_OUT})

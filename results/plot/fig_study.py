@@ -48,7 +48,7 @@ def sweep_figure(rows, variants, axis, ufls_hz):
 def monte_carlo_figure(rows, variants, ufls_hz):
     series = ["worst_min_deviation_hz", "settling_time_s", "effort"]
     fig, axes, leg = with_legend_row(PAGE_IN, 2.7, 1, 3, 1)
-    names = [style.name(v).replace(" + ", " +\n") for v in variants]
+    names = [style.name(v).replace(" + ", "\n+ ").replace(" only", "\nonly") for v in variants]
     for ax, col in zip(axes[0], series):
         data = [[float(r[col]) for r in rows if r["variant"] == v and r[col] != ""] for v in variants]
         ax.boxplot(data, labels=names, showfliers=True, widths=0.55,
@@ -66,7 +66,7 @@ def monte_carlo_figure(rows, variants, ufls_hz):
                             xytext=(0, 2), textcoords="offset points", ha="center", va="bottom")
     handles = [Line2D([], [], color=style.UFLS_COLOUR, lw=0.9, ls=":", label=f"UFLS ({style.hz(ufls_hz)} Hz)"),
                Line2D([], [], color=style.OKABE_ITO["vermillion"], lw=1.2, label="median"),
-               Line2D([], [], color="none", label=f"above each box (left): share of the {len(rows) // len(variants)} "
+               Line2D([], [], color="none", label=f"above the boxes (left): share of the {len(rows) // len(variants)} "
                                                   "cases above UFLS")]
     legend_axes(fig, leg, handles, 3)
     return fig

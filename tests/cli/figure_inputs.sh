@@ -2,12 +2,13 @@
 # figure_inputs.sh FFR WORK OUT: the folder results/Makefile fills for the figures (OUT, laid out
 # as results/ksa), made from the fixture's copy of configs/ and design artifacts (WORK, by
 # ksa_artifacts.sh): the model, both primary designs and the reduction with their responses,
-# every run folder a figure reads and the damping sweep.
+# every run folder a figure reads and the damping sweep; and a Monte Carlo study of 3 cases (the
+# figure of `make -C results monte-carlo`).
 set -eu
 ffr=$1; work=$2; out=$3
 cfg=$work/configs; art=$work/results/ksa
 rm -rf "$out"; mkdir -p "$out/runs"
-"$ffr" build-model "$cfg/ksa-2030.json" -o "$out/model-2030.json"
+"$ffr" build-model "$cfg/ksa-2030.json" -q -o "$out/model-2030.json"
 "$ffr" design-primary "$cfg/ksa-2030.json" --settings "$cfg/primary/ksa-2030.json" -q \
   -o "$out/primary.json" --responses "$out/primary-responses.csv"
 "$ffr" design-primary "$cfg/ksa-2030.json" --settings "$cfg/primary/ksa-2030-ufls.json" -q \
@@ -21,3 +22,5 @@ for s in s4-central s5-central-no-primary s6-damping-0.6 s6-damping-0.7 s6-dampi
   "$ffr" simulate "$cfg/scenarios/$s.json" -q -o "$out/runs/$s"
 done
 "$ffr" study run "$cfg/studies/damping-sweep.json" -q -o "$out/damping-sweep"
+sed 's|"count": [0-9]*|"count": 3|' "$cfg/studies/monte-carlo.json" > "$cfg/studies/mc-figures.json"
+"$ffr" study run "$cfg/studies/mc-figures.json" -q -o "$out/monte-carlo"
