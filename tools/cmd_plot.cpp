@@ -107,13 +107,17 @@ void check_output(const PlotOptions& o, const std::vector<std::string>& inputs) 
     throw InputError("-o " + o.output + ": got the extension \"" + ext +
                      "\"; expected .pdf, .png or .svg (the format follows the extension)");
   io::check_output_file("-o", o.output, inputs);
-  // A figure inside a run folder would make the folder one that ffr simulate refuses to replace.
-  const fs::path parent = fs::absolute(o.output).parent_path();
-  for (const auto& run : o.runs)
-    if (io::same_file(parent.string(), run))
-      throw InputError("-o " + o.output + ": is inside the run folder " + run +
-                       "; expected a path outside every run folder (a run folder holds only "
-                       "the files of its run)");
+  // A figure inside a run folder (at any depth) would make the folder one that ffr simulate
+  // refuses to replace.
+  const fs::path out = fs::absolute(o.output).lexically_normal();
+  for (fs::path dir = out.parent_path(); !dir.empty(); dir = dir.parent_path()) {
+    for (const auto& run : o.runs)
+      if (io::same_file(dir.string(), run))
+        throw InputError("-o " + o.output + ": is inside the run folder " + run +
+                         "; expected a path outside every run folder (a run folder holds only "
+                         "the files of its run)");
+    if (dir == dir.root_path()) break;
+  }
 }
 
 void run(const PlotOptions& o) {
