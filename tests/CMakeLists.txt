@@ -342,3 +342,30 @@ set_tests_properties(report.ksa cli.readme-pipeline PROPERTIES LABELS sanitizer_
 # the collected report equals the local one byte for byte; invalid shards; refusals.
 add_test(NAME cli.assess.folder COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/assess_folder_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.assess.folder PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 20)
+# Figures (docs/plot.md): the main job's plotting (results/plot/figures.py) on run folders the
+# fixture makes from the ksa_artifacts copy (tests/cli/figure_inputs.sh), every figure checked as
+# printed (tests/cli/check_figures.py), and `ffr plot` on those runs. The python3 with matplotlib
+# and numpy: Debian's (scripts/setup.sh), the one ffr plot and results/Makefile use by default.
+if(EXISTS /usr/bin/python3)
+  set(FFR_PLOT_PYTHON_DEFAULT /usr/bin/python3)
+else()
+  set(FFR_PLOT_PYTHON_DEFAULT python3)
+endif()
+set(FFR_PLOT_PYTHON ${FFR_PLOT_PYTHON_DEFAULT} CACHE STRING "python3 with matplotlib and numpy for the figure tests")
+set(FFR_FIGURES_OUT ${CMAKE_BINARY_DIR}/cli-figures)
+add_test(NAME fixture.figure-inputs
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figure_inputs.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK}
+                 ${FFR_FIGURES_OUT})
+set_tests_properties(fixture.figure-inputs PROPERTIES FIXTURES_SETUP figure_inputs
+                     FIXTURES_REQUIRED ksa_artifacts COST 25)
+# Over the usual few seconds, for a reason: it draws every figure of the main job as PDF and PNG
+# (the thing tested) in two processes, and the Monte Carlo figure: about 10 s CPU, 5-6 s on two
+# cores (python, not sanitized: the same under ASan).
+add_test(NAME figures.main-job
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figures_test.sh ${FFR_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}
+                 ${FFR_FIGURES_OUT})
+set_tests_properties(figures.main-job PROPERTIES FIXTURES_REQUIRED figure_inputs COST 20 LABELS sanitizer_skip)
+add_test(NAME cli.plot
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
+                 ${PROJECT_SOURCE_DIR} ${FFR_FIGURES_OUT})
+set_tests_properties(cli.plot PROPERTIES FIXTURES_REQUIRED figure_inputs COST 10)
