@@ -76,6 +76,46 @@ TEST_CASE("CARE: an undamped mode no input reaches has no stabilising solution",
   CHECK(s.relative_residual < 1e-10);  // a 3-state solve: round-off ~1e-15, with margin
 }
 
+TEST_CASE("DARE: analytic scalar solution, a stabilising gain, refusals", "[riccati][dare]") {
+  // Scalar a x^2: x = a^2 x - a^2 b^2 x^2 / (r + b^2 x) + q, i.e.
+  // b^2 x^2 + (r (1 - a^2) - q b^2) x - q r = 0, the positive root (the stabilising one).
+  for (const double a : {1.2, 1.0, 0.5, -2.0}) {
+    const double b = 0.5, q = 2.0, r = 3.0;
+    const double c1 = r * (1.0 - a * a) - q * b * b;
+    const double x = (-c1 + std::sqrt(c1 * c1 + 4.0 * b * b * q * r)) / (2.0 * b * b);
+    const lti::DareSolution s = lti::solve_discrete_dare(
+        Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b),
+        Eigen::MatrixXd::Constant(1, 1, q), Eigen::MatrixXd::Constant(1, 1, r));
+    CAPTURE(a, x, s.X(0, 0));
+    // 1e-12 relative: a 1 x 1 pencil, the round-off of a few operations on O(10) numbers.
+    CHECK(s.X(0, 0) == Approx(x).epsilon(1e-12));
+    CHECK(s.K(0, 0) == Approx(b * x * a / (r + b * b * x)).epsilon(1e-12));
+    CHECK(std::abs(a - b * s.K(0, 0)) < 1.0);
+    CHECK(s.relative_residual < 1e-14);
+  }
+  // A 2-state marginal system (a discrete double integrator): the residual of the returned X
+  // and a Schur closed loop, by their definitions.
+  Eigen::MatrixXd A(2, 2), B(2, 1);
+  A << 1, 0.1, 0, 1;
+  B << 0.005, 0.1;
+  const lti::DareSolution d = lti::solve_discrete_dare(A, B, Eigen::MatrixXd::Identity(2, 2),
+                                                       Eigen::MatrixXd::Ones(1, 1));
+  const double g = 1.0 + (B.transpose() * d.X * B)(0);  // R + Bᵀ X B
+  const Eigen::MatrixXd res = A.transpose() * d.X * A - d.X -
+                              A.transpose() * d.X * B * B.transpose() * d.X * A / g +
+                              Eigen::MatrixXd::Identity(2, 2);
+  CHECK(res.norm() / d.X.norm() < 1e-12);  // round-off of a 2 x 2 solve, with margin
+  CHECK(lti::eigenvalues(A - B * d.K).cwiseAbs().maxCoeff() < 1.0);
+  // No stabilising solution: the mode at 1 that B does not reach (a tie-line loop's kind).
+  Eigen::MatrixXd Au(2, 2), Bu(2, 1);
+  Au << 1, 0, 0, 0.5;
+  Bu << 0, 1;
+  REQUIRE_THROWS_WITH(lti::solve_discrete_dare(Au, Bu, Eigen::MatrixXd::Identity(2, 2),
+                                               Eigen::MatrixXd::Ones(1, 1)),
+                      Catch::StartsWith("solve_discrete_dare: no stabilising solution: the mode "
+                                        "at lambda = 1 (|lambda| = 1 >= 1) is not reached by B"));
+}
+
 TEST_CASE("KSA observer: certificate, Riccati residual, stable error dynamics", "[observer][ksa]") {
   const observer::KalmanBucyObserver o = observer::design_kalman_bucy(ksa_reduced(), {});
   REQUIRE(o.A.rows() == 20);
