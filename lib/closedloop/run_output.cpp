@@ -158,6 +158,9 @@ std::string mpc_log_csv(const RunInputs& in, const RunResult& r) {
     for (const auto& g : m.regions) out += std::string(",eps_") + kind + "_" + g.name;
   for (const auto& t : m.tie_lines) out += ",eps_tie_" + t.name;
   for (const auto& g : m.regions) out += ",eps_scheduled_" + g.name;
+  // A controller with terminal ingredients has one more slack, the terminal set's.
+  if (in.controller && in.controller->qp.num_slacks > 3 * m.num_regions() + m.num_tie_lines())
+    out += ",eps_terminal";
   out += ",active,primal_residual,dual_residual,solve_time_s\n";
   // A failed solve (applied = 0) has no objective, slacks or residuals it can vouch for: the
   // fields it cannot fill are empty, never "nan".

@@ -135,6 +135,9 @@ Json to_json(const Controller& c) {
     if (c.record->contains("observer"))
       for (const auto& [k, v] : c.record->at("observer").items()) j["observer"][k] = v;
     if (c.record->contains("test_solves")) j["test_solves"] = c.record->at("test_solves");
+    // Present only when designed so (a "none" controller without a certificate has neither).
+    for (const char* k : {"terminal", "closed_loop_certificate"})
+      if (c.record->contains(k)) j[k] = c.record->at(k);
   }
   j[io::kPayloadHashKey] = io::payload_hash(j);
   return j;
@@ -302,6 +305,8 @@ Controller read_controller(const std::string& path, const io::ReadOptions& optio
   for (const char* k : {"Q", "R", "Sigma", "riccati_relative_residual", "certificate"})
     if (observer.contains(k)) record["observer"][k] = observer.at(k);
   if (doc.contains("test_solves")) record["test_solves"] = doc.at("test_solves");
+  for (const char* k : {"terminal", "closed_loop_certificate"})
+    if (doc.contains(k)) record[k] = doc.at(k);
   c.record = std::make_shared<const Json>(std::move(record));
   return c;
 }

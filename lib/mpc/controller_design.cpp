@@ -155,6 +155,11 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
     }
   }
   c.qp = condense(c.prediction, s, red.ibr_share, red.f0_hz);
+  if (s.terminal == TerminalKind::kLqr) {
+    d.terminal = design_terminal(c.prediction, s);
+    add_terminal(d.terminal, c.prediction, s, c.qp);
+    d.has_terminal = true;
+  }
 
   // Test solve: 1 s after a 0.02 pu load step in the first region (continuous loop, matrix
   // exponential), the estimate 90 % of the true step, no setpoint yet.
@@ -184,6 +189,9 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
       static_cast<double>(c.qp.num_variables() + s.horizon_steps * (nxi + N));
   if (!reference_solve) {
     d.skipped_reference = "Ipopt reference skipped (--no-reference-solve)";
+  } else if (d.has_terminal) {
+    d.skipped_reference =
+        "Ipopt reference skipped: the lifted QP has no terminal cost and set (terminal \"lqr\")";
   } else if (lifted_entries <= kMaxDenseQpEntries) {
     const LiftedQp lifted = lift(c.prediction, s, red.ibr_share, red.f0_hz, d.test_parameter);
     auto ip = qp::make_ipopt_qp_solver();
@@ -221,7 +229,7 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
   }
   Json tests = Json::array();
   for (const auto& t : d.test_solves) tests.push_back(qp_result_json(t));
-  c.record = std::make_shared<const Json>(Json{
+  Json record{
       {"observer",
        {{"Q", io::matrix_to_json(o.Q)},
         {"R", io::matrix_to_json(o.R)},
@@ -232,7 +240,9 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
           {"hautus_modes", modes},
           {"rosenbrock_rank_at_zero", o.certificate.rosenbrock_rank_at_zero},
           {"rosenbrock_full_rank", o.certificate.rosenbrock_full_rank}}}}},
-      {"test_solves", {{"parameter", d.test_parameter_description}, {"results", tests}}}});
+      {"test_solves", {{"parameter", d.test_parameter_description}, {"results", tests}}}};
+  if (d.has_terminal) record["terminal"] = terminal_to_json(d.terminal);
+  c.record = std::make_shared<const Json>(std::move(record));
   return d;
 }
 
@@ -274,6 +284,22 @@ std::string format_controller_report(const ControllerDesign& d) {
                 c.qp.num_variables(), c.qp.num_moves, c.qp.num_slacks, c.qp.num_constraints(),
                 c.qp.num_parameters());
   out += line;
+  if (d.has_terminal) {
+    const TerminalDesign& t = d.terminal;
+    std::snprintf(line, sizeof line,
+                  "Terminal (lqr): DARE on %d of %d augmented states [xi; u_-1] (%d equilibria "
+                  "the stage cost does not see removed: tie-line loop, setpoint redistributions), "
+                  "relative residual %.2e, LQR spectral radius %.6f per step\n",
+                  static_cast<int>(t.P.rows()), t.num_augmented, static_cast<int>(t.V2.cols()),
+                  t.dare_relative_residual, t.spectral_radius);
+    out += line;
+    std::snprintf(line, sizeof line,
+                  "  terminal set: ellipsoid e'Pe <= alpha = %.3e (slew %.3e, headroom %.3e), "
+                  "headroom margin %.2e pu; %d rows (box |T e| <= %.3e, %d on mu_inf)\n",
+                  t.alpha, t.alpha_slew, t.alpha_headroom, t.beta.maxCoeff(),
+                  t.num_terminal_rows, t.box_bound, c.num_regions());
+    out += line;
+  }
   out += "Test solve (" + d.test_parameter_description + "):\n";
   if (!d.skipped_reference.empty()) out += "  " + d.skipped_reference + "\n";
   for (const auto& t : d.test_solves) {

@@ -9,6 +9,7 @@
 
 #include "mpc/controller.hpp"
 #include "mpc/mpc_settings.hpp"
+#include "mpc/terminal.hpp"
 #include "observer/kalman_bucy.hpp"
 #include "primary/primary_artifact.hpp"
 #include "qp/qp.hpp"
@@ -29,6 +30,8 @@ struct ControllerDesign {
   Eigen::VectorXd test_parameter;
   std::string test_parameter_description;
   std::string skipped_reference;  ///< why the Ipopt test solve was skipped (large grids), or empty
+  bool has_terminal = false;      ///< "terminal": "lqr"
+  TerminalDesign terminal;
 };
 
 /// Throws InputError, naming both files and what to re-run, if the artifacts were made for

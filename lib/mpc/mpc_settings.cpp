@@ -51,7 +51,8 @@ void read_mpc_config(const JsonView& root, const std::vector<std::string>& regio
                                    "slack_weights", "slack_quadratic_weight", "frequency_band_hz",
                                    "rocof_limit_hz_per_s", "rocof_window_steps", "tie_limit_pu",
                                    "slew_pu_per_step", "p_star", "scheduled_band_pu",
-                                   "primary_embedding", "primary_in_prediction", "observer", "qp"};
+                                   "primary_embedding", "primary_in_prediction", "terminal",
+                                   "observer", "qp"};
   if (!required) allowed.insert(allowed.begin(), "schema");
   root.expect_object(allowed);
   // Each key once: required, or absent keeping its value.
@@ -124,6 +125,12 @@ void read_mpc_config(const JsonView& root, const std::vector<std::string>& regio
                     : PrimaryEmbedding::kExact;
   present(root, "primary_in_prediction", "true or false");
   s.primary_in_prediction = root.boolean_or("primary_in_prediction", s.primary_in_prediction);
+  // Optional in both forms: a controller.json without it (every controller designed before the
+  // key existed, and every "none" one, which does not write it) has no terminal ingredients.
+  s.terminal = root.choice_or("terminal", s.terminal == TerminalKind::kLqr ? "lqr" : "none",
+                              {"none", "lqr"}) == "lqr"
+                   ? TerminalKind::kLqr
+                   : TerminalKind::kNone;
   if (auto o = object(root, "observer")) {
     o->expect_object({"q_scale", "r_scale", "hautus_tolerance"});
     c.observer.q_scale =
@@ -182,7 +189,7 @@ io::Json mpc_config_to_json(const MpcConfig& c, const std::vector<std::string>& 
     q[regions[i]] = s.q_diag[i];
     r[regions[i]] = s.r_diag[i];
   }
-  return io::Json{
+  io::Json j{
       {"dt_s", s.dt_s},
       {"horizon_steps", s.horizon_steps},
       {"applied_steps", s.applied_steps},
@@ -210,6 +217,9 @@ io::Json mpc_config_to_json(const MpcConfig& c, const std::vector<std::string>& 
       {"qp",
        {{"max_iterations", c.qp.max_iterations},
         {"feasibility_tolerance", c.qp.feasibility_tolerance}}}};
+  // Written only when set: a "none" controller.json stays byte for byte what it was.
+  if (s.terminal == TerminalKind::kLqr) j["terminal"] = "lqr";
+  return j;
 }
 
 }  // namespace ffr::mpc

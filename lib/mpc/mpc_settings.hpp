@@ -27,6 +27,12 @@ namespace ffr::mpc {
 /// that the moves never outnumber the samples; the paper's is 0.2 s (docs/controller.md).
 inline constexpr double kMinDtS = 0.01;
 
+/// The terminal ingredients of the MPC problem (docs/controller.md, "Terminal cost and set").
+enum class TerminalKind {
+  kNone,  ///< the paper's formulation: the stage cost up to Ω, no terminal constraint
+  kLqr,   ///< the LQR cost-to-go from the DARE and an invariant terminal set
+};
+
 struct MpcSettings {
   double dt_s = 0.2;
   int horizon_steps = 30;                      ///< Ω
@@ -45,6 +51,7 @@ struct MpcSettings {
   PrimaryEmbedding embedding = PrimaryEmbedding::kExact;
   /// false: the prediction model has no primary control (F_i = 0), for runs without it.
   bool primary_in_prediction = true;
+  TerminalKind terminal = TerminalKind::kNone;
   /// Throws InputError naming the first setting that breaks a rule of read_mpc_config (the
   /// regions are named 1..N here, as the settings carry no names).
   void Validate() const;

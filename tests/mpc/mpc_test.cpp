@@ -7,7 +7,14 @@
 #include <fstream>
 #include <random>
 
+#include "closedloop/loop_system.hpp"
+#include "closedloop/mpc_runtime.hpp"
+#include "closedloop/propagation.hpp"
 #include "io/atomic_write.hpp"
+#include "io/errors.hpp"
+#include "model/model_builder.hpp"
+#include "mpc/certificate.hpp"
+#include "mpc/terminal.hpp"
 #include "lti/dense.hpp"
 #include "mpc/condensed_qp.hpp"
 #include "mpc/condense.hpp"
@@ -411,4 +418,348 @@ TEST_CASE("MPC settings: a dt_s below 0.01 s is refused, naming the moves and th
       "give dt_s >= 0.01, e.g. 0.2)");
   c.mpc.dt_s = 0.01;
   CHECK_NOTHROW(c.Validate({"A", "B", "C", "D"}));
+}
+
+namespace {
+
+// The augmented prediction model of mpc/terminal.hpp, z = [ξ; u_{−1}], built here from its
+// definition (not from the design's matrices).
+struct Augmented {
+  Eigen::MatrixXd A, B, G, Cf;
+};
+Augmented augmented(const mpc::PredictionModel& pm) {
+  const Eigen::Index n = pm.Phi.rows(), N = pm.Gamma_u.cols();
+  Augmented a;
+  a.A = Eigen::MatrixXd::Zero(n + N, n + N);
+  a.A.topLeftCorner(n, n) = pm.Phi;
+  a.A.topRightCorner(n, N) = pm.Gamma_u;
+  a.A.bottomRightCorner(N, N).setIdentity();
+  a.B.resize(n + N, N);
+  a.B << pm.Gamma_u, Eigen::MatrixXd::Identity(N, N);
+  a.G = Eigen::MatrixXd::Zero(n + N, N);
+  a.G.topRows(n) = pm.Gamma_d;
+  a.Cf = Eigen::MatrixXd::Zero(N, n + N);
+  a.Cf.leftCols(n) = pm.C_f;
+  return a;
+}
+
+}  // namespace
+
+TEST_CASE("terminal lqr: DARE residual on the KSA prediction model, the unseen equilibria",
+          "[mpc][terminal]") {
+  const Artifacts& a = ksa_artifacts();
+  const mpc::PredictionModel pm =
+      mpc::make_prediction_model(a.reduced, a.primary, 0.2, mpc::PrimaryEmbedding::kExact);
+  const mpc::MpcSettings s;
+  const mpc::TerminalDesign t = mpc::design_terminal(pm, s);
+  const Augmented z = augmented(pm);
+  const Eigen::Index N = pm.Gamma_u.cols();
+  CAPTURE(t.dare_relative_residual, t.V2.cols(), t.unseen_sigma_max, t.seen_sigma_min);
+  // The DARE residual by its definition, with the gain recomputed from P (SB02OD is backward
+  // stable: round-off ~1e-15 on these 30 states; 1e-10 leaves room for their conditioning).
+  const Eigen::MatrixXd R = Eigen::VectorXd::Ones(N).asDiagonal();
+  const Eigen::MatrixXd K =
+      (R + t.B1.transpose() * t.P * t.B1).ldlt().solve(t.B1.transpose() * t.P * t.A1);
+  const Eigen::MatrixXd res = t.A1.transpose() * t.P * t.A1 - t.P -
+                              t.A1.transpose() * t.P * t.B1 * K + t.Q1;
+  CHECK(res.norm() / t.P.norm() < 1e-10);
+  CHECK(t.dare_relative_residual < 1e-10);
+  CHECK((K - t.K).norm() <= 1e-10 * K.norm());
+  CHECK(lti::eigenvalues(t.A1 - t.B1 * K).cwiseAbs().maxCoeff() < 1.0);
+  // The removed directions are equilibria (Ã v = v) that the frequency does not see (C_f v =
+  // 0): the tie-line loop and the setpoint redistributions. 1e-12: the rounding of expm.
+  REQUIRE(t.V2.cols() >= 1);
+  CHECK((z.A * t.V2 - t.V2).norm() < 1e-12);
+  CHECK((z.Cf * t.V2).norm() < 1e-12);
+  // The gap between them and the rest is wide (the slowest kept direction is far from zero).
+  CHECK(t.seen_sigma_min > 1e4 * t.unseen_sigma_max);
+  // P is the cost-to-go: for a random e, the LQR's cost summed over 4000 steps.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> nd;
+  Eigen::VectorXd e(t.P.rows());
+  for (Eigen::Index i = 0; i < e.size(); ++i) e(i) = nd(rng);
+  double cost = 0.0;
+  Eigen::VectorXd x = e;
+  for (int k = 0; k < 4000; ++k) {
+    const Eigen::VectorXd du = -t.K * x;
+    cost += x.dot(t.Q1 * x) + du.dot(R * du);
+    x = t.A1 * x + t.B1 * du;
+  }
+  // 1e-9: the tail after 4000 steps (spectral radius < 1) and the sum's round-off.
+  CHECK(cost == Approx(e.dot(t.P * e)).epsilon(1e-9));
+}
+
+TEST_CASE("terminal lqr: the set is invariant and keeps the hard limits (sampling), mu_inf",
+          "[mpc][terminal]") {
+  const Artifacts& a = ksa_artifacts();
+  const mpc::PredictionModel pm =
+      mpc::make_prediction_model(a.reduced, a.primary, 0.2, mpc::PrimaryEmbedding::kExact);
+  const mpc::MpcSettings s;
+  const mpc::TerminalDesign t = mpc::design_terminal(pm, s);
+  const Eigen::Index n1 = t.P.rows(), N = pm.Gamma_u.cols();
+  const Eigen::MatrixXd Acl = t.A1 - t.B1 * t.K;
+  const Eigen::MatrixXd Tinv = t.T.inverse();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> ud(0.0, 1.0);
+  // Points in the ellipsoid eᵀPe <= alpha (uniform in the ball ||T e|| <= √alpha, and on its
+  // boundary): the LQR successor stays in it, the slew and the headroom margin hold. 1e-9:
+  // round-off on quantities of order 1 (no physical margin is involved).
+  int outside = 0, grew = 0, slew = 0, headroom = 0;
+  double worst_growth = 0.0;
+  for (int i = 0; i < 4000; ++i) {
+    Eigen::VectorXd y(n1);
+    for (Eigen::Index j = 0; j < n1; ++j) y(j) = nd(rng);
+    const double radius = i % 4 == 0 ? 1.0 : std::pow(ud(rng), 1.0 / static_cast<double>(n1));
+    y *= std::sqrt(t.alpha) * radius / y.norm();
+    const Eigen::VectorXd e = Tinv * y;
+    if (e.dot(t.P * e) > t.alpha * (1 + 1e-9)) ++outside;
+    const Eigen::VectorXd next = Acl * e;
+    worst_growth = std::max(worst_growth, next.dot(t.P * next) / e.dot(t.P * e));
+    if (next.dot(t.P * next) > e.dot(t.P * e) * (1 + 1e-9)) ++grew;
+    if ((t.K * e).cwiseAbs().maxCoeff() > s.slew_pu_per_step * (1 + 1e-9)) ++slew;
+    if (((t.R_mu * e).cwiseAbs() - t.beta).maxCoeff() > 1e-9 * t.beta.maxCoeff()) ++headroom;
+  }
+  CAPTURE(worst_growth, t.alpha, t.alpha_slew, t.alpha_headroom);
+  CHECK(outside == 0);
+  CHECK(grew == 0);
+  CHECK(slew == 0);
+  CHECK(headroom == 0);
+  // The box the QP gets is inside: its corners are on the sphere.
+  Eigen::VectorXd corner = Eigen::VectorXd::Constant(n1, t.box_bound);
+  CHECK(corner.norm() == Approx(std::sqrt(t.alpha)).epsilon(1e-12));
+  // μ_∞ and R_mu against a simulation of the whole augmented state under the LQR law, from a
+  // random state with a random constant disturbance (the unseen part included).
+  const Augmented z = augmented(pm);
+  Eigen::VectorXd d(N), z0(z.A.rows());
+  for (Eigen::Index i = 0; i < N; ++i) d(i) = 0.01 * nd(rng);
+  for (Eigen::Index i = 0; i < z0.size(); ++i) z0(i) = 0.01 * nd(rng);
+  const Eigen::VectorXd e0 = t.V1.transpose() * z0 - t.M * d;
+  const Eigen::VectorXd mu_inf =
+      t.H_mu * (t.V1 * t.M * d + t.V2 * (t.V2.transpose() * z0 + t.W * e0));
+  std::vector<Eigen::VectorXd> mu, es;
+  Eigen::VectorXd zk = z0;
+  for (int k = 0; k < 6000; ++k) {
+    const Eigen::VectorXd e = t.V1.transpose() * zk - t.M * d;
+    const Eigen::VectorXd du = -t.K * e;
+    mu.push_back(t.H_mu * zk + du);  // μ_k = C_ν ξ_k + u_{k−1} + Δu_k
+    es.push_back(e);
+    zk = z.A * zk + z.B * du + z.G * d;
+  }
+  // Converged (6000 steps of 0.2 s): Δf back to 0 and μ at μ_∞. 1e-10 relative to the 0.01
+  // scale of the data: the tail and the round-off.
+  CHECK((z.Cf * zk).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((mu.back() - mu_inf).cwiseAbs().maxCoeff() < 1e-12);
+  for (int k : {0, 5, 50}) {
+    CAPTURE(k);
+    CHECK((mu[static_cast<std::size_t>(k)] - mu_inf - t.R_mu * es[static_cast<std::size_t>(k)])
+              .cwiseAbs()
+              .maxCoeff() < 1e-12);
+  }
+}
+
+TEST_CASE("terminal lqr: the QP's added cost is the cost-to-go minus the stage cost at Omega",
+          "[mpc][terminal]") {
+  const Artifacts& a = ksa_artifacts();
+  const mpc::PredictionModel pm =
+      mpc::make_prediction_model(a.reduced, a.primary, 0.2, mpc::PrimaryEmbedding::kExact);
+  mpc::MpcSettings s;
+  const mpc::CondensedQp plain = mpc::condense(pm, s, a.reduced.ibr_share, a.reduced.f0_hz);
+  s.terminal = mpc::TerminalKind::kLqr;
+  const mpc::TerminalDesign t = mpc::design_terminal(pm, s);
+  mpc::CondensedQp term = plain;
+  mpc::add_terminal(t, pm, s, term);
+  REQUIRE(term.num_constraints() == plain.num_constraints() + t.num_terminal_rows);
+  const Eigen::Index N = pm.Gamma_u.cols(), nxi = pm.Phi.rows(), Om = s.horizon_steps;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd;
+  for (int trial = 0; trial < 3; ++trial) {
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(plain.num_variables());
+    Eigen::VectorXd p(plain.num_parameters());
+    for (Eigen::Index i = 0; i < plain.num_moves; ++i) v(i) = 0.002 * nd(rng);
+    for (Eigen::Index i = 0; i < p.size(); ++i) p(i) = 0.01 * nd(rng);
+    // The prediction stepped move by move: ξ_Ω and u_{Ω−1}.
+    Eigen::VectorXd xi = p.head(nxi), u = p.tail(N);
+    const Eigen::VectorXd d = p.segment(nxi, N);
+    for (Eigen::Index k = 0; k < Om; ++k) {
+      u += v.segment(k * N, N);
+      xi = pm.Phi * xi + pm.Gamma_u * u + pm.Gamma_d * d;
+    }
+    Eigen::VectorXd zO(nxi + N);
+    zO << xi, u;
+    const Eigen::VectorXd e = t.V1.transpose() * zO - t.M * d;
+    // The same at v = 0 (the part of the objective that does not depend on v).
+    Eigen::VectorXd xi0 = p.head(nxi);
+    for (Eigen::Index k = 0; k < Om; ++k)
+      xi0 = pm.Phi * xi0 + pm.Gamma_u * p.tail(N) + pm.Gamma_d * d;
+    Eigen::VectorXd z0(nxi + N);
+    z0 << xi0, p.tail(N);
+    const Eigen::VectorXd e0 = t.V1.transpose() * z0 - t.M * d;
+    const Eigen::MatrixXd D = t.P - t.Q1;
+    // The terminal QP has one more variable, ε_T (last), zero here.
+    Eigen::VectorXd vt = Eigen::VectorXd::Zero(term.num_variables());
+    vt.head(v.size()) = v;
+    auto objective = [&](const mpc::CondensedQp& q) {
+      const Eigen::VectorXd& x = q.num_variables() == v.size() ? v : vt;
+      return 0.5 * x.dot(q.H * x) + (q.G * p + q.c).dot(x);
+    };
+    const double added = objective(term) - objective(plain);
+    const double expected = e.dot(D * e) - e0.dot(D * e0);
+    CAPTURE(trial, added, expected);
+    // 1e-9 relative: two routes to the same quadratic (condensed matrices vs stepping).
+    CHECK(added == Approx(expected).epsilon(1e-9).margin(1e-15));
+    // The terminal rows at (v, p): the box on T e and μ_∞ as the design defines it.
+    // The terminal rows at (v, ε_T = 0, p): the box on T e (both one-sided halves) and μ_∞ as
+    // the design defines it; the plain rows unchanged. 1e-12: round-off on 1e-2 quantities.
+    const Eigen::VectorXd rows = term.A * vt + term.E * p;
+    const Eigen::Index m0 = plain.num_constraints(), n1 = t.P.rows();
+    CHECK((rows.head(m0) - (plain.A * v + plain.E * p)).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK((rows.segment(m0, n1) - t.T * e).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK((rows.segment(m0 + n1, n1) - t.T * e).cwiseAbs().maxCoeff() < 1e-12);
+    const Eigen::VectorXd mu_inf =
+        t.H_mu * (t.V1 * t.M * d + t.V2 * (t.V2.transpose() * zO + t.W * e));
+    CHECK((rows.segment(m0 + 2 * n1, N) - mu_inf).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK(term.row_kind.back() == "slack");
+    CHECK(term.num_slacks == plain.num_slacks + 1);
+  }
+}
+
+TEST_CASE("terminal: \"none\" writes the controller.json of before, \"lqr\" records the design",
+          "[mpc][terminal][io]") {
+  const Artifacts& a = ksa_artifacts();
+  mpc::MpcConfig cfg = mpc::load_mpc_config(test::source_path("configs/mpc/ksa-2030.json"),
+                                             a.reduced.region_names);
+  const mpc::ControllerDesign plain = mpc::design_controller(a.reduced, a.primary, cfg, false);
+  const io::Json j = mpc::to_json(plain.controller);
+  // No trace of the key in a "none" file: neither in the settings nor in the record.
+  CHECK_FALSE(j.at("settings").contains("terminal"));
+  CHECK_FALSE(j.contains("terminal"));
+  CHECK_FALSE(j.contains("closed_loop_certificate"));
+  // The same settings with "terminal": "none" written out design the same controller, byte for
+  // byte (the settings file's name and hash aside, which are the file's).
+  io::Json text = io::parse_json_file(cfg.file);
+  text["terminal"] = "none";
+  const std::string path = g_scratch.path + "/terminal-none.json";
+  io::write_file_atomic(path, text.dump(1));
+  mpc::MpcConfig none = mpc::load_mpc_config(path, a.reduced.region_names);
+  CHECK(none.mpc.terminal == mpc::TerminalKind::kNone);
+  none.file = cfg.file;
+  none.hash = cfg.hash;
+  const mpc::ControllerDesign explicit_none =
+      mpc::design_controller(a.reduced, a.primary, none, false);
+  const bool same = mpc::to_json(explicit_none.controller) == j;
+  CHECK(same);
+  // "lqr": the test solve succeeds with the terminal rows, the record is written and read back.
+  cfg.mpc.terminal = mpc::TerminalKind::kLqr;
+  mpc::ControllerDesign lqr = mpc::design_controller(a.reduced, a.primary, cfg, false);
+  REQUIRE(lqr.test_solves.front().result.status == qp::QpStatus::kSolved);
+  const std::string out = g_scratch.path + "/controller-lqr.json";
+  lqr.controller.file = out;
+  io::write_file_atomic(out, mpc::to_json(lqr.controller).dump(1));
+  const mpc::Controller back = mpc::read_controller(out);
+  CHECK(back.settings.terminal == mpc::TerminalKind::kLqr);
+  CHECK(back.qp.num_constraints() == plain.controller.qp.num_constraints() +
+                                         lqr.terminal.num_terminal_rows);
+  REQUIRE(back.record->contains("terminal"));
+  const io::Json& rec = back.record->at("terminal");
+  CHECK(rec.at("dare").at("relative_residual").get<double>() == lqr.terminal.dare_relative_residual);
+  CHECK(rec.at("set").at("alpha").get<double>() == lqr.terminal.alpha);
+  CHECK(rec.at("set").at("constraints").get<int>() == lqr.terminal.num_terminal_rows);
+}
+
+TEST_CASE("closed-loop certificate: its spectral radius is the decay of a long closed-loop run",
+          "[mpc][certificate]") {
+  const Artifacts& a = ksa_artifacts();
+  const model::Model m = model::build_model(test::load_config("ksa-2030.json"));
+  const mpc::ControllerDesign d = mpc::design_controller(a.reduced, a.primary, {}, false);
+  const mpc::Controller& k = d.controller;
+  const mpc::ClosedLoopCertificate c = mpc::certify_closed_loop(m, &a.primary, k);
+  CAPTURE(c.spectral_radius, c.slowest_time_constant_s, c.slowest_damping, c.zero_modes,
+          c.zero_mode_max_distance);
+  REQUIRE(c.zero_modes == 1);  // KSA's one tie-line loop (Central-Southern-Western)
+  CHECK(c.redistribution_modes == 3);  // N − 1 redistributions of the setpoints
+  CHECK(c.zero_mode_max_distance < 1e-9);
+  REQUIRE(c.spectral_radius < 1.0);
+  // The oracle: the runner's own parts (the loop, the MPC runtime solving the constrained QP,
+  // the exact propagator) from a small random state, over 26 SCADA periods. Every solve must
+  // leave the hard and soft rows inactive (only the slacks' bounds active), so that the law is
+  // the unconstrained one. The differences s_{k+1} − s_k have no component on the zero mode;
+  // their norm decays as ρ^k.
+  const closedloop::LoopSystem loop = closedloop::assemble_loop(m, &a.primary, &k, false);
+  closedloop::MpcRuntime rt(k, loop.layout, "goldfarb-idnani");
+  closedloop::ZohPropagator zoh(loop.A, loop.B_disturbance, loop.B_ibr);
+  const Eigen::Index N = k.num_regions();
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd;
+  Eigen::VectorXd X(loop.layout.size), u = Eigen::VectorXd::Zero(N), dp = u;
+  for (Eigen::Index i = 0; i < X.size(); ++i) X(i) = 1e-5 * nd(rng);
+  std::vector<Eigen::VectorXd> samples;
+  const int h = k.settings.applied_steps, periods = 26;
+  for (int p = 0; p <= periods; ++p) {
+    Eigen::VectorXd s(X.size() + N);
+    s << X, u;
+    samples.push_back(s);
+    if (p == periods) break;
+    const double now = p * h * k.settings.dt_s;
+    const closedloop::SolveRecord rec = rt.solve(now, X, u, nullptr);
+    REQUIRE(rec.applied);
+    for (const auto& [kind, count] : rec.active) CHECK(kind == "slack");
+    for (int j = 0; j < h; ++j) {
+      rt.move(now + j * k.settings.dt_s, u);
+      zoh.step(k.settings.dt_s, dp, u, X);
+    }
+  }
+  // The decay per period of s_{k+1} − s_k: their norm ratio converges only slowly here (the
+  // slowest modes come as a close pair, 0.68 and 0.67, with coefficients that cancel, so the
+  // norm goes as k ρ^k for a long while: windows of 10-30 periods give 0.70-0.76). The
+  // asymptotic rate is read instead by a linear fit of the snapshots (dynamic mode
+  // decomposition: D1 ≈ A D0 on the span of D0), whose largest |eigenvalue| is the decay the
+  // run shows once the slowest mode alone is left.
+  const int K = periods - 2;
+  Eigen::MatrixXd D0(samples[0].size(), K), D1(samples[0].size(), K);
+  for (int j = 0; j < K; ++j) {
+    D0.col(j) = samples[static_cast<std::size_t>(j + 1)] - samples[static_cast<std::size_t>(j)];
+    D1.col(j) = samples[static_cast<std::size_t>(j + 2)] - samples[static_cast<std::size_t>(j + 1)];
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(D0, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  Eigen::Index rank = 0;
+  while (rank < K && svd.singularValues()(rank) > 1e-9 * svd.singularValues()(0)) ++rank;
+  const Eigen::MatrixXd U = svd.matrixU().leftCols(rank), V = svd.matrixV().leftCols(rank);
+  const Eigen::MatrixXd fit = U.transpose() * D1 * V *
+                              svd.singularValues().head(rank).cwiseInverse().asDiagonal();
+  const double observed = lti::eigenvalues(fit).cwiseAbs().maxCoeff();
+  CAPTURE(observed, rank);
+  // 1e-3 relative (0.1 % of ρ; 8e-5 is seen): the snapshots carry the QP's solution error
+  // (about 1e-12 of the state's scale) and the fit's truncation, which the close pair amplifies
+  // (an eigenvalue of a nearly defective pair moves as the square root of a perturbation).
+  CHECK(observed == Approx(c.spectral_radius).epsilon(1e-3));
+  // And the lifted map itself reproduces the run period by period (the same law, no QP).
+  const mpc::LiftedLoop lifted = mpc::lifted_closed_loop(m, &a.primary, k);
+  for (int p = 0; p < periods; ++p)
+    CHECK((lifted.F * samples[static_cast<std::size_t>(p)] -
+           samples[static_cast<std::size_t>(p + 1)])
+              .norm() <= 1e-9 * samples[static_cast<std::size_t>(p)].norm());
+}
+
+TEST_CASE("terminal lqr: a mode at 1 the cost sees and no move reaches is refused by name",
+          "[mpc][terminal][errors]") {
+  // ξ₁ integrates nothing (a mode at 1 no input reaches) and is the frequency; ξ₂ is driven by
+  // u. The equilibrium ξ₂ = 2u (Δf = 0) is removed; ξ₁'s mode is left and refused.
+  mpc::PredictionModel pm;
+  pm.Phi = Eigen::Matrix2d{{1.0, 0.0}, {0.0, 0.5}};
+  pm.Gamma_u = Eigen::Vector2d{0.0, 1.0};
+  pm.Gamma_d = Eigen::Vector2d{0.0, 1.0};
+  pm.C_f = Eigen::RowVector2d{1.0, 0.0};
+  pm.C_t = Eigen::MatrixXd::Zero(0, 2);
+  pm.C_nu = Eigen::RowVector2d{0.0, 0.0};
+  pm.num_reduced_states = 2;
+  mpc::MpcSettings s;
+  s.q_diag = {1.0};
+  s.r_diag = {1.0};
+  REQUIRE_THROWS_AS(mpc::design_terminal(pm, s), InputError);
+  REQUIRE_THROWS_WITH(mpc::design_terminal(pm, s),
+                      Catch::StartsWith("design-controller: terminal \"lqr\" on the prediction "
+                                        "model [xi; u_-1]") &&
+                          Catch::Contains("no stabilising solution: the mode at lambda = 1 "
+                                          "(|lambda| = 1 >= 1) is not reached by B"));
 }
