@@ -4,7 +4,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 import style
-from fig_runs import legend_axes, panel_label, time_axis, with_legend_row
+from fig_runs import grid_labels, legend_axes, panel_label, time_axis, with_legend_row
 from style import COLUMN_IN, PAGE_IN, DF_LABEL, T_LABEL
 
 # Two curves of a panel closer than this everywhere overlap in print (a line is about 0.35 mm;
@@ -60,12 +60,7 @@ def primary_figure(designs):
                         close.append(f"{short[a]} ≈ {short[b]} (≤ {d:.1g} Hz)")
         panel_label(ax, f"{name} (isolated)" + (": " + "; ".join(close) if close else ""))
         time_axis(ax, float(t[-1]))
-        if k % ncols == 0:
-            ax.set_ylabel(DF_LABEL)
-        if k >= len(regions) - ncols:
-            ax.set_xlabel(T_LABEL)
-        else:
-            ax.tick_params(labelbottom=False)
+        grid_labels(ax, k, len(regions), ncols, DF_LABEL)
     legend_axes(fig, leg, handles, 2)
     return fig
 

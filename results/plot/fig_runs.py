@@ -49,6 +49,17 @@ def draw_events(ax, events, colours, with_labels=True):
     return handles
 
 
+def grid_labels(ax, k, n, ncols, ylabel):
+    """Axis labels of panel k of n in a grid of ncols columns: the y label on the first column,
+    the time label and tick labels on the bottom row only."""
+    if k % ncols == 0:
+        ax.set_ylabel(ylabel)
+    if k >= n - ncols:
+        ax.set_xlabel(T_LABEL)
+    else:
+        ax.tick_params(labelbottom=False)
+
+
 def panel_label(ax, text):
     """The name of a panel, above its top left corner (outside the data). A text, not a title:
     matplotlib places titles by measuring the axes at every draw (a tenth of the figure's time)."""
@@ -160,12 +171,7 @@ def injection_figure(run, tmax, band=None):
         draw_instants(ax, run.instants, tmax)
         time_axis(ax, tmax)
         panel_label(ax, r)
-        if k % ncols == 0:
-            ax.set_ylabel("injection [pu]")
-        if k >= len(regions) - ncols:
-            ax.set_xlabel(T_LABEL)
-        else:
-            ax.tick_params(labelbottom=False)
+        grid_labels(ax, k, len(regions), ncols, "injection [pu]")
     legend_axes(fig, leg, handles, len(handles))
     return fig
 
@@ -353,12 +359,7 @@ def comparison_figure(runs, labels, tmax, regions, width):
         draw_ufls(ax, runs[0].metrics["ufls_deviation_hz"])
         time_axis(ax, tmax)
         panel_label(ax, r)
-        if k % ncols == 0:
-            ax.set_ylabel(DF_LABEL)
-        if k >= len(regions) - ncols:
-            ax.set_xlabel(T_LABEL)
-        else:
-            ax.tick_params(labelbottom=False)
+        grid_labels(ax, k, len(regions), ncols, DF_LABEL)
     for ax in axes.flat[len(regions):]:
         ax.axis("off")
     legend_axes(fig, leg, handles, ncol)
