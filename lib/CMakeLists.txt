@@ -20,9 +20,13 @@ function(ffr_library name)
 endfunction()
 
 # --- runtime -------------------------------------------------------------------------------
+# SHA-256 content hashes (io/hash.cpp): OpenSSL's libcrypto (Debian libssl-dev), which uses the
+# processor's SHA extensions where it has them.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 ffr_library(ffr_io SOURCES io/errors.cpp io/json_reader.cpp io/json_matrix.cpp io/atomic_write.cpp
   io/interrupt.cpp io/output_guard.cpp io/hash.cpp io/csv.cpp io/json_writer.cpp io/provenance.cpp
-  DEPS nlohmann_json::nlohmann_json Eigen3::Eigen)
+  DEPS nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::CRYPTO)
 # The dense kernels (matrix exponential, zero-order hold, eigenvalues), compiled once.
 ffr_library(ffr_dense SOURCES lti/dense.cpp DEPS ffr_io Eigen3::Eigen)
 ffr_library(ffr_model SOURCES model/turbine_model.cpp model/steam_reheat.cpp model/gas_rowen.cpp
@@ -54,7 +58,6 @@ ffr_library(ffr_assess SOURCES assess/checks.cpp)
 target_link_libraries(ffr_runtime INTERFACE ffr_assess)
 
 # --- design --------------------------------------------------------------------------------
-find_package(PkgConfig REQUIRED)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 ffr_library(ffr_lti SOURCES lti/state_space.cpp lti/slicot.cpp lti/riccati.cpp

@@ -21,6 +21,7 @@ runtime=(
   libcli11-dev         # command line
   libslicot-dev libslicot0 liblapack-dev libblas-dev  # SLICOT: minimal realisation, balanced truncation, H-inf norm
   libnlopt-dev coinor-libipopt-dev  # primary design: NLopt (SLSQP) and Ipopt
+  libssl-dev           # SHA-256 content hashes (OpenSSL's libcrypto)
   python3-matplotlib python3-numpy  # figures in results/
 )
 dev=(

@@ -26,7 +26,7 @@ add_test(NAME tests.registered
 
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
-ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp
+ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp io/csv_format_test.cpp
          io/output_guard_test.cpp
          io/provenance_test.cpp)
 ffr_test(closedloop_test closedloop/closed_loop_test.cpp closedloop/pi_agc_test.cpp)
@@ -85,9 +85,10 @@ foreach(case ${FFR_MALFORMED_PRIMARY})
 endforeach()
 # MPC settings: refused by design-controller against small artifacts made once (a fixture).
 # It also makes ok.controller.json and copies grid-ok.json beside them, the bases of the corrupted
-# artifacts below.
+# artifacts below. ok.controller.json keeps its QP inline (--inline-qp): the corpus edits the
+# packed matrices in the JSON; the binary sidecar has its own cases (cli.controller-sidecar).
 add_test(NAME fixture.mpc-artifacts
-         COMMAND sh -c "$<TARGET_FILE:ffr> reduce-model grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.reduced.json && $<TARGET_FILE:ffr> design-primary grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.primary.json && $<TARGET_FILE:ffr> design-primary ${PROJECT_SOURCE_DIR}/configs/chain3-hydro.json -q -o ${FFR_MALFORMED_OUT}/chain3.primary.json && $<TARGET_FILE:ffr> design-controller --reduced ${FFR_MALFORMED_OUT}/ok.reduced.json --primary ${FFR_MALFORMED_OUT}/ok.primary.json --mpc ${PROJECT_SOURCE_DIR}/configs/mpc/generic.json --no-reference-solve -q -o ${FFR_MALFORMED_OUT}/ok.controller.json && cp grid-ok.json ${FFR_MALFORMED_OUT}/grid-ok.json"
+         COMMAND sh -c "$<TARGET_FILE:ffr> reduce-model grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.reduced.json && $<TARGET_FILE:ffr> design-primary grid-ok.json -q -o ${FFR_MALFORMED_OUT}/ok.primary.json && $<TARGET_FILE:ffr> design-primary ${PROJECT_SOURCE_DIR}/configs/chain3-hydro.json -q -o ${FFR_MALFORMED_OUT}/chain3.primary.json && $<TARGET_FILE:ffr> design-controller --reduced ${FFR_MALFORMED_OUT}/ok.reduced.json --primary ${FFR_MALFORMED_OUT}/ok.primary.json --mpc ${PROJECT_SOURCE_DIR}/configs/mpc/generic.json --no-reference-solve --inline-qp -q -o ${FFR_MALFORMED_OUT}/ok.controller.json && cp grid-ok.json ${FFR_MALFORMED_OUT}/grid-ok.json"
          WORKING_DIRECTORY ${FFR_MALFORMED_DIR})
 set_tests_properties(fixture.mpc-artifacts PROPERTIES FIXTURES_SETUP mpc_artifacts)
 file(GLOB FFR_MALFORMED_MPC RELATIVE ${FFR_MALFORMED_DIR} ${FFR_MALFORMED_DIR}/mpc/*.json)
@@ -151,7 +152,7 @@ endforeach()
 # A primary design made for another grid is refused, naming both files and what to re-run.
 add_test(NAME cli.design-controller.other-grid
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh $<TARGET_FILE:ffr>
-                 "re:^error: .*chain3.primary.json: /source/grid_hash_fnv1a64: got \"[0-9a-f]+\" \\(grid \"chain3-hydro\"\\); expected \"[0-9a-f]+\", the grid .*ok.reduced.json was reduced from \\(re-run design-primary or reduce-model on the same grid\\)$"
+                 "re:^error: .*chain3.primary.json: /source/grid_hash_sha256: got \"[0-9a-f]+\" \\(grid \"chain3-hydro\"\\); expected \"[0-9a-f]+\", the grid .*ok.reduced.json was reduced from \\(re-run design-primary or reduce-model on the same grid\\)$"
                  design-controller --reduced ${FFR_MALFORMED_OUT}/ok.reduced.json
                  --primary ${FFR_MALFORMED_OUT}/chain3.primary.json
                  --mpc ${PROJECT_SOURCE_DIR}/configs/mpc/ksa-2030.json -q
@@ -288,6 +289,11 @@ ffr_test(mpc_test mpc/mpc_test.cpp)
 add_test(NAME cli.cross-artifact
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cross_artifact.sh $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-cross)
+# The controller's binary sidecar: the record against sha256sum, the matrices against the inline
+# file, the same run, and every refusal (docs/controller.md "The binary sidecar").
+add_test(NAME cli.controller-sidecar
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/controller_sidecar_test.sh $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cli-sidecar)
 ffr_test(reference_test reference/reference_test.cpp)
 # The divergence and resource bounds (docs/hardening.md §6; tests/cli/limits_test.sh CASE).
 foreach(case closed-loop-divergence open-loop-divergence study-divergence agc-period mpc-dt run-memory

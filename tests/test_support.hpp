@@ -40,7 +40,7 @@ void write_artifact(const std::string& path, const io::Json& json, Artifact& art
   const std::string text = json.dump(1);
   io::write_file_atomic(path, text);
   artifact.file = path;
-  artifact.hash = io::fnv1a64_hex(text);
+  artifact.hash = io::sha256_hex(text);
 }
 
 }  // namespace ffr::test

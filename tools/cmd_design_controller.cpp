@@ -23,12 +23,16 @@ namespace {
 struct DesignControllerOptions {
   std::string reduced, primary, mpc, output, grid;
   bool quiet = false;
+  bool inline_qp = false;
   bool no_reference = false;
   bool accept_edited = false;
 };
 
 void run(const DesignControllerOptions& o) {
   io::check_output_file("-o", o.output, {o.reduced, o.primary, o.mpc, o.grid});
+  if (!o.inline_qp)
+    io::check_output_file("-o " + o.output + ": its binary sidecar", mpc::sidecar_path(o.output),
+                          {o.reduced, o.primary, o.mpc, o.grid});
   io::set_interrupt_outputs(o.output.c_str());
   io::ReadOptions read;
   read.accept_edited = o.accept_edited;
@@ -66,13 +70,14 @@ void run(const DesignControllerOptions& o) {
     certificate_text =
         "Closed-loop certificate skipped: no --grid (the full plant is built from it)\n";
   }
-  io::write_json_atomic(o.output, mpc::to_json(design.controller));
+  const std::string sidecar = mpc::write_controller(design.controller, o.inline_qp);
   if (!o.quiet) {
     std::printf("Controller for grid %s (%s, %s, %s)\n", reduced.grid_name.c_str(),
                 o.reduced.c_str(), o.primary.c_str(), o.mpc.c_str());
     std::fputs(mpc::format_controller_report(design).c_str(), stdout);
     std::fputs(certificate_text.c_str(), stdout);
-    std::printf("wrote %s\n", o.output.c_str());
+    std::printf("wrote %s%s%s\n", o.output.c_str(), sidecar.empty() ? "" : " and its QP matrices ",
+                sidecar.c_str());
   }
 }
 
@@ -98,6 +103,9 @@ void register_design_controller(CLI::App& app) {
   sub->add_flag("--accept-edited", opts->accept_edited,
                 "use a reduced.json or primary.json whose content no longer matches its recorded "
                 "payload hash (edited by hand); the controller records that it was");
+  sub->add_flag("--inline-qp", opts->inline_qp,
+                "keep the QP's matrices inside controller.json (base64) instead of the binary "
+                "sidecar CONTROLLER.qp.bin: one self-contained file, slower to load (docs/controller.md)");
   sub->add_flag("-q,--quiet", opts->quiet, "print nothing on success");
   sub->callback([opts] { run(*opts); });
 }

@@ -17,6 +17,9 @@ inline void add_simulate_options(CLI::App& app, closedloop::SimulateOptions& o, 
                "run a primary.json or controller.json whose content no longer matches its recorded "
                "payload hash (edited by hand); metrics.json records that it did");
   app.add_flag("-q,--quiet", quiet, "no progress and no table");
+  app.add_flag("--timings", o.timings,
+               "print where the run's time went (load, run, metrics, format, write, sync) on "
+               "stderr, in one line");
   app.add_option("--max-memory-gb", o.max_memory_gb,
                  "refuse a run whose samples would take more memory than this (GB, default 2)")
       ->check(CLI::Range(1e-3, 1e6));

@@ -744,11 +744,11 @@ Json report_json(const Assessment& a, const std::vector<RunVerdict>& runs) {
   }
   const auto& l = a.limits;
   return Json{{"schema", "ffr.assessment-report/1"},
-              {"assessment", {{"name", a.name}, {"file", a.file}, {"hash_fnv1a64", a.hash}}},
-              {"artifacts", {{"grid", {{"file", a.grid_path}, {"hash_fnv1a64", io::file_hash(a.grid_path)}}},
-                             {"primary", {{"file", a.primary_path}, {"hash_fnv1a64", io::file_hash(a.primary_path)}}},
+              {"assessment", {{"name", a.name}, {"file", a.file}, {"hash_sha256", a.hash}}},
+              {"artifacts", {{"grid", {{"file", a.grid_path}, {"hash_sha256", io::file_hash(a.grid_path)}}},
+                             {"primary", {{"file", a.primary_path}, {"hash_sha256", io::file_hash(a.primary_path)}}},
                              {"controller", a.controller_path.empty() ? Json(nullptr)
-                                 : Json{{"file", a.controller_path}, {"hash_fnv1a64", io::file_hash(a.controller_path)}}}}},
+                                 : Json{{"file", a.controller_path}, {"hash_sha256", io::file_hash(a.controller_path)}}}}},
               {"limits", {{"ufls_deviation_hz", l.ufls_deviation_hz},
                           {"over_frequency_deviation_hz", l.over_frequency_deviation_hz},
                           {"rocof_limit_hz_per_s", l.rocof_limit_hz_per_s}, {"rocof_window_s", l.rocof_window_s},

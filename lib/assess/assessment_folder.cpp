@@ -70,13 +70,13 @@ std::string read_shard_file(const AssessmentFolder& f, int k, std::vector<RunVer
   }
   const Assessment& a = f.assessment;
   if (!doc.is_object() || doc.value("schema", "") != "ffr.assessment-shard/1") return "not an ffr.assessment-shard/1 file";
-  if (doc.value("assessment_hash_fnv1a64", "") != a.hash) return "written for another assessment file";
+  if (doc.value("assessment_hash_sha256", "") != a.hash) return "written for another assessment file";
   if (!doc.contains("shard") || doc["shard"] != k) return "written for another shard";
   if (!doc.contains("contingencies") || doc["contingencies"] != names_of(a, f.first(k), f.end(k)))
     return "holds other contingencies than the shard's";
   if (!doc.contains("variants") || doc["variants"] != variant_names(a)) return "holds other variants than planned";
   if (!doc.contains("runs") || !doc["runs"].is_array()) return "has no runs";
-  if (doc.value("runs_fnv1a64", "") != io::fnv1a64_hex(doc["runs"].dump())) return "its runs do not match their hash (edited?)";
+  if (doc.value("runs_sha256", "") != io::sha256_hex(doc["runs"].dump())) return "its runs do not match their hash (edited?)";
   const std::size_t nv = a.variants.size();
   if (doc["runs"].size() != (f.end(k) - f.first(k)) * nv) return "holds the wrong number of runs";
   std::vector<RunVerdict> out;
@@ -136,9 +136,9 @@ AssessmentFolder submit_assessment(const std::string& path, const Overrides& fla
   study::check_array_size(study::ArrayItems{"assessment", a.name, "contingencies", o.shard_size, n}, shards - 1,
                           limit, "");
   Json inputs = Json::array();
-  for (const auto& p : assessment_inputs(a)) inputs.push_back({{"file", p}, {"hash_fnv1a64", io::file_hash(p)}});
+  for (const auto& p : assessment_inputs(a)) inputs.push_back({{"file", p}, {"hash_sha256", io::file_hash(p)}});
   const Json plan{{"schema", "ffr.assessment-plan/1"},
-                  {"assessment", {{"name", a.name}, {"file", a.file}, {"hash_fnv1a64", a.hash}}},
+                  {"assessment", {{"name", a.name}, {"file", a.file}, {"hash_sha256", a.hash}}},
                   {"flags", flags_json(flags)},
                   {"contingencies", names_of(a, 0, n)},
                   {"variants", variant_names(a)},
@@ -197,18 +197,18 @@ AssessmentFolder open_assessment_folder(const std::string& dir_in) {
   for (std::size_t i = 0; i < in.size(); ++i) {
     const JsonView e = in.element(i);
     const std::string path = e.string("file", "a file");
-    const std::string want = e.string("hash_fnv1a64", "a hash");
+    const std::string want = e.string("hash_sha256", "a hash");
     if (!regular_file(path))
       throw InputError(f.plan_file + ": " + e.pointer() + "/file: " + path +
                        " is gone since the assessment was planned; restore it or plan the assessment again");
     const std::string got = io::file_hash(path);
     if (got != want)
-      throw InputError(f.plan_file + ": " + e.pointer() + "/hash_fnv1a64: " + path + " changed since the assessment was planned (" +
+      throw InputError(f.plan_file + ": " + e.pointer() + "/hash_sha256: " + path + " changed since the assessment was planned (" +
                        want + ", now " + got + "); its shards would not match: plan the assessment again into a new folder");
   }
   f.assessment = load_assessment(file, f.flags);
-  if (f.assessment.hash != asv.string("hash_fnv1a64", "a hash"))
-    asv.at("hash_fnv1a64", "").fail_message(file + " changed since the assessment was planned: plan it again into a new folder");
+  if (f.assessment.hash != asv.string("hash_sha256", "a hash"))
+    asv.at("hash_sha256", "").fail_message(file + " changed since the assessment was planned: plan it again into a new folder");
   const std::size_t n = f.assessment.contingencies.size();
   if (root.at("contingencies", "").json() != names_of(f.assessment, 0, n))
     root.at("contingencies", "").fail_message("the assessment now has other contingencies: plan it again into a new folder");
@@ -233,11 +233,11 @@ void run_assessment_shard(const AssessmentFolder& f, int k, int threads, bool pr
     Json rs = Json::array();
     for (const auto& r : runs) rs.push_back(run_json(r, true));
     const Json doc{{"schema", "ffr.assessment-shard/1"},
-                   {"assessment_hash_fnv1a64", f.assessment.hash},
+                   {"assessment_hash_sha256", f.assessment.hash},
                    {"shard", k},
                    {"contingencies", names_of(f.assessment, f.first(k), f.end(k))},
                    {"variants", variant_names(f.assessment)},
-                   {"runs_fnv1a64", io::fnv1a64_hex(rs.dump())},
+                   {"runs_sha256", io::sha256_hex(rs.dump())},
                    {"runs", rs}};
     const std::string text = io::checked_json_text(f.shard_file(k), doc, 1);
     io::ensure_directory(f.dir + "/shards");

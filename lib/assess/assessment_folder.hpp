@@ -8,7 +8,7 @@
 ///                                 command-line flags, the contingencies and variants, the shard
 ///                                 size, the hash of every input, the Slurm settings
 ///   DIR/shards/shard-NNNNN.json   ffr.assessment-shard/1: the shard's runs (run_json with the
-///                                 trace), written atomically, with an FNV-1a hash of the runs;
+///                                 trace), written atomically, with an SHA-256 of the runs;
 ///                                 or shard-NNNNN.error with the failure
 ///   DIR/slurm/                    assess.sbatch, jobs.json, logs/
 ///   DIR/assessment.{json,md,svg}  written by collect once every shard is in: the same bytes

@@ -29,8 +29,8 @@ io::Json artifacts_json(const RunInputs& in) {
   io::Json artifacts = io::Json::object();
   if (in.primary)
     artifacts["primary"] = {{"file", in.primary->file},
-                            {"hash_fnv1a64", in.primary->hash},
-                            {"payload_hash_fnv1a64", in.primary->payload_hash},
+                            {"hash_sha256", in.primary->hash},
+                            {"payload_hash_sha256", in.primary->payload_hash},
                             {"edited", in.primary->edited}};
   if (in.controller) {
     const mpc::Controller& k = *in.controller;
@@ -38,8 +38,8 @@ io::Json artifacts_json(const RunInputs& in) {
     for (const mpc::InputRecord* r : {&k.reduced, &k.primary})
       if (r->edited) inputs.push_back(r->file);
     artifacts["controller"] = {{"file", k.file},
-                               {"hash_fnv1a64", k.hash},
-                               {"payload_hash_fnv1a64", k.payload_hash},
+                               {"hash_sha256", k.hash},
+                               {"payload_hash_sha256", k.payload_hash},
                                {"edited", k.edited},
                                {"designed_from_edited", inputs}};
   }
@@ -79,7 +79,7 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache, const io::ReadO
       in.primary = primary::read_primary(c.primary_path, options);
     }
     if (in.primary->grid_hash != grid_hash) {
-      throw InputError(c.primary_path + ": /source/grid_hash_fnv1a64: got \"" +
+      throw InputError(c.primary_path + ": /source/grid_hash_sha256: got \"" +
                        in.primary->grid_hash + "\"; expected \"" + grid_hash + "\", the hash of " +
                        s.grid_path + " (stale or made for another grid: re-run ffr design-primary " +
                        s.grid_path + " -o " + c.primary_path + ")");
@@ -114,15 +114,15 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache, const io::ReadO
                               k.primary.file + " --mpc " + k.settings_file.file + " -o " +
                               c.controller_path;
     std::map<std::string, std::string>* hashes = cache ? &cache->file_hash : nullptr;
-    io::check_input_not_stale(c.controller_path, "/source/reduced/hash_fnv1a64", "reduced model",
+    io::check_input_not_stale(c.controller_path, "/source/reduced/hash_sha256", "reduced model",
                                k.reduced.file, k.reduced.hash, rerun, hashes);
-    io::check_input_not_stale(c.controller_path, "/source/primary/hash_fnv1a64",
+    io::check_input_not_stale(c.controller_path, "/source/primary/hash_sha256",
                                "primary design", k.primary.file, k.primary.hash, rerun, hashes);
-    io::check_input_not_stale(c.controller_path, "/source/mpc_settings/hash_fnv1a64",
+    io::check_input_not_stale(c.controller_path, "/source/mpc_settings/hash_sha256",
                                "version of the MPC settings", k.settings_file.file,
                                k.settings_file.hash, rerun, hashes);
     if (k.grid_hash != grid_hash) {
-      throw InputError(c.controller_path + ": /source/grid_hash_fnv1a64: got \"" + k.grid_hash +
+      throw InputError(c.controller_path + ": /source/grid_hash_sha256: got \"" + k.grid_hash +
                        "\"; expected \"" + grid_hash + "\", the hash of " + s.grid_path +
                        " (stale or made for another grid: re-run reduce-model, design-primary "
                        "and design-controller)");
@@ -153,7 +153,7 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache, const io::ReadO
             s.source_file + "; design the controller with the matching ffr.mpc/1 setting)");
       }
       if (c.primary && k.primary.hash != in.primary->hash) {
-        throw InputError(c.controller_path + ": /source/primary/hash_fnv1a64: got \"" +
+        throw InputError(c.controller_path + ": /source/primary/hash_sha256: got \"" +
                          k.primary.hash + "\"; expected \"" + in.primary->hash + "\", the hash of " +
                          c.primary_path + " (the scenario's primary design; re-run "
                          "design-controller with it)");

@@ -39,19 +39,46 @@ class Progress {
   Clock::time_point start_, last_;
 };
 
-std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario) {
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Where the wall time of one run went (`--timings`), printed as one line on stderr.
+struct StageTimes {
+  Clock::time_point start = Clock::now();
+  double load_ms = 0, run_ms = 0, metrics_ms = 0, format_ms = 0;
+  io::RunFolder::CommitTimes commit;
+  void print() const {
+    std::fprintf(stderr,
+                 "timings: load %.2f ms, run %.2f ms, metrics %.2f ms, format %.2f ms, write "
+                 "%.2f ms, sync %.2f ms; in simulate %.2f ms\n",
+                 load_ms, run_ms, metrics_ms, format_ms, 1e3 * commit.write_s,
+                 1e3 * commit.sync_s, ms_since(start));
+  }
+};
+
+std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario, StageTimes& tm) {
   const RunInputs in = load_run(std::move(scenario), nullptr, io::ReadOptions{o.accept_edited});
   // The folder is checked and locked before the work: a second run into it fails at once.
   io::RunFolder folder("-o", o.output_dir, sim::run_file_names());
   folder.check_inputs({o.scenario, in.scenario.grid_path, in.scenario.control.primary_path,
                        in.scenario.control.controller_path});
   Progress progress(o.progress);
-  const auto t0 = std::chrono::steady_clock::now();
+  tm.load_ms = ms_since(tm.start);
+  auto t0 = Clock::now();
   const RunResult r = run(
       in, [&progress](double t, double t_end) { progress(t, t_end); }, nullptr, o.max_memory_gb);
-  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double run_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  tm.run_ms = 1e3 * run_s;
+  t0 = Clock::now();
   const RunSummary summary = summarise(in, r);
-  folder.commit(closed_loop_files(o.output_dir, in, r, summary));
+  tm.metrics_ms = ms_since(t0);
+  t0 = Clock::now();
+  auto files = closed_loop_files(o.output_dir, in, r, summary);
+  tm.format_ms = ms_since(t0);
+  folder.commit(files, &tm.commit);
   char line[512];
   std::snprintf(line, sizeof line, "Scenario %s on grid %s, %.1f s closed loop (%s), %zu samples, %.1f ms\n",
                 in.scenario.name.c_str(), in.model.grid_name.c_str(), in.scenario.duration_s,
@@ -64,7 +91,7 @@ std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario) {
   return out;
 }
 
-std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
+std::string open_loop(const SimulateOptions& o, sim::Scenario scenario, StageTimes& tm) {
   model::Grid grid = model::load_grid(scenario.grid_path);
   std::vector<std::string> names;
   for (const auto& r : grid.regions) names.push_back(r.name);
@@ -73,15 +100,23 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
   io::RunFolder folder("-o", o.output_dir, sim::run_file_names());
   folder.check_inputs({o.scenario, scenario.grid_path});
   Progress progress(o.progress);
+  tm.load_ms = ms_since(tm.start);
+  auto t0 = Clock::now();
   sim::OpenLoopResult result = sim::simulate_open_loop(
       m, scenario, [&progress](double t, double t_end) { progress(t, t_end); },
       o.max_memory_gb);
+  tm.run_ms = ms_since(t0);
+  t0 = Clock::now();
   sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
-  folder.commit(sim::run_files(
+  tm.metrics_ms = ms_since(t0);
+  t0 = Clock::now();
+  auto files = sim::run_files(
       o.output_dir,
       io::checked_table_text(o.output_dir + "/timeseries.csv",
                              [&] { return sim::timeseries_csv(m, result.series); }),
-      sim::metrics_to_json(m, scenario, metrics, result.stats)));
+      sim::metrics_to_json(m, scenario, metrics, result.stats));
+  tm.format_ms = ms_since(t0);
+  folder.commit(files, &tm.commit);
   std::size_t rows = 0;
   for (bool b : result.series.in_output) rows += b;
   char line[512];
@@ -121,11 +156,15 @@ sim::Scenario load_with_overrides(const SimulateOptions& o) {
 }  // namespace
 
 std::string simulate(const SimulateOptions& o) {
+  StageTimes tm;
   sim::Scenario scenario = load_with_overrides(o);
-  if (scenario.control.present || !scenario.pseudorandom.empty() || !scenario.noise.empty() ||
-      !scenario.profiles.empty() || !scenario.grid_set.empty())
-    return closed_loop(o, std::move(scenario));
-  return open_loop(o, std::move(scenario));
+  const bool closed = scenario.control.present || !scenario.pseudorandom.empty() ||
+                      !scenario.noise.empty() || !scenario.profiles.empty() ||
+                      !scenario.grid_set.empty();
+  std::string report = closed ? closed_loop(o, std::move(scenario), tm)
+                              : open_loop(o, std::move(scenario), tm);
+  if (o.timings) tm.print();
+  return report;
 }
 
 }  // namespace ffr::closedloop

@@ -24,6 +24,9 @@ struct SimulateOptions {
   /// replace the scenario's grid and control.primary / control.controller (empty: the
   /// scenario's). A pipeline's own artifacts run with the shipped scenarios this way.
   std::string grid, primary, controller;
+  /// `--timings`: one line on stderr with where the run's wall time went (load, run, metrics,
+  /// format, write, sync; docs/outputs.md "Where the time goes").
+  bool timings = false;
 };
 
 /// Runs the scenario and writes its outputs into options.output_dir. Returns the report (the

@@ -11,6 +11,7 @@ namespace ffr::io {
 namespace {
 
 constexpr const char* kPackedEncoding = "base64-f64le-rowmajor";
+constexpr const char* kSidecarEncoding = "f64le-rowmajor";
 constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
 std::string base64_encode(const std::string& bytes) {
@@ -74,6 +75,28 @@ bool little_endian() {
   return first == 1;
 }
 
+// r x c doubles, little-endian, row-major, at `p`; `where` names the data in messages.
+Eigen::MatrixXd matrix_from_bytes(const JsonView& where, const char* p, long long r, long long c,
+                                  bool allow_infinite) {
+  Eigen::MatrixXd out(r, c);
+  const bool le = little_endian();
+  for (long long i = 0; i < r; ++i) {
+    for (long long j = 0; j < c; ++j) {
+      char b[8];
+      std::memcpy(b, p + 8 * (i * c + j), 8);
+      if (!le) std::reverse(b, b + 8);
+      double v;
+      std::memcpy(&v, b, 8);
+      if (std::isnan(v) || (!allow_infinite && std::isinf(v))) {
+        where.fail_message("entry (" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
+                           format_number(v) + "; expected a finite number");
+      }
+      out(i, j) = v;
+    }
+  }
+  return out;
+}
+
 Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols,
                                  bool allow_infinite) {
   view.expect_object({"rows", "cols", "encoding", "data"});
@@ -93,33 +116,22 @@ Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen:
     data.fail_message("holds " + std::to_string(bytes.size() / 8) + " numbers; expected " +
                       std::to_string(r * c) + " (rows x cols)");
   }
-  Eigen::MatrixXd out(r, c);
-  const bool le = little_endian();
-  for (long long i = 0; i < r; ++i) {
-    for (long long j = 0; j < c; ++j) {
-      char b[8];
-      std::memcpy(b, bytes.data() + 8 * (i * c + j), 8);
-      if (!le) std::reverse(b, b + 8);
-      double v;
-      std::memcpy(&v, b, 8);
-      if (std::isnan(v) || (!allow_infinite && std::isinf(v))) {
-        data.fail_message("entry (" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
-                          format_number(v) + "; expected a finite number");
-      }
-      out(i, j) = v;
-    }
-  }
-  return out;
+  return matrix_from_bytes(data, bytes.data(), r, c, allow_infinite);
 }
 
 }  // namespace
 
-Json matrix_to_packed_json(const Eigen::MatrixXd& m) {
-  std::string bytes(static_cast<std::size_t>(m.size()) * 8, '\0');
+namespace {
+
+// Appends m's doubles (little-endian, row after row) to `bytes`; NaN is refused.
+void append_matrix_bytes(const Eigen::MatrixXd& m, std::string& out) {
+  const std::size_t start = out.size();
+  out.resize(start + static_cast<std::size_t>(m.size()) * 8);
+  char* const bytes = out.data() + start;
   const bool le = little_endian();
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     for (Eigen::Index j = 0; j < m.cols(); ++j) {
-      char* b = bytes.data() + 8 * (i * m.cols() + j);
+      char* b = bytes + 8 * (i * m.cols() + j);
       const double v = m(i, j);
       if (std::isnan(v)) {  // ±infinity is a bound (QP rows); NaN is a failure upstream
         throw NumericalError("a packed matrix has NaN at row " + std::to_string(i) + ", column " +
@@ -129,6 +141,13 @@ Json matrix_to_packed_json(const Eigen::MatrixXd& m) {
       if (!le) std::reverse(b, b + 8);
     }
   }
+}
+
+}  // namespace
+
+Json matrix_to_packed_json(const Eigen::MatrixXd& m) {
+  std::string bytes;
+  append_matrix_bytes(m, bytes);
   return Json{{"rows", m.rows()},
               {"cols", m.cols()},
               {"encoding", kPackedEncoding},
@@ -189,6 +208,51 @@ Eigen::VectorXd vector_from_json(const JsonView& view, Eigen::Index size) {
     out(static_cast<Eigen::Index>(i)) = view.element(i).as_number(Range::any(), "");
   }
   return out;
+}
+
+}  // namespace ffr::io
+
+namespace ffr::io {
+
+Json matrix_to_sidecar_json(const Eigen::MatrixXd& m, std::string& sidecar) {
+  const std::size_t offset = sidecar.size();
+  append_matrix_bytes(m, sidecar);
+  return Json{{"rows", m.rows()},
+              {"cols", m.cols()},
+              {"encoding", kSidecarEncoding},
+              {"offset_bytes", offset}};
+}
+
+Eigen::MatrixXd matrix_from_json_or_sidecar(const JsonView& view, const MatrixSidecar* sidecar,
+                                            Eigen::Index rows, Eigen::Index cols,
+                                            bool allow_infinite) {
+  if (!view.json().is_object() || !view.json().contains("offset_bytes"))
+    return matrix_from_json(view, rows, cols, allow_infinite);
+  if (sidecar == nullptr || sidecar->bytes == nullptr)
+    view.at("offset_bytes", "").fail_message(
+        "is a reference into a binary sidecar; expected the matrix itself (this file names no "
+        "sidecar: /qp/binary)");
+  view.expect_object({"rows", "cols", "encoding", "offset_bytes"});
+  const long long r = view.integer_or("rows", -1, 0, 100000000);
+  const long long c = view.integer_or("cols", -1, 0, 100000000);
+  if (r < 0) view.at("rows", "a row count").fail("a row count");
+  if (c < 0) view.at("cols", "a column count").fail("a column count");
+  if (rows >= 0 && r != rows) view.at("rows", "").fail(std::to_string(rows) + " rows");
+  if (cols >= 0 && c != cols) view.at("cols", "").fail(std::to_string(cols) + " columns");
+  if (view.string("encoding", kSidecarEncoding) != kSidecarEncoding)
+    view.at("encoding", "").fail(std::string("\"") + kSidecarEncoding + "\"");
+  const std::size_t size = sidecar->bytes->size();
+  const JsonView off = view.at("offset_bytes", "a byte offset");
+  const long long offset = view.integer_or("offset_bytes", -1, 0, 1LL << 50);
+  const unsigned long long need = static_cast<unsigned long long>(r) *
+                                  static_cast<unsigned long long>(c) * 8ULL;
+  if (offset < 0 || offset % 8 != 0 || static_cast<unsigned long long>(offset) > size ||
+      need > size - static_cast<unsigned long long>(offset))
+    off.fail_message("needs bytes " + std::to_string(offset) + " to " +
+                     std::to_string(static_cast<unsigned long long>(offset) + need) +
+                     " (a multiple of 8 to start); expected them within " + sidecar->file +
+                     ", which has " + std::to_string(size));
+  return matrix_from_bytes(view, sidecar->bytes->data() + offset, r, c, allow_infinite);
 }
 
 }  // namespace ffr::io

@@ -21,6 +21,23 @@ Json vector_to_json(const Eigen::VectorXd& v);
 /// A packed matrix is accepted too; `allow_infinite` admits ±inf entries in it (never NaN).
 Eigen::MatrixXd matrix_from_json(const JsonView& view, Eigen::Index rows = -1,
                                  Eigen::Index cols = -1, bool allow_infinite = false);
+
+/// The matrices of a binary sidecar (controller.json's QP, docs/controller.md "The binary
+/// sidecar"): the same doubles, little-endian, row after row, in one file beside the JSON,
+/// which holds for each matrix only
+///   {"rows": m, "cols": n, "encoding": "f64le-rowmajor", "offset_bytes": k}
+/// (k a multiple of 8). `bytes` is the sidecar's content, `file` its name for messages.
+struct MatrixSidecar {
+  const std::string* bytes = nullptr;
+  std::string file;
+};
+/// Appends m's bytes to `sidecar` and returns its JSON reference (NaN refused, as packed).
+Json matrix_to_sidecar_json(const Eigen::MatrixXd& m, std::string& sidecar);
+/// Reads a matrix that is either in the JSON (any form matrix_from_json takes) or, when it is a
+/// sidecar reference, from `sidecar` (null: a reference is refused).
+Eigen::MatrixXd matrix_from_json_or_sidecar(const JsonView& view, const MatrixSidecar* sidecar,
+                                            Eigen::Index rows = -1, Eigen::Index cols = -1,
+                                            bool allow_infinite = false);
 Eigen::VectorXd vector_from_json(const JsonView& view, Eigen::Index size = -1);
 
 }  // namespace ffr::io

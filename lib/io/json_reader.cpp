@@ -361,7 +361,7 @@ Json parse_json_file(const std::string& path) { return parse_json_text(read_json
 
 Json parse_json_file(const std::string& path, std::string& hash) {
   const std::string text = read_json_text(path);
-  hash = fnv1a64_hex(text);
+  hash = sha256_hex(text);
   return parse_json_text(text, path);
 }
 

@@ -37,7 +37,7 @@ std::string read_input_file(const std::string& path, const std::string& what);
 /// is empty, is not valid JSON (with the line and column), contains a duplicate key in any
 /// object, or contains a number that is not finite (1e999: with its line, column and pointer).
 Json parse_json_file(const std::string& path);
-/// Same, also returning io::fnv1a64_hex of the file's bytes (the file is read once).
+/// Same, also returning io::sha256_hex of the file's bytes (the file is read once).
 Json parse_json_file(const std::string& path, std::string& hash);
 
 /// Same as parse_json_file for text already in memory; `origin` names it in messages.

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 
@@ -53,9 +54,15 @@ void fsync_path(const std::string& path, int flags) {
   }
 }
 
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 // Writes one file of a staging folder: plain, fsynced (the folder is renamed as a whole, so no
-// temporary file is needed inside it).
-void write_plain(const std::string& path, const std::string& content) {
+// temporary file is needed inside it). Adds the seconds spent writing and in fsync to `times`.
+void write_plain(const std::string& path, const std::string& content,
+                 RunFolder::CommitTimes& times) {
+  auto t0 = std::chrono::steady_clock::now();
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) throw RuntimeError(path + ": cannot create: " + std::strerror(errno));
   std::size_t written = 0;
@@ -69,12 +76,15 @@ void write_plain(const std::string& path, const std::string& content) {
     }
     written += static_cast<std::size_t>(n);
   }
+  times.write_s += seconds_since(t0);
+  t0 = std::chrono::steady_clock::now();
   if (::fsync(fd) != 0) {
     const int err = errno;
     ::close(fd);
     throw RuntimeError(path + ": write failed: " + std::strerror(err));
   }
   if (::close(fd) != 0) throw RuntimeError(path + ": write failed: " + std::strerror(errno));
+  times.sync_s += seconds_since(t0);
 }
 
 }  // namespace
@@ -227,7 +237,18 @@ RunFolder::~RunFolder() {
   }
 }
 
-void RunFolder::commit(const std::vector<std::pair<std::string, std::string>>& files) {
+void RunFolder::commit(const std::vector<std::pair<std::string, std::string>>& files,
+                       CommitTimes* times) {
+  CommitTimes local;
+  CommitTimes& tm = times ? *times : local;
+  const auto t_start = std::chrono::steady_clock::now();
+  // Whatever is not writing the files' bytes (creating the staging folder, the fsyncs, the
+  // renames and removing the previous run) counts as syncing, set at every exit.
+  struct SyncClock {
+    CommitTimes& tm;
+    std::chrono::steady_clock::time_point t0;
+    ~SyncClock() { tm.sync_s = seconds_since(t0) - tm.write_s; }
+  } sync_clock{tm, t_start};
   const std::string target = parent_ + "/" + name_;
   const InterruptDeferral hold;  // from the staging folder's creation to the end
   std::string staging = parent_ + "/." + name_ + ".run.XXXXXX";
@@ -236,7 +257,7 @@ void RunFolder::commit(const std::vector<std::pair<std::string, std::string>>& f
                        std::strerror(errno));
   ::chmod(staging.c_str(), 0755);
   try {
-    for (const auto& [name, content] : files) write_plain(staging + "/" + name, content);
+    for (const auto& [name, content] : files) write_plain(staging + "/" + name, content, tm);
   } catch (...) {
     remove_tree(staging);
     throw;

@@ -52,8 +52,13 @@ class RunFolder {
   /// fsyncs them and the sibling, and puts it in place of the folder in one rename; the previous
   /// run is then removed. SIGINT/SIGTERM are held from the sibling's creation to the end; a
   /// signal that arrives before the rename discards the sibling (the folder stays as it was).
-  /// Throws RuntimeError (the folder is left as it was) if any step fails.
-  void commit(const std::vector<std::pair<std::string, std::string>>& files);
+  /// Throws RuntimeError (the folder is left as it was) if any step fails. `times`, if given,
+  /// receives the seconds spent writing the files and in fsync (files, folders) and renames.
+  struct CommitTimes {
+    double write_s = 0.0, sync_s = 0.0;
+  };
+  void commit(const std::vector<std::pair<std::string, std::string>>& files,
+              CommitTimes* times = nullptr);
 
   const std::string& dir() const { return dir_; }
 

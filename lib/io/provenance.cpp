@@ -82,10 +82,10 @@ std::string canonical_json(const Json& value) {
 
 std::string payload_hash(const Json& content) {
   if (!content.is_object() || !content.contains(kPayloadHashKey))
-    return fnv1a64_hex(canonical_json(content));
+    return sha256_hex(canonical_json(content));
   Json copy = content;
   copy.erase(kPayloadHashKey);
-  return fnv1a64_hex(canonical_json(copy));
+  return sha256_hex(canonical_json(copy));
 }
 
 void check_payload_hash(const Json& content, const std::string& path, const std::string& rerun,
@@ -98,7 +98,7 @@ void check_payload_hash(const Json& content, const std::string& path, const std:
                      "paths relative to themselves: re-run " + rerun + ")");
   }
   JsonView root(content, path);
-  recorded = root.string(kPayloadHashKey, "a string of 16 hex digits");
+  recorded = root.string(kPayloadHashKey, "a string of 64 hex digits");
   const std::string now = payload_hash(content);
   edited = now != recorded;
   if (edited && !options.accept_edited) {
@@ -135,7 +135,7 @@ Json open_artifact(const std::string& path, const char* schema, Provenance& out)
   out.file = path;
   JsonView src = root.at("source", "an object");
   out.grid_name = src.name("grid_name");
-  out.grid_hash = src.string("grid_hash_fnv1a64", "a string");
+  out.grid_hash = src.string("grid_hash_sha256", "a string");
   out.grid_file = resolve_recorded_path(src.string_or("grid_file", "", "a file name"), path);
   return doc;
 }
@@ -172,7 +172,7 @@ void check_input_not_stale(const std::string& artifact, const std::string& point
 
 void check_grid_not_stale(const Provenance& a, const std::string& rerun,
                           std::map<std::string, std::string>* cache) {
-  check_input_not_stale(a.file, "/source/grid_hash_fnv1a64", "version of the grid", a.grid_file,
+  check_input_not_stale(a.file, "/source/grid_hash_sha256", "version of the grid", a.grid_file,
                         a.grid_hash, rerun, cache);
 }
 

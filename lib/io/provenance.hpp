@@ -21,7 +21,7 @@ class JsonView;
 /// checks give the same verdict from any working directory.
 struct Provenance {
   std::string file, hash, grid_name, grid_hash, grid_file;
-  std::string payload_hash;  ///< the recorded /payload_hash_fnv1a64 (set by the reader)
+  std::string payload_hash;  ///< the recorded /payload_hash_sha256 (set by the reader)
   bool edited = false;       ///< the content no longer matches it, and that was accepted
 };
 
@@ -32,7 +32,7 @@ struct ReadOptions {
 };
 
 /// The key of the payload hash in every artifact (reduced.json, primary.json, controller.json).
-inline constexpr const char* kPayloadHashKey = "payload_hash_fnv1a64";
+inline constexpr const char* kPayloadHashKey = "payload_hash_sha256";
 
 /// The canonical text of a JSON value, which the payload hash is taken of: objects with their
 /// keys in byte order, `"key":value` pairs and array elements separated by `,` with no white
@@ -41,14 +41,14 @@ inline constexpr const char* kPayloadHashKey = "payload_hash_fnv1a64";
 /// printf's `%.17g` (so 1, 1.0 and 1e0 are the same); `true`, `false`, `null`.
 std::string canonical_json(const nlohmann::json& value);
 
-/// FNV-1a 64 (io::fnv1a64_hex) of canonical_json(content) with the top-level
-/// payload_hash_fnv1a64 member left out. `content` is the artifact's document with its volatile
+/// SHA-256 (io::sha256_hex) of canonical_json(content) with the top-level
+/// payload_hash_sha256 member left out. `content` is the artifact's document with its volatile
 /// fields removed by the caller (primary.json: every start's time_s; the other artifacts have
 /// none).
 std::string payload_hash(const nlohmann::json& content);
 
 /// Checks the artifact's recorded payload hash after its reader has validated everything else:
-/// InputError if /payload_hash_fnv1a64 is missing (an artifact written before ffr recorded it)
+/// InputError if /payload_hash_sha256 is missing (an artifact written before ffr recorded it)
 /// or not a string, or, unless options.accept_edited, if it is not payload_hash(content) (the
 /// file was edited). `rerun` is the command that makes the artifact again. Sets out.payload_hash
 /// and out.edited.
@@ -67,7 +67,7 @@ std::string record_path(const std::string& input, const std::string& artifact_fi
 std::string resolve_recorded_path(const std::string& recorded, const std::string& artifact_file);
 
 /// Parses `path`, checks that its "schema" is `schema` and reads /source (grid_name,
-/// grid_hash_fnv1a64, grid_file) into `out`, with out.file = path, out.hash the file's hash and
+/// grid_hash_sha256, grid_file) into `out`, with out.file = path, out.hash the file's hash and
 /// out.grid_file resolved (resolve_recorded_path). Throws InputError naming the file and the
 /// JSON pointer. The payload hash is checked by the reader at the end (check_payload_hash).
 nlohmann::json open_artifact(const std::string& path, const char* schema, Provenance& out);
@@ -92,7 +92,7 @@ void check_grid_not_stale(const Provenance& artifact, const std::string& rerun,
 
 /// Staleness of a recorded input: throws InputError if `input_file` is present and its hash is
 /// no longer `recorded_hash`. `artifact` and `pointer` name the record ("controller.json",
-/// "/source/reduced/hash_fnv1a64"), `what` the kind of input ("reduced model"), `rerun` the
+/// "/source/reduced/hash_sha256"), `what` the kind of input ("reduced model"), `rerun` the
 /// command to run again.
 void check_input_not_stale(const std::string& artifact, const std::string& pointer,
                            const std::string& what, const std::string& input_file,

@@ -71,7 +71,7 @@ struct Grid {
   std::string name;
   std::string description;
   std::string source_file;
-  std::string source_hash;  ///< io::fnv1a64_hex of the file's bytes
+  std::string source_hash;  ///< io::sha256_hex of the file's bytes
   double f0_hz = 60.0;
   double system_base_gw = 0.0;
   double ufls_threshold_hz = 0.0;  ///< the same as grid_code.ufls_threshold_hz

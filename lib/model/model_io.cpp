@@ -24,7 +24,7 @@ io::Json model_to_json(const Model& m) {
   j["schema"] = kModelSchema;
   j["ffr_version"] = kVersion;
   j["source"] = {
-      {"grid_file", m.grid_file}, {"grid_hash_fnv1a64", m.grid_hash}, {"grid_name", m.grid_name}};
+      {"grid_file", m.grid_file}, {"grid_hash_sha256", m.grid_hash}, {"grid_name", m.grid_name}};
   j["f0_hz"] = m.f0_hz;
   j["system_base_gw"] = m.system_base_gw;
   j["ufls_deviation_hz"] = m.ufls_deviation_hz;

@@ -44,7 +44,7 @@ qp::ActiveSet CondensedQp::slack_bounds() const {
 void CondensedQp::compute_structure_id() {
   std::string bytes(reinterpret_cast<const char*>(H.data()), sizeof(double) * H.size());
   bytes.append(reinterpret_cast<const char*>(A.data()), sizeof(double) * A.size());
-  structure_id = std::stoull(io::fnv1a64_hex(bytes), nullptr, 16);
+  structure_id = io::hash_prefix_u64(io::sha256_hex(bytes));
   if (structure_id == 0) structure_id = 1;
 }
 

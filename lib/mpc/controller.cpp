@@ -1,8 +1,12 @@
 #include "mpc/controller.hpp"
 
+#include <filesystem>
 #include <limits>
 
 #include "io/errors.hpp"
+#include "io/atomic_write.hpp"
+#include "io/hash.hpp"
+#include "io/json_writer.hpp"
 #include "io/json_matrix.hpp"
 #include "io/json_reader.hpp"
 #include "io/provenance.hpp"
@@ -47,13 +51,16 @@ std::vector<std::string> names_of(const JsonView& v, std::size_t size) {
 
 Json input_json(const InputRecord& r, const std::string& controller_file) {
   return {{"file", io::record_path(r.file, controller_file)},
-          {"hash_fnv1a64", r.hash},
+          {"hash_sha256", r.hash},
           {"edited_and_accepted", r.edited}};
 }
 
-}  // namespace
-
-Json to_json(const Controller& c) {
+// The document; with `sidecar`, the QP's matrices go into it (the binary sidecar named
+// `sidecar_name`) and the document records its size and hash under /qp/binary.
+Json controller_json(const Controller& c, std::string* sidecar, const std::string& sidecar_name) {
+  auto pack = [sidecar](const Eigen::MatrixXd& m) {
+    return sidecar ? io::matrix_to_sidecar_json(m, *sidecar) : io::matrix_to_packed_json(m);
+  };
   Json regions = Json::array();
   for (std::size_t i = 0; i < c.region_names.size(); ++i)
     regions.push_back({{"name", c.region_names[i]}, {"ibr_share", c.ibr_share[i]}});
@@ -72,7 +79,7 @@ Json to_json(const Controller& c) {
       {"schema", kControllerSchema},
       {"source",
        {{"grid_name", c.grid_name},
-        {"grid_hash_fnv1a64", c.grid_hash},
+        {"grid_hash_sha256", c.grid_hash},
         {"reduced", input_json(c.reduced, c.file)},
         {"primary", input_json(c.primary, c.file)},
         {"mpc_settings", input_json(c.settings_file, c.file)}}},
@@ -124,13 +131,13 @@ Json to_json(const Controller& c) {
         {"parameters", "[xi_0; dP_hat (N); u_{-1} (N)]"},
         {"form", "min 1/2 v'Hv + (G p + c)'v  s.t.  lower - E p <= A v <= upper - E p"},
         {"row_kinds", row_kind_runs(q.row_kind)},
-        {"H", io::matrix_to_packed_json(q.H)},
-        {"G", io::matrix_to_packed_json(q.G)},
-        {"c", io::matrix_to_packed_json(q.c)},
-        {"A", io::matrix_to_packed_json(q.A)},
-        {"E", io::matrix_to_packed_json(q.E)},
-        {"lower", io::matrix_to_packed_json(q.lower)},
-        {"upper", io::matrix_to_packed_json(q.upper)}}}};
+        {"H", pack(q.H)},
+        {"G", pack(q.G)},
+        {"c", pack(q.c)},
+        {"A", pack(q.A)},
+        {"E", pack(q.E)},
+        {"lower", pack(q.lower)},
+        {"upper", pack(q.upper)}}}};
   if (c.record) {
     if (c.record->contains("observer"))
       for (const auto& [k, v] : c.record->at("observer").items()) j["observer"][k] = v;
@@ -139,8 +146,38 @@ Json to_json(const Controller& c) {
     for (const char* k : {"terminal", "closed_loop_certificate"})
       if (c.record->contains(k)) j[k] = c.record->at(k);
   }
+  if (sidecar)
+    j["qp"]["binary"] = {{"file", sidecar_name},
+                         {"bytes", sidecar->size()},
+                         {"sha256", io::sha256_hex(*sidecar)}};
   j[io::kPayloadHashKey] = io::payload_hash(j);
   return j;
+}
+
+}  // namespace
+
+Json to_json(const Controller& c) { return controller_json(c, nullptr, ""); }
+
+std::string sidecar_path(const std::string& controller_path) {
+  const std::string ext = ".json";
+  if (controller_path.size() > ext.size() &&
+      controller_path.compare(controller_path.size() - ext.size(), ext.size(), ext) == 0)
+    return controller_path.substr(0, controller_path.size() - ext.size()) + ".qp.bin";
+  return controller_path + ".qp.bin";
+}
+
+std::string write_controller(const Controller& c, bool inline_qp) {
+  if (inline_qp) {
+    io::write_json_atomic(c.file, to_json(c));
+    return "";
+  }
+  const std::string path = sidecar_path(c.file);
+  std::string sidecar;
+  const Json doc = controller_json(c, &sidecar, std::filesystem::path(path).filename().string());
+  const std::string text = io::checked_json_text(c.file, doc, 1);  // refused before writing
+  io::write_file_atomic(path, sidecar);
+  io::write_file_atomic(c.file, text);
+  return path;
 }
 
 Controller read_controller(const std::string& path, const io::ReadOptions& options) {
@@ -151,11 +188,11 @@ Controller read_controller(const std::string& path, const io::ReadOptions& optio
   c.file = path;
   const JsonView src = root.at("source", "an object");
   c.grid_name = src.name("grid_name");
-  c.grid_hash = src.string("grid_hash_fnv1a64", "a string");
+  c.grid_hash = src.string("grid_hash_sha256", "a string");
   auto input = [&](const char* key) {
     const JsonView v = src.at(key, "an object");
     return InputRecord{io::resolve_recorded_path(v.string("file", "a file name"), path),
-                       v.string("hash_fnv1a64", "a hash"),
+                       v.string("hash_sha256", "a hash"),
                        v.boolean_or("edited_and_accepted", false)};
   };
   c.reduced = input("reduced");
@@ -257,13 +294,53 @@ Controller read_controller(const std::string& path, const io::ReadOptions& optio
     qj.at("num_moves", "").fail(std::to_string(N * s.horizon_steps) + " (regions x horizon)");
   if (q.num_moves + q.num_slacks != nv)
     qj.at("num_slacks", "").fail(std::to_string(nv - q.num_moves) + " (variables - moves)");
-  q.H = io::matrix_from_json(qj.at("H", "a matrix"), nv, nv);
-  q.G = io::matrix_from_json(qj.at("G", "a matrix"), nv, np);
-  q.c = io::matrix_from_json(qj.at("c", "a matrix"), nv, 1);
-  q.A = io::matrix_from_json(qj.at("A", "a matrix"), m, nv);
-  q.E = io::matrix_from_json(qj.at("E", "a matrix"), m, np);
-  q.lower = io::matrix_from_json(qj.at("lower", "a matrix"), m, 1, true);
-  q.upper = io::matrix_from_json(qj.at("upper", "a matrix"), m, 1, true);
+  // The binary sidecar (written by default): read whole, its size and SHA-256 checked against
+  // the record (which the payload hash covers) before any matrix is taken from it.
+  std::string sidecar_bytes;
+  io::MatrixSidecar sidecar;
+  const io::MatrixSidecar* from = nullptr;
+  if (qj.json().contains("binary")) {
+    const JsonView b = qj.at("binary", "an object");
+    b.expect_object({"file", "bytes", "sha256"});
+    const std::string name = b.string("file", "a file name beside controller.json");
+    if (name.empty() || name.find('/') != std::string::npos || name == "." || name == "..")
+      b.at("file", "").fail("the name of a file beside " + path + " (no folder)");
+    const long long bytes = b.integer_or("bytes", -1, 0, 1LL << 40);
+    if (bytes < 0) b.at("bytes", "").fail("a byte count");
+    const std::string want = b.string("sha256", "64 hex digits");
+    const std::string file =
+        (std::filesystem::path(path).parent_path() / name).lexically_normal().string();
+    const std::string rerun = "re-run ffr design-controller --reduced " + c.reduced.file +
+                              " --primary " + c.primary.file + " --mpc " + c.settings_file.file +
+                              " -o " + path;
+    try {
+      sidecar_bytes = io::read_input_file(file, "the controller's binary sidecar");
+    } catch (const InputError& e) {
+      throw InputError(path + ": /qp/binary/file: " + e.what() +
+                       "; expected the binary sidecar written with this file (copy the two "
+                       "together, or " + rerun + ")");
+    }
+    if (static_cast<long long>(sidecar_bytes.size()) != bytes)
+      b.at("bytes", "").fail_message("is " + std::to_string(bytes) + " but " + file + " has " +
+                                     std::to_string(sidecar_bytes.size()) +
+                                     " bytes; expected the sidecar written with this file (" +
+                                     rerun + ")");
+    const std::string got = io::sha256_hex(sidecar_bytes);
+    if (got != want)
+      b.at("sha256", "").fail_message("got \"" + want + "\" but " + file + " hashes to \"" +
+                                      got + "\"; expected the sidecar written with this file (" +
+                                      rerun + ")");
+    sidecar.bytes = &sidecar_bytes;
+    sidecar.file = file;
+    from = &sidecar;
+  }
+  q.H = io::matrix_from_json_or_sidecar(qj.at("H", "a matrix"), from, nv, nv);
+  q.G = io::matrix_from_json_or_sidecar(qj.at("G", "a matrix"), from, nv, np);
+  q.c = io::matrix_from_json_or_sidecar(qj.at("c", "a matrix"), from, nv, 1);
+  q.A = io::matrix_from_json_or_sidecar(qj.at("A", "a matrix"), from, m, nv);
+  q.E = io::matrix_from_json_or_sidecar(qj.at("E", "a matrix"), from, m, np);
+  q.lower = io::matrix_from_json_or_sidecar(qj.at("lower", "a matrix"), from, m, 1, true);
+  q.upper = io::matrix_from_json_or_sidecar(qj.at("upper", "a matrix"), from, m, 1, true);
   // ±Infinity is a one-sided bound: -Infinity below, +Infinity above, never the other way (a
   // row that no point can meet, which the solver would only find at run time).
   for (Eigen::Index i = 0; i < m; ++i) {
@@ -298,7 +375,7 @@ Controller read_controller(const std::string& path, const io::ReadOptions& optio
                              c.primary.file + " --mpc " + c.settings_file.file + " -o " + path,
                          options, c.payload_hash, c.edited);
   // H and A are identified by the file they came from (hashing them again costs as much).
-  q.structure_id = std::stoull(c.hash, nullptr, 16) | 1ULL;
+  q.structure_id = io::hash_prefix_u64(c.hash) | 1ULL;
   // The design record: the observer design's matrices and certificate, the test solves.
   Json record = Json::object();
   const Json& observer = doc.at("observer");

@@ -45,7 +45,7 @@ struct Controller {
   /// Where the controller is (read from, or about to be written to: the recorded input paths
   /// are written relative to its folder) and its file hash (set by the reader).
   std::string file, hash;
-  std::string payload_hash;  ///< the recorded /payload_hash_fnv1a64 (set by the reader)
+  std::string payload_hash;  ///< the recorded /payload_hash_sha256 (set by the reader)
   bool edited = false;       ///< its content no longer matches it, and that was accepted
   std::string grid_name, grid_hash;
   InputRecord reduced, primary, settings_file;
@@ -81,7 +81,20 @@ struct Controller {
 Controller read_controller(const std::string& path, const io::ReadOptions& options = {});
 
 /// The file's JSON, for writing to controller.file: the inputs' paths relative to its folder
-/// (io::record_path), and payload_hash_fnv1a64 the hash of the rest (io::payload_hash).
+/// (io::record_path), and payload_hash_sha256 the hash of the rest (io::payload_hash).
+/// The QP's matrices stay inline (packed base64), one self-contained file.
 nlohmann::json to_json(const Controller& controller);
+
+/// Writes controller.file (docs/controller.md "The binary sidecar"): by default the QP's
+/// matrices go into a binary sidecar beside it (sidecar_path), written first, and the JSON
+/// records its name, size and SHA-256 under /qp/binary (which the payload hash covers); with
+/// `inline_qp`, to_json's single self-contained file. Returns the sidecar's path (empty when
+/// inline). Each file is written atomically; a crash between the two leaves a JSON whose
+/// recorded hash does not match the sidecar, which the reader refuses.
+std::string write_controller(const Controller& controller, bool inline_qp);
+
+/// The sidecar of the controller at `controller_path`: its name with ".json" replaced by
+/// ".qp.bin" (or ".qp.bin" appended), in the same folder.
+std::string sidecar_path(const std::string& controller_path);
 
 }  // namespace ffr::mpc

@@ -38,7 +38,7 @@ Json qp_result_json(const TestSolve& t) {
 
 void check_same_grid(const reduce::ReducedArtifact& r, const primary::PrimaryArtifact& p) {
   if (r.grid_hash != p.grid_hash) {
-    throw InputError(p.file + ": /source/grid_hash_fnv1a64: got \"" + p.grid_hash +
+    throw InputError(p.file + ": /source/grid_hash_sha256: got \"" + p.grid_hash +
                      "\" (grid \"" + p.grid_name + "\"); expected \"" + r.grid_hash +
                      "\", the grid " + r.file +
                      " was reduced from (re-run design-primary or reduce-model on the same grid)");

@@ -162,7 +162,7 @@ TerminalDesign design_terminal(const PredictionModel& pm, const MpcSettings& s) 
   t.box_bound = std::sqrt(t.alpha / static_cast<double>(kept));
   t.num_terminal_rows = static_cast<int>(2 * kept + N + 1);
   std::string bytes(reinterpret_cast<const char*>(t.P.data()), sizeof(double) * t.P.size());
-  t.p_hash = io::fnv1a64_hex(bytes);
+  t.p_hash = io::sha256_hex(bytes);
   return t;
 }
 
@@ -256,7 +256,7 @@ io::Json terminal_to_json(const TerminalDesign& t) {
         {"relative_residual", t.dare_relative_residual},
         {"rcond", t.dare_rcond},
         {"closed_loop_spectral_radius", t.spectral_radius},
-        {"P_hash_fnv1a64", t.p_hash},
+        {"P_hash_sha256", t.p_hash},
         {"P", io::matrix_to_json(t.P)},
         {"K", io::matrix_to_json(t.K)}}},
       {"steady_state_relative_residual", t.target_relative_residual},

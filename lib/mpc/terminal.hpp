@@ -56,7 +56,7 @@ struct TerminalDesign {
   Eigen::MatrixXd T;
   double box_bound = 0.0;
   int num_terminal_rows = 0;  ///< rows added to the QP (2 per box row, N on μ_∞, ε_T >= 0)
-  std::string p_hash;         ///< FNV-1a 64 of P's bytes
+  std::string p_hash;         ///< SHA-256 of P's bytes
 };
 
 /// Designs the terminal cost and set for the prediction model `model` with the weights and hard

@@ -67,7 +67,7 @@ PrimaryArtifact read_primary(const std::string& path, const io::ReadOptions& opt
   doc.erase("schema");
   doc.erase(io::kPayloadHashKey);
   doc.erase("converter");
-  for (const char* k : {"grid_file", "grid_hash_fnv1a64", "grid_name"}) doc["source"].erase(k);
+  for (const char* k : {"grid_file", "grid_hash_sha256", "grid_name"}) doc["source"].erase(k);
   for (auto& region : doc["regions"])
     for (const char* k : {"name", "h_c", "d_c", "kbar_d", "k_d", "gamma"}) region.erase(k);
   a.record = std::make_shared<const io::Json>(std::move(doc));
@@ -79,7 +79,7 @@ io::Json to_json(const PrimaryArtifact& a) {
   j["schema"] = kPrimarySchema;
   io::Json& source = j["source"];
   source["grid_file"] = io::record_path(a.grid_file, a.file);
-  source["grid_hash_fnv1a64"] = a.grid_hash;
+  source["grid_hash_sha256"] = a.grid_hash;
   source["grid_name"] = a.grid_name;
   j["converter"] = converter_to_json(a.converter);
   io::Json& regions = j["regions"];

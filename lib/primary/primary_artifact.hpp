@@ -36,7 +36,7 @@ struct PrimaryArtifact : io::Provenance {
 PrimaryArtifact read_primary(const std::string& path, const io::ReadOptions& options = {});
 
 /// The file's JSON, for writing to artifact.file: grid_file is recorded relative to its folder
-/// (io::record_path), and payload_hash_fnv1a64 is the hash of the rest, every start's time_s
+/// (io::record_path), and payload_hash_sha256 is the hash of the rest, every start's time_s
 /// (a wall-clock time) aside (primary_payload_content).
 nlohmann::json to_json(const PrimaryArtifact& artifact);
 

@@ -55,7 +55,7 @@ io::Json to_json(const ReducedArtifact& a) {
   io::Json j = a.record ? *a.record : io::Json::object();
   j["schema"] = kReducedSchema;
   j["source"] = {{"grid_file", io::record_path(a.grid_file, a.file)},
-                 {"grid_hash_fnv1a64", a.grid_hash},
+                 {"grid_hash_sha256", a.grid_hash},
                  {"grid_name", a.grid_name}};
   j["f0_hz"] = a.f0_hz;
   j["num_states"] = a.A.rows();

@@ -42,7 +42,7 @@ ReducedArtifact read_reduced(const std::string& path, const io::ReadOptions& opt
 
 /// The file's JSON (record keys and the model's, with the schema and the source), for writing to
 /// artifact.file: grid_file is recorded relative to its folder (io::record_path), and
-/// payload_hash_fnv1a64 is the hash of the rest (io::payload_hash).
+/// payload_hash_sha256 is the hash of the rest (io::payload_hash).
 nlohmann::json to_json(const ReducedArtifact& artifact);
 
 }  // namespace ffr::reduce

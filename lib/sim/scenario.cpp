@@ -327,7 +327,7 @@ Scenario load_scenario_document(const io::Json& doc, const std::string& path,
                       "output"});
   Scenario s;
   s.source_file = path;
-  s.source_hash = io::fnv1a64_hex(doc.dump());
+  s.source_hash = io::sha256_hex(doc.dump());
   s.name = root.name("name");
   root.string_or("description", "", "a string");
   {

@@ -92,9 +92,9 @@ io::Json metrics_to_json(const model::Model& model, const Scenario& scenario, co
   j["ffr_version"] = kVersion;
   j["scenario"] = {{"name", scenario.name},
                    {"file", scenario.source_file},
-                   {"hash_fnv1a64", scenario.source_hash}};
+                   {"hash_sha256", scenario.source_hash}};
   j["grid"] = {
-      {"name", model.grid_name}, {"file", model.grid_file}, {"hash_fnv1a64", model.grid_hash}};
+      {"name", model.grid_name}, {"file", model.grid_file}, {"hash_sha256", model.grid_hash}};
   j["mode"] = "open_loop";
   j["duration_s"] = scenario.duration_s;
   j["ufls_deviation_hz"] = model.ufls_deviation_hz;

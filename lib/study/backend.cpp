@@ -41,10 +41,10 @@ bool is_file(const std::string& path) {
 std::string previous_plan_key(const std::string& dir) {
   if (!is_file(dir + "/plan.json")) return "";
   const Json j = Json::parse(read_text(dir + "/plan.json"), nullptr, false);
-  if (!j.is_object() || !j.contains("study_hash_fnv1a64") || !j["study_hash_fnv1a64"].is_string() ||
+  if (!j.is_object() || !j.contains("study_hash_sha256") || !j["study_hash_sha256"].is_string() ||
       !j.contains("shard_size") || !j["shard_size"].is_number_integer())
     return "";
-  return j["study_hash_fnv1a64"].get<std::string>() + "/" + std::to_string(j["shard_size"].get<long long>());
+  return j["study_hash_sha256"].get<std::string>() + "/" + std::to_string(j["shard_size"].get<long long>());
 }
 
 std::string absolute(const std::string& path) { return fs::absolute(path).lexically_normal().string(); }
@@ -120,10 +120,10 @@ std::string range_list(const std::vector<int>& shards) {
 void write_plan(const Study& st, const std::string& dir, const SubmitOptions& o,
                 const std::vector<std::pair<std::string, std::string>>& inputs, std::size_t cases) {
   Json in = Json::array();
-  for (const auto& [path, hash] : inputs) in.push_back({{"file", path}, {"hash_fnv1a64", hash}});
+  for (const auto& [path, hash] : inputs) in.push_back({{"file", path}, {"hash_sha256", hash}});
   Json plan{{"schema", "ffr.study-plan/1"},
             {"study_file", absolute(st.file)},
-            {"study_hash_fnv1a64", st.hash},
+            {"study_hash_sha256", st.hash},
             {"cases", cases},
             {"variants", st.variants.size()},
             {"shard_size", st.shard_size},
@@ -486,8 +486,8 @@ StudyFolder open_study_folder(const std::string& dir_in) {
   f.dir = dir;
   const std::string file = root.string("study_file", "the study file");
   f.study = load_study(file);
-  if (f.study.hash != root.string("study_hash_fnv1a64", "a hash")) {
-    throw InputError(plan_path + ": /study_hash_fnv1a64: " + file +
+  if (f.study.hash != root.string("study_hash_sha256", "a hash")) {
+    throw InputError(plan_path + ": /study_hash_sha256: " + file +
                      " changed since the study was submitted; its shards would not match: submit it again into a new folder");
   }
   f.study.shard_size = static_cast<int>(root.integer_or("shard_size", f.study.shard_size, 1, 1000000));
@@ -497,13 +497,13 @@ StudyFolder open_study_folder(const std::string& dir_in) {
     for (std::size_t i = 0; i < in->size(); ++i) {
       const JsonView e = in->element(i);
       const std::string path = e.string("file", "a file");
-      const std::string want = e.string("hash_fnv1a64", "a hash");
+      const std::string want = e.string("hash_sha256", "a hash");
       if (!is_file(path))
         throw InputError(plan_path + ": " + e.pointer() + "/file: " + path +
                          " is gone since the study was submitted; restore it or submit the study again");
       const std::string got = io::file_hash(path);
       if (got != want)
-        throw InputError(plan_path + ": " + e.pointer() + "/hash_fnv1a64: " + path + " changed since the study was submitted (" +
+        throw InputError(plan_path + ": " + e.pointer() + "/hash_sha256: " + path + " changed since the study was submitted (" +
                          want + ", now " + got + "); its shards would not match: submit the study again into a new folder");
     }
   }

@@ -488,7 +488,7 @@ std::string shard_footer(const Study& st, int shard, std::size_t first, std::siz
                          std::size_t rows, const std::string& body_hash) {
   return "#ffr-shard study=" + st.hash + " shard=" + std::to_string(shard) + " cases=" +
          std::to_string(first) + "-" + std::to_string(last == 0 ? 0 : last - 1) +
-         " rows=" + std::to_string(rows) + " fnv1a64=" + body_hash;
+         " rows=" + std::to_string(rows) + " sha256=" + body_hash;
 }
 
 std::string slurp_file(const std::string& path) {
@@ -513,7 +513,7 @@ std::string footer_field(const std::string& footer, const std::string& key) {
 std::string shard_text(const Study& st, int shard, std::size_t first, std::size_t last,
                        const std::vector<CaseRow>& rows) {
   const std::string body = rows_csv_header(st) + "\n" + rows_csv(rows);
-  return body + shard_footer(st, shard, first, last, rows.size(), io::fnv1a64_hex(body)) + "\n";
+  return body + shard_footer(st, shard, first, last, rows.size(), io::sha256_hex(body)) + "\n";
 }
 
 std::vector<CaseRow> read_shard(const Study& st, int shard, std::size_t first, std::size_t last,
@@ -541,9 +541,9 @@ std::vector<CaseRow> read_shard(const Study& st, int shard, std::size_t first, s
   mismatch("shard", std::to_string(shard));
   mismatch("cases", std::to_string(first) + "-" + std::to_string(last == 0 ? 0 : last - 1));
   mismatch("rows", std::to_string(want_rows));
-  const std::string got_hash = io::fnv1a64_hex(body);
-  if (footer_field(footer_line, "fnv1a64") != got_hash)
-    throw InputError(path + ": footer fnv1a64=" + footer_field(footer_line, "fnv1a64") +
+  const std::string got_hash = io::sha256_hex(body);
+  if (footer_field(footer_line, "sha256") != got_hash)
+    throw InputError(path + ": footer sha256=" + footer_field(footer_line, "sha256") +
                      " but the rows hash to " + got_hash + ": the file was edited or damaged" + fix);
   std::string header;
   auto rows = parse_rows_csv(body, path, &header);
@@ -673,7 +673,7 @@ Json summary_json(const Study& st, const std::vector<CaseRow>& rows) {
                     {"failed_qp_solves", s.failed}});
   }
   return Json{{"schema", "ffr.study-summary/1"},
-              {"study", {{"name", st.name}, {"file", st.file}, {"hash_fnv1a64", st.hash}}},
+              {"study", {{"name", st.name}, {"file", st.file}, {"hash_sha256", st.hash}}},
               {"kind", st.kind == Study::Kind::kSweep ? "sweep" : "monte_carlo"},
               {"seed", st.seed},
               {"variants", vars}};

@@ -102,8 +102,8 @@ std::vector<CaseRow> parse_rows_csv(const std::string& text, const std::string& 
 
 /// Shard files (docs/study.md, "Shard files"): the header, the rows of cases [first, last) with
 /// every variant, and a footer line
-///   #ffr-shard study=HASH shard=K cases=FIRST-LAST rows=N fnv1a64=HASH
-/// with the study's hash, the shard, its cases, the row count and the FNV-1a hash of every byte
+///   #ffr-shard study=HASH shard=K cases=FIRST-LAST rows=N sha256=HASH
+/// with the study's hash, the shard, its cases, the row count and the SHA-256 of every byte
 /// before the footer. A file cut short has no footer; an edited value changes the hash; a file
 /// of another study, shard or sharding names other values.
 std::string shard_text(const Study& study, int shard, std::size_t first, std::size_t last,

@@ -55,7 +55,7 @@ REGENERATE = "/usr/bin/python3 scripts/reference/make_references.py build/ffr"
 
 
 def fnv1a64(data: bytes) -> str:
-    """The hash ffr records for its inputs (lib/io/hash.cpp): FNV-1a 64, 16 hex digits."""
+    """FNV-1a 64 of the bytes (16 hex digits): the hash ffr recorded before it moved to SHA-256."""
     h = 0xCBF29CE484222325
     for b in data:
         h ^= b

@@ -93,6 +93,6 @@ echo "$msg" | grep -q "^error: --shard: got 3; expected a shard in \[0, 2\] of "
 sed -i 's/"ksa-folder"/"ksa-folder-2"/' "$out/ksa.json"
 msg=$("$ffr" assess status "$d" 2>&1); rc=$?
 [ $rc -eq 2 ] || fail "status after the assessment changed: exit $rc: $msg"
-echo "$msg" | grep -q "plan.json: /inputs/0/hash_fnv1a64: $out/ksa.json changed since the assessment was planned" || fail "changed input: $msg"
+echo "$msg" | grep -q "plan.json: /inputs/0/hash_sha256: $out/ksa.json changed since the assessment was planned" || fail "changed input: $msg"
 [ "$(echo "$msg" | wc -l)" -eq 1 ] || fail "the message is not one line: $msg"
 echo "PASS"

@@ -13,7 +13,7 @@ PATCH is an object with one operation:
                                     its I-th entry in row-major order (an in-range edit)
   {"set_entry": "/ptr", "index": I, "value": V}  the I-th entry of that matrix set to V (a
                                     number, or "inf" / "-inf")
-and "note" (ignored). With "rehash": true, OUT's /payload_hash_fnv1a64 is recomputed after the
+and "note" (ignored). With "rehash": true, OUT's /payload_hash_sha256 is recomputed after the
 operation (payload_hash.py), so that the copy is consistent, as if ffr had written it, and fails
 on the check behind the hash (another grid, reordered regions); OUT must then be valid JSON.
 Without it, an in-range edit is refused by the payload hash. BASE is re-written with one-space indentation first, so that the output

@@ -41,7 +41,7 @@ scenario "$w/s-cut.json" "$w/grid.json" "$w/prim-cut.json" "$w/ctl.json"
 scenario "$w/s-chain3.json" "$src/configs/chain3-hydro.json" "$w/chain3.prim.json" "$w/ctl.json"
 "$ffr" simulate "$w/s-ok.json" -q -o "$w/run-ok"  # the artifacts as made belong together
 set +e
-h='"[0-9a-f]{16}"'
+h='"[0-9a-f]{64}"'
 
 check design-controller.primary-region-removed \
   "^error: $w/prim-cut.json: /regions: got North; expected the regions of $w/red.json \(North, South\) in that order \(the file was edited or truncated: re-run ffr design-primary $w/grid.json -o $w/prim-cut.json\)$" \
@@ -50,7 +50,7 @@ check simulate.primary-region-removed \
   "^error: $w/prim-cut.json: /regions: got North; expected the regions of $w/grid.json \(North, South\) in that order \(the file was edited or truncated: re-run ffr design-primary $w/grid.json -o $w/prim-cut.json\)$" \
   simulate "$w/s-cut.json" -q -o "$w/run-x"
 check simulate.controller-for-another-grid \
-  "^error: $w/ctl.json: /source/grid_hash_fnv1a64: got $h; expected $h, the hash of $src/configs/chain3-hydro.json \(stale or made for another grid: re-run reduce-model, design-primary and design-controller\)$" \
+  "^error: $w/ctl.json: /source/grid_hash_sha256: got $h; expected $h, the hash of $src/configs/chain3-hydro.json \(stale or made for another grid: re-run reduce-model, design-primary and design-controller\)$" \
   simulate "$w/s-chain3.json" -q -o "$w/run-x"
 
 # CVODE that may take one step: exit code 1, the time and the state named, nothing written.
@@ -73,16 +73,16 @@ fi
 # Another reduced model of the same grid replaces red.json: the controller is stale.
 "$ffr" reduce-model "$w/grid.json" -q --order 2 -o "$w/red.json"
 check simulate.controller-for-another-reduced-model \
-  "^error: $w/ctl.json: /source/reduced/hash_fnv1a64: got $h; expected $h, the hash of $w/red.json now \(stale: $w/ctl.json was made for another reduced model; re-run ffr design-controller --reduced $w/red.json --primary $w/prim.json --mpc $mpc -o $w/ctl.json\)$" \
+  "^error: $w/ctl.json: /source/reduced/hash_sha256: got $h; expected $h, the hash of $w/red.json now \(stale: $w/ctl.json was made for another reduced model; re-run ffr design-controller --reduced $w/red.json --primary $w/prim.json --mpc $mpc -o $w/ctl.json\)$" \
   simulate "$w/s-ok.json" -q -o "$w/run-x"
 
 # The grid file changes after the design: reduced.json and primary.json are stale.
 sed -i '0,/"damping_pu": 1.0/s//"damping_pu": 1.1/' "$w/grid.json"
 check design-controller.stale-reduced \
-  "^error: $w/red.json: /source/grid_hash_fnv1a64: got $h; expected $h, the hash of $w/grid.json now \(stale: $w/red.json was made for another version of the grid; re-run ffr reduce-model $w/grid.json -o $w/red.json with the settings it was made with\)$" \
+  "^error: $w/red.json: /source/grid_hash_sha256: got $h; expected $h, the hash of $w/grid.json now \(stale: $w/red.json was made for another version of the grid; re-run ffr reduce-model $w/grid.json -o $w/red.json with the settings it was made with\)$" \
   design-controller --reduced "$w/red.json" --primary "$w/prim.json" --mpc "$mpc" -q -o "$w/x.json"
 check simulate.stale-primary \
-  "^error: $w/prim.json: /source/grid_hash_fnv1a64: got $h; expected $h, the hash of $w/grid.json \(stale or made for another grid: re-run ffr design-primary $w/grid.json -o $w/prim.json\)$" \
+  "^error: $w/prim.json: /source/grid_hash_sha256: got $h; expected $h, the hash of $w/grid.json \(stale or made for another grid: re-run ffr design-primary $w/grid.json -o $w/prim.json\)$" \
   simulate "$w/s-ok.json" -q -o "$w/run-x"
 
 # The same verdict from any working directory (docs/hardening.md section 7): artifacts made from
@@ -137,7 +137,7 @@ json.dump(d, open(sys.argv[2], "w"), indent=1)
 PY
 sed 's/"ctl.json"/"ctl-edited.json"/' "$c/results/s.json" > "$c/results/s-edited.json"
 verdict simulate.controller-edited 2 \
-  "^error: results/ctl-edited\.json: /payload_hash_fnv1a64: got $h; expected $h, the hash of the content now \(the file was edited after ffr wrote it; re-run ffr design-controller --reduced results/red\.json --primary results/prim\.json --mpc mpc\.json -o results/ctl-edited\.json, or pass --accept-edited to use it as it is\)$" \
+  "^error: results/ctl-edited\.json: /payload_hash_sha256: got $h; expected $h, the hash of the content now \(the file was edited after ffr wrote it; re-run ffr design-controller --reduced results/red\.json --primary results/prim\.json --mpc mpc\.json -o results/ctl-edited\.json, or pass --accept-edited to use it as it is\)$" \
   "$c" simulate results/s-edited.json -q -o run-v
 verdict simulate.controller-edited-accepted 0 "" "$c" simulate results/s-edited.json --accept-edited -q -o run-v
 if ! grep -q "^warning: results/ctl-edited.json was edited after ffr wrote it; used as it is (--accept-edited; recorded in metrics.json)$" "$c/err" ||
@@ -153,17 +153,17 @@ then echo "FAIL simulate.controller-edited-accepted: no warning or metrics.json 
 verdict cwd.made-from-results-run-from-root 0 "" "$c" simulate results/s2.json -q -o run-v
 sed -i 's/"horizon_steps": [0-9]*/&0/' "$c/mpc.json" "$c/mpc2.json"
 cmp -s "$mpc" "$c/mpc.json" && { echo "FAIL cwd: the MPC settings edit did not change the file"; fail=1; }
-stale="/source/mpc_settings/hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?mpc\.json now \(stale: "
+stale="/source/mpc_settings/hash_sha256: got $h; expected $h, the hash of (\.\./)?mpc\.json now \(stale: "
 verdict cwd.stale-mpc-from-root 2 "^error: results/ctl\.json: $stale" "$c" simulate results/s.json -q -o run-v
 verdict cwd.stale-mpc-from-results 2 "^error: ctl\.json: $stale" "$c/results" simulate s.json -q -o run-v
-stale2="/source/mpc_settings/hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?mpc2\.json now \(stale: "
+stale2="/source/mpc_settings/hash_sha256: got $h; expected $h, the hash of (\.\./)?mpc2\.json now \(stale: "
 verdict cwd.stale-mpc-made-from-results-run-from-root 2 "^error: results/ctl2\.json: $stale2" "$c" \
   simulate results/s2.json -q -o run-v
 verdict cwd.stale-mpc-made-from-results-run-from-results 2 "^error: ctl2\.json: $stale2" "$c/results" \
   simulate s2.json -q -o run-v
 # The grid edited since reduced.json was made: design-controller refuses from both folders.
 sed -i '0,/"damping_pu": 1.0/s//"damping_pu": 1.1/' "$c/grid.json"
-grid_stale="/source/grid_hash_fnv1a64: got $h; expected $h, the hash of (\.\./)?grid\.json now \(stale: "
+grid_stale="/source/grid_hash_sha256: got $h; expected $h, the hash of (\.\./)?grid\.json now \(stale: "
 verdict cwd.stale-grid-from-root 2 "^error: results/red\.json: $grid_stale" "$c" design-controller \
   --reduced results/red.json --primary results/prim.json --mpc "$mpc" -q -o run-v
 verdict cwd.stale-grid-from-results 2 "^error: red\.json: $grid_stale" "$c/results" design-controller \

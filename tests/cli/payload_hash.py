@@ -1,17 +1,18 @@
 #!/usr/bin/python3
-"""payload_hash.py FILE...: recomputes each artifact's /payload_hash_fnv1a64 in place, as ffr's
+"""payload_hash.py FILE...: recomputes each artifact's /payload_hash_sha256 in place, as ffr's
 writers compute it (io::payload_hash, docs/hardening.md section 7), so that a test can make an
 artifact that is consistent but wrong in another way (made for another grid, regions reordered)
 and reach the check behind the payload hash. `payload_hash(doc)` is also imported by corrupt.py.
 
-The hash is FNV-1a 64 of the canonical text of the document without payload_hash_fnv1a64 (and,
+The hash is SHA-256 of the canonical text of the document without payload_hash_sha256 (and,
 in primary.json, without every /regions/*/starts/*/time_s): object keys in byte order, no white
 space, strings as JSON strings (UTF-8 as is), every number as the double it denotes in %.17g.
 """
+import hashlib
 import json
 import sys
 
-KEY = "payload_hash_fnv1a64"
+KEY = "payload_hash_sha256"
 
 
 def canonical(v):
@@ -31,12 +32,8 @@ def canonical(v):
     return json.dumps(v, ensure_ascii=False)
 
 
-def fnv1a64(data):
-    h = 14695981039346656037
-    for b in data:
-        h ^= b
-        h = (h * 1099511628211) & 0xFFFFFFFFFFFFFFFF
-    return "%016x" % h
+def sha256(data):
+    return hashlib.sha256(data).hexdigest()
 
 
 def payload_hash(doc):
@@ -47,7 +44,7 @@ def payload_hash(doc):
             for st in r.get("starts", []) if isinstance(r, dict) else []:
                 if isinstance(st, dict):
                     st.pop("time_s", None)
-    return fnv1a64(canonical(d).encode("utf-8"))
+    return sha256(canonical(d).encode("utf-8"))
 
 
 def main():

@@ -37,7 +37,7 @@ done < pipeline.sh
 # Every number is compared; the scenario's hash is not the file's: the run's document is the file
 # with --primary and --controller in place (metrics.json's artifacts name the files used).
 python3 "$src/tests/cli/compare_json.py" runs/s4/metrics.json "$src/tests/data/answers/s4-central.metrics.json" \
-  --table "$src/tests/data/answers/tolerances.json" --ignore /scenario/hash_fnv1a64 || fail "runs/s4/metrics.json does not reproduce the recorded s4 answer"
+  --table "$src/tests/data/answers/tolerances.json" --ignore /scenario/hash_sha256 || fail "runs/s4/metrics.json does not reproduce the recorded s4 answer"
 # The overrides' refusals: exit 2, one line, nothing written.
 msg=$(build/ffr simulate configs/scenarios/s4-central.json --primary nope.json -o bad1 2>&1); rc=$?
 [ $rc -eq 2 ] || fail "--primary nope.json: exit $rc: $msg"

@@ -68,7 +68,7 @@ f = lines[1].split(","); v = f[9]
 f[9] = v[:-1] + ("8" if v[-1] == "9" else str(int(v[-1]) + 1))
 lines[1] = ",".join(f); open(sys.argv[2], "w").write("\n".join(lines))
 PY
-      why="footer fnv1a64=" ;;
+      why="footer sha256=" ;;
     foreign-study) cp "$out/other/shards/shard-00001.csv" "$shard"; why="footer study=" ;;
     foreign-shard) cp "$out/submit/shards/shard-00000.csv" "$shard"; why="footer shard=0; expected 1" ;;
   esac
@@ -77,7 +77,7 @@ PY
   [ $rc -eq 4 ] || fail "status with a $bad shard file: exit $rc, expected 4"
   grep -qF "shard 1 (cases 4-7): FAILED: invalid shard file: shards/shard-00001.csv: $why" "$out/status.txt" \
     || fail "status should report the $bad shard 1 FAILED ($why): $(cat "$out/status.txt")"
-  [ $bad != edited ] || grep -Eq "footer fnv1a64=[0-9a-f]{16} but the rows hash to [0-9a-f]{16}: the file was edited or damaged$" "$out/status.txt" \
+  [ $bad != edited ] || grep -Eq "footer sha256=[0-9a-f]{64} but the rows hash to [0-9a-f]{64}: the file was edited or damaged$" "$out/status.txt" \
     || fail "status should say the edited shard's hash does not match: $(cat "$out/status.txt")"
   grep -q "1 failed or missing" "$out/status.txt" || fail "$bad: status summary line: $(head -1 "$out/status.txt")"
   rm -f "$out/submit/summary.json"
@@ -110,12 +110,12 @@ echo "$msg" | grep -q "(9999995 more)" || fail "plan of 1e7 cases: $msg"
 cp -r "$out/submit" "$out/stale"
 /usr/bin/python3 - "$out/stale/plan.json" <<'PY'
 import json, sys
-p = json.load(open(sys.argv[1])); p["inputs"][0]["hash_fnv1a64"] = "0000000000000000"
+p = json.load(open(sys.argv[1])); p["inputs"][0]["hash_sha256"] = "0000000000000000"
 json.dump(p, open(sys.argv[1], "w"), indent=1)
 PY
 msg=$("$ffr" study collect "$out/stale" 2>&1); rc=$?
 [ $rc -eq 2 ] || fail "collect with a changed input: exit $rc, expected 2"
-echo "$msg" | grep -q "/inputs/0/hash_fnv1a64: .* changed since the study was submitted" || fail "changed input: $msg"
+echo "$msg" | grep -q "/inputs/0/hash_sha256: .* changed since the study was submitted" || fail "changed input: $msg"
 
 # A sweep case equals the scenario it edits: D = 0.6 against s6-damping-0.6.
 "$ffr" study run "$work/configs/studies/damping-sweep.json" -q -o "$out/sweep" || fail "sweep"

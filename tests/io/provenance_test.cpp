@@ -16,7 +16,7 @@ TEST_CASE("the payload hash ignores white space, key order and number spelling",
   CHECK(io::canonical_json(a) == R"({"a":{"y":null,"z":true},"b":[1,2.5,"x\n"]})");
   CHECK(io::payload_hash(a) == io::payload_hash(b));
   io::Json c = a;
-  c["payload_hash_fnv1a64"] = "0123456789abcdef";  // the hash itself is not hashed
+  c["payload_hash_sha256"] = "0123456789abcdef";  // the hash itself is not hashed
   CHECK(io::payload_hash(c) == io::payload_hash(a));
   c["b"][1] = 2.5000000000000004;  // the next double: a different payload
   CHECK(io::payload_hash(c) != io::payload_hash(a));
@@ -30,26 +30,26 @@ TEST_CASE("an artifact's payload hash is checked: missing, edited, accepted", "[
   bool edited = true;
   REQUIRE_THROWS_WITH(
       io::check_payload_hash(doc, "a.json", "ffr make-a", {}, recorded, edited),
-      "a.json: /payload_hash_fnv1a64: missing; expected the hash of the artifact's content "
+      "a.json: /payload_hash_sha256: missing; expected the hash of the artifact's content "
       "(a.json was written by an older ffr, before artifacts recorded it and their inputs' paths "
       "relative to themselves: re-run ffr make-a)");
-  doc["payload_hash_fnv1a64"] = io::payload_hash(doc);
+  doc["payload_hash_sha256"] = io::payload_hash(doc);
   io::check_payload_hash(doc, "a.json", "ffr make-a", {}, recorded, edited);
   CHECK_FALSE(edited);
-  CHECK(recorded == doc["payload_hash_fnv1a64"].get<std::string>());
+  CHECK(recorded == doc["payload_hash_sha256"].get<std::string>());
   doc["gain"][0][1] = 2000.0;  // in range: only the hash can tell
   REQUIRE_THROWS_WITH(io::check_payload_hash(doc, "a.json", "ffr make-a", {}, recorded, edited),
-                      Catch::Matches("a\\.json: /payload_hash_fnv1a64: got \"[0-9a-f]{16}\"; "
-                                     "expected \"[0-9a-f]{16}\", the hash of the content now \\(the "
+                      Catch::Matches("a\\.json: /payload_hash_sha256: got \"[0-9a-f]{64}\"; "
+                                     "expected \"[0-9a-f]{64}\", the hash of the content now \\(the "
                                      "file was edited after ffr wrote it; re-run ffr make-a, or "
                                      "pass --accept-edited to use it as it is\\)"));
   io::ReadOptions accept;
   accept.accept_edited = true;
   io::check_payload_hash(doc, "a.json", "ffr make-a", accept, recorded, edited);
   CHECK(edited);
-  doc["payload_hash_fnv1a64"] = 12;
+  doc["payload_hash_sha256"] = 12;
   REQUIRE_THROWS_WITH(io::check_payload_hash(doc, "a.json", "ffr make-a", accept, recorded, edited),
-                      "a.json: /payload_hash_fnv1a64: got 12; expected a string of 16 hex digits");
+                      "a.json: /payload_hash_sha256: got 12; expected a string of 64 hex digits");
 }
 
 TEST_CASE("recorded paths are relative to the artifact and resolve the same from anywhere",

@@ -118,7 +118,7 @@ TEST_CASE("reduced.json and primary.json edited in range are refused unless acce
   edited_red["A"][0][0] = edited_red["A"][0][0].get<double>() * 1.1;
   io::write_file_atomic(dir + "/reduced-edited.json", edited_red.dump(1));
   REQUIRE_THROWS_WITH(reduce::read_reduced(dir + "/reduced-edited.json"),
-                      Catch::Contains("reduced-edited.json: /payload_hash_fnv1a64: got \"") &&
+                      Catch::Contains("reduced-edited.json: /payload_hash_sha256: got \"") &&
                           Catch::Contains("(the file was edited after ffr wrote it; re-run ffr "
                                           "reduce-model "));
   const reduce::ReducedArtifact r = reduce::read_reduced(dir + "/reduced-edited.json", accept);
@@ -135,13 +135,13 @@ TEST_CASE("reduced.json and primary.json edited in range are refused unless acce
   prim["regions"][1]["h_c"] = prim["regions"][1]["h_c"].get<double>() + 0.5;
   io::write_file_atomic(dir + "/primary-edited.json", prim.dump(1));
   REQUIRE_THROWS_WITH(primary::read_primary(dir + "/primary-edited.json"),
-                      Catch::Contains("primary-edited.json: /payload_hash_fnv1a64: got \""));
+                      Catch::Contains("primary-edited.json: /payload_hash_sha256: got \""));
   CHECK(primary::read_primary(dir + "/primary-edited.json", accept).edited);
   // An artifact written before the payload hash: refused, naming the stage to re-run.
-  prim.erase("payload_hash_fnv1a64");
+  prim.erase("payload_hash_sha256");
   io::write_file_atomic(dir + "/primary-old.json", prim.dump(1));
   REQUIRE_THROWS_WITH(primary::read_primary(dir + "/primary-old.json", accept),
-                      Catch::Contains("primary-old.json: /payload_hash_fnv1a64: missing;") &&
+                      Catch::Contains("primary-old.json: /payload_hash_sha256: missing;") &&
                           Catch::Contains("re-run ffr design-primary "));
 }
 

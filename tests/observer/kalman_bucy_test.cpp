@@ -15,7 +15,7 @@ using namespace ffr;
 
 namespace {
 
-observer::ObserverModel ksa_reduced(bool measure_ties = true) {
+observer::ObserverModel ksa_observer_model(bool measure_ties = true) {
   const reduce::ReducedModel rm = reduce::reduce_model(test::load_config("ksa-2030.json"), {});
   observer::ObserverModel m{rm.A,           rm.B_disturbance, rm.B_ibr, rm.C,
                             rm.state_names, rm.output_names,  {}};
@@ -117,7 +117,7 @@ TEST_CASE("DARE: analytic scalar solution, a stabilising gain, refusals", "[ricc
 }
 
 TEST_CASE("KSA observer: certificate, Riccati residual, stable error dynamics", "[observer][ksa]") {
-  const observer::KalmanBucyObserver o = observer::design_kalman_bucy(ksa_reduced(), {});
+  const observer::KalmanBucyObserver o = observer::design_kalman_bucy(ksa_observer_model(), {});
   REQUIRE(o.A.rows() == 20);
   REQUIRE(o.C.rows() == 8);
   CHECK(o.certificate.detectable);
@@ -137,7 +137,7 @@ TEST_CASE("KSA observer: certificate, Riccati residual, stable error dynamics", 
 
 TEST_CASE("noise-free, the disturbance estimate converges to the true constant disturbance",
           "[observer][ksa]") {
-  const observer::ObserverModel m = ksa_reduced();
+  const observer::ObserverModel m = ksa_observer_model();
   const observer::KalmanBucyObserver o = observer::design_kalman_bucy(m, {});
   const Eigen::Index r = m.A.rows(), n = o.A.rows();
   // Joint system [x; ẑ]: x' = Â x + B̂_d dP,  ẑ' = (A_a − M C_a) ẑ + M Ĉ x.
@@ -165,7 +165,7 @@ TEST_CASE("without the tie-line flows the loop mode is undetectable and the desi
           "[observer][errors]") {
   // Only the four frequencies measured: the C-S-W loop's circulating flow (the zero
   // eigenvalue of Â) does not show in any frequency.
-  REQUIRE_THROWS_WITH(observer::design_kalman_bucy(ksa_reduced(false), {}),
+  REQUIRE_THROWS_WITH(observer::design_kalman_bucy(ksa_observer_model(false), {}),
                       Catch::StartsWith("observer design refused: the mode at lambda = 0 is not "
                                         "detectable from the measured outputs (4 of them); it "
                                         "lives on ") &&

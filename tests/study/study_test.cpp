@@ -395,7 +395,7 @@ TEST_CASE("a shard run alone gives the rows of the full run's slice, byte for by
   CHECK(test::read_file(f.shard_file(1)) == study::shard_text(st, 1, 2, 4, slice));
   CHECK_THAT(test::read_file(f.shard_file(1)),
              StartsWith(study::rows_csv_header(st, cases) + "\n" + study::rows_csv(slice) + "#ffr-shard study=" + st.hash +
-                        " shard=1 cases=2-3 rows=2 fnv1a64="));
+                        " shard=1 cases=2-3 rows=2 sha256="));
   CHECK_FALSE(fs::exists(f.shard_file(0)));
   // collect names the shards still missing and writes no summary.
   REQUIRE_THROWS_WITH(study::collect(f.study, f.dir),
@@ -538,7 +538,7 @@ TEST_CASE("summary statistics of known numbers", "[study]") {
   CHECK(s["schema"] == "ffr.study-summary/1");
   CHECK(s["kind"] == "monte_carlo");
   CHECK(s["seed"] == 9);
-  CHECK(s["study"] == Json{{"name", "hand"}, {"file", "hand.json"}, {"hash_fnv1a64", "0123456789abcdef"}});
+  CHECK(s["study"] == Json{{"name", "hand"}, {"file", "hand.json"}, {"hash_sha256", "0123456789abcdef"}});
   REQUIRE(s["variants"].size() == 2);
   const Json& a = s["variants"][0];
   CHECK(a["name"] == "a");
@@ -799,7 +799,7 @@ TEST_CASE("study folders and backends refuse what does not belong", "[study]") {
                       Contains(scratch() + "/edited/out: already holds a submitted study (plan.json)"));
   study_file("edited/mc.json", monte_carlo_study(5, short_open_loop()));
   REQUIRE_THROWS_WITH(study::open_study_folder(scratch() + "/edited/out"),
-                      Contains(scratch() + "/edited/out/plan.json: /study_hash_fnv1a64: " + path +
+                      Contains(scratch() + "/edited/out/plan.json: /study_hash_sha256: " + path +
                                " changed since the study was submitted"));
 }
 
