@@ -68,7 +68,7 @@ ffr_library(ffr_observer SOURCES observer/kalman_bucy.cpp DEPS ffr_lti)
 ffr_library(ffr_reduce SOURCES reduce/reduction.cpp reduce/reduction_io.cpp
   DEPS ffr_artifacts ffr_lti ffr_model)
 ffr_library(ffr_mpc SOURCES mpc/prediction.cpp mpc/condense.cpp mpc/lifted_qp.cpp
-  mpc/terminal.cpp mpc/controller_design.cpp mpc/certificate.cpp
+  mpc/terminal.cpp mpc/controller_design.cpp mpc/certificate.cpp mpc/analysis.cpp
   DEPS ffr_artifacts ffr_observer ffr_qp_ipopt ffr_dense ffr_closedloop)
 add_library(ffr_design INTERFACE)
 target_link_libraries(ffr_design INTERFACE ffr_lti ffr_primary ffr_qp_ipopt ffr_observer ffr_reduce

@@ -40,6 +40,7 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/damping-sweep/summary.md
 	@echo
 	@cat $(OUT)/assessment/assessment.md
+	@for f in $(HEADLINE_ANALYSIS); do echo; cat $$f; done
 	@echo "Figures (PDF and PNG; captions in figures.md) and CSV in results/$(OUT)/;"
 	@echo "results/$(OUT)/report.md: every table and figure in the paper's order, ours beside the paper's"
 
@@ -217,3 +218,44 @@ $(OUT)/report.md: report.py paper_values.json $(OUT)/model-2030.json $(OUT)/mode
     $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)/table4.md \
     $(OUT)/figures.json $(GRID_2030) $(GRID_PRE) $(CONFIGS)/mpc/ksa-2030-no-primary.json $(wildcard ../docs/*.md)
 	$(PYTHON) report.py $(OUT) --out $@
+
+# ---- begin: design analysis and terminal-cost comparison (issue 21; docs/analyze.md) --------
+# `ffr analyze` on the design the closed-loop runs use (the UFLS-constrained primary and its
+# controller): the primary loops' margins, the eigenvalues, the certificate and its worst case
+# over the plant variations, the frequency responses; its summary (analysis.md) and figure. The
+# terminal-cost comparison (terminal.md): scenario 4 with the controller of
+# configs/mpc/ksa-2030-terminal.json ("terminal": "lqr") beside the run with "none", each with
+# its certificate. HEADLINE_ANALYSIS is printed at the end of the headline.
+.PHONY: analysis terminal
+MPC_TERMINAL_SETTINGS := $(CONFIGS)/mpc/ksa-2030-terminal.json
+HEADLINE_ANALYSIS := $(OUT)/analysis.md $(OUT)/terminal.md
+headline: $(HEADLINE_ANALYSIS) $(OUT)/analysis.pdf
+analysis: $(OUT)/analysis.md $(OUT)/analysis.pdf
+terminal: $(OUT)/terminal.md
+ANALYZE_INPUTS := --grid $(GRID_2030) --primary $(OUT)/primary-ufls.json --reduced $(OUT)/reduced.json
+$(OUT)/analysis.json $(OUT)/analysis.md &: $(GRID_2030) $(OUT)/primary-ufls.json $(OUT)/reduced.json \
+    $(OUT)/controller-ufls.json $(FFR)
+	$(FFR) analyze $(ANALYZE_INPUTS) --controller $(OUT)/controller-ufls.json --variations \
+	  -o $(OUT)/analysis.json > $(OUT)/analysis.md.tmp
+	@{ echo "### Design analysis (ffr analyze: primary loops, eigenvalues, certificate, variations)"; \
+	  echo; echo '```'; cat $(OUT)/analysis.md.tmp; echo '```'; } > $(OUT)/analysis.md.tmp2 && \
+	  mv $(OUT)/analysis.md.tmp2 $(OUT)/analysis.md && rm $(OUT)/analysis.md.tmp
+$(OUT)/analysis.pdf $(OUT)/analysis.png &: $(OUT)/analysis.json $(PLOT)
+	$(PYTHON) plot/figures.py analysis $< -o $(OUT)/analysis.pdf -o $(OUT)/analysis.png
+$(OUT)/controller-ufls-terminal.json: $(OUT)/reduced.json $(OUT)/primary-ufls.json $(MPC_TERMINAL_SETTINGS) $(FFR)
+	$(FFR) design-controller --reduced $(OUT)/reduced.json --primary $(OUT)/primary-ufls.json \
+	  --mpc $(MPC_TERMINAL_SETTINGS) -q --no-reference-solve -o $@
+$(OUT)/analysis-terminal.json: $(GRID_2030) $(OUT)/primary-ufls.json $(OUT)/reduced.json \
+    $(OUT)/controller-ufls-terminal.json $(FFR)
+	$(FFR) analyze $(ANALYZE_INPUTS) --controller $(OUT)/controller-ufls-terminal.json \
+	  --points-per-decade 10 -q -o $@
+$(OUT)/runs/s4-central-terminal/metrics.json: $(SCEN)/s4-central.json $(GRID_2030) \
+    $(OUT)/primary-ufls.json $(OUT)/controller-ufls-terminal.json $(FFR)
+	$(FFR) simulate $< --controller $(OUT)/controller-ufls-terminal.json -q -o $(@D)
+$(OUT)/terminal.md: $(OUT)/runs/s4-central/metrics.json $(OUT)/runs/s4-central-terminal/metrics.json \
+    $(OUT)/analysis.json $(OUT)/analysis-terminal.json plot/terminal_table.py
+	$(PYTHON) plot/terminal_table.py --out $@ \
+	  --run '`terminal: none` (controller-ufls.json)=$(OUT)/runs/s4-central:$(OUT)/analysis.json' \
+	  --run '`terminal: lqr` (controller-ufls-terminal.json)=$(OUT)/runs/s4-central-terminal:$(OUT)/analysis-terminal.json' \
+	  > /dev/null
+# ---- end: design analysis and terminal-cost comparison (issue 21) ---------------------------

@@ -282,7 +282,7 @@ ffr_test(reduce_test reduce/reduction_test.cpp)
 ffr_test(primary_test primary/primary_test.cpp)
 ffr_test(observer_test observer/kalman_bucy_test.cpp)
 ffr_test(qp_test qp/goldfarb_idnani_test.cpp)
-ffr_test(mpc_test mpc/mpc_test.cpp)
+ffr_test(mpc_test mpc/mpc_test.cpp mpc/analysis_test.cpp)
 # Artifacts that do not belong together or are stale, and a CVODE failure, through the command
 # line (tests/cli/cross_artifact.sh: one line per case).
 add_test(NAME cli.cross-artifact
@@ -369,3 +369,9 @@ add_test(NAME cli.plot
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
                  ${PROJECT_SOURCE_DIR} ${FFR_FIGURES_OUT})
 set_tests_properties(cli.plot PROPERTIES FIXTURES_REQUIRED figure_inputs COST 10)
+# ffr analyze (docs/analyze.md) on the fixture's KSA artifacts: the document against numpy
+# oracles (tests/cli/analyze_check.py), the summary, the figure as printed, every refusal.
+add_test(NAME cli.analyze
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
+                 ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
+set_tests_properties(cli.analyze PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 5)

@@ -194,3 +194,62 @@ def bode_figure(data):
             bot.set_ylabel("error gain [pu/pu]")
     legend_axes(fig, leg, handles, 3)
     return fig
+
+
+def _margin_text(m):
+    """'PM 61°, GM ∞' for a margins block of ffr.analysis/1 (null: no crossing)."""
+    pm = "none" if m["phase_margin_deg"] is None else f"{m['phase_margin_deg']:.0f}°"
+    gm = "∞" if m["gain_margin_db"] is None else f"{m['gain_margin_db']:.1f} dB"
+    return f"PM {pm}, GM {gm}"
+
+
+def analysis_figure(doc):
+    """The analysis of a design (ffr analyze, docs/analyze.md), one column per region. Top: the
+    gain |G_i(jω)| of the full and the reduced model (ΔP_i → Δf_i, interconnected, no IBR
+    control); middle: their phase; bottom: the primary loop gain |L_i(jω)|, the other regions'
+    loops closed (solid) and the region isolated (dash-dot), the gain crossover marked and the
+    margins written in the panel."""
+    w = np.array(doc["frequency_grid"]["w_rad_s"])
+    responses = doc["frequency_responses"]["regions"]
+    loops = {r["name"]: r for r in doc["primary_loops"]["regions"]}
+    n = len(responses)
+    handles = [Line2D([], [], color="k", lw=1.6, label="full model"),
+               Line2D([], [], color=style.OKABE_ITO["orange"], lw=1.1, ls="--", label="reduced model"),
+               Line2D([], [], color=style.OKABE_ITO["blue"], lw=1.1,
+                      label="loop Lᵢ = FᵢGᵢ, other regions' primary closed"),
+               Line2D([], [], color=style.OKABE_ITO["vermillion"], lw=1.0, ls="-.",
+                      label="loop Lᵢ, region isolated"),
+               Line2D([], [], color=style.OKABE_ITO["blue"], marker="o", ms=3.5, ls="none",
+                      label="gain crossover |Lᵢ| = 1")]
+    fig, axes, leg = with_legend_row(PAGE_IN, 4.9, 3, n, 2)
+    for j, r in enumerate(responses):
+        gain, phase, loop = axes[0, j], axes[1, j], axes[2, j]
+        gain.loglog(w, r["full"]["magnitude"], color="k", lw=1.6)
+        gain.loglog(w, r["reduced"]["magnitude"], color=style.OKABE_ITO["orange"], lw=1.1, ls="--")
+        phase.semilogx(w, r["full"]["phase_deg"], color="k", lw=1.6)
+        phase.semilogx(w, r["reduced"]["phase_deg"], color=style.OKABE_ITO["orange"], lw=1.1, ls="--")
+        loop.loglog(w, r["loop"]["magnitude"], color=style.OKABE_ITO["blue"], lw=1.1)
+        loop.loglog(w, r["loop_isolated"]["magnitude"], color=style.OKABE_ITO["vermillion"], lw=1.0, ls="-.")
+        loop.axhline(1.0, color=style.GREY, lw=0.6, ls=":")
+        m = loops[r["name"]]
+        for key, colour in (("interconnected", "blue"), ("isolated", "vermillion")):
+            wc = m[key]["gain_crossover_rad_s"]
+            if wc is not None:
+                loop.plot([wc], [1.0], marker="o", ms=3.5, color=style.OKABE_ITO[colour], ls="none")
+        loop.text(0.04, 0.06, f"{_margin_text(m['interconnected'])}\nisolated: {_margin_text(m['isolated'])}",
+                  transform=loop.transAxes, ha="left", va="bottom",
+                  bbox=dict(fc="white", ec="none", alpha=0.85, pad=1.0))
+        panel_label(gain, r["name"])
+        for ax in (gain, phase, loop):
+            ax.set_xlim(w[0], w[-1])
+            ax.grid(True, which="major")
+        style.log_ticks(gain, x=True, y=True)
+        style.log_ticks(phase, x=True, y=False)
+        style.log_ticks(loop, x=True, y=True)
+        loop.set_xlabel("ω [rad/s]")
+        if j == 0:
+            gain.set_ylabel("|Gᵢ| [pu/pu]")
+            phase.set_ylabel("∠Gᵢ [°]")
+            loop.set_ylabel("|Lᵢ| [pu/pu]")
+    legend_axes(fig, leg, handles, 3)
+    return fig

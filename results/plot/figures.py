@@ -14,6 +14,9 @@ Usage:
                                             (what `ffr plot` runs); FILE is .pdf, .png or .svg
   figures.py study DIR -o FILE [-o FILE] [--ufls HZ]
                                             a study folder (`ffr study run`)
+  figures.py analysis ANALYSIS.json -o FILE [-o FILE]
+                                            the analysis of a design (`ffr analyze`): the
+                                            frequency responses and the primary loop gains
 
 Errors are one line on stderr, `error: ...`, exit code 2 (bad input) or 1 (matplotlib or numpy
 missing, a failure while drawing).
@@ -368,6 +371,27 @@ def plot_study(args):
         style.save_as(fig_study.study_figure(args.dir, args.ufls), path)
 
 
+ANALYSIS_SCHEMA = "ffr.analysis/1"
+
+
+def plot_analysis(args):
+    for path in args.output:
+        ext = os.path.splitext(path)[1].lower()
+        if ext not in (".pdf", ".png", ".svg"):
+            fail(f"-o {path}: got the extension {ext or '(none)'!r}; expected .pdf, .png or .svg")
+    try:
+        doc = load_json(args.file)
+    except (OSError, ValueError) as e:
+        fail(f"{args.file}: cannot read it ({type(e).__name__}: {e}); expected an ffr.analysis/1 "
+             "file of ffr analyze")
+    if not isinstance(doc, dict) or doc.get("schema") != ANALYSIS_SCHEMA:
+        got = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
+        fail(f"{args.file}: /schema: got {json.dumps(got)}; expected \"{ANALYSIS_SCHEMA}\" (ffr analyze)")
+    load_plotting()
+    for path in args.output:
+        style.save_as(fig_design.analysis_figure(doc), path)
+
+
 class Interrupted(BaseException):
     def __init__(self, signum):
         super().__init__(signum)
@@ -410,8 +434,13 @@ def run_command():
     s.add_argument("dir")
     s.add_argument("-o", "--output", action="append", required=True, help="repeatable")
     s.add_argument("--ufls", type=float, default=-0.15)
+    an = sub.add_parser("analysis")
+    an.add_argument("file")
+    an.add_argument("-o", "--output", action="append", required=True, help="repeatable")
     args = ap.parse_args()
-    if args.command == "main":
+    if args.command == "analysis":
+        plot_analysis(args)
+    elif args.command == "main":
         main_job(args.out, [n for n in args.only.split(",") if n], args.jobs)
     elif args.command == "runs":
         plot_runs(args)
