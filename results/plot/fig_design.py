@@ -196,19 +196,24 @@ def bode_figure(data):
     return fig
 
 
-def _margin_text(m):
-    """'PM 61°, GM ∞' for a margins block of ffr.analysis/1 (null: no crossing)."""
-    pm = "none" if m["phase_margin_deg"] is None else f"{m['phase_margin_deg']:.0f}°"
-    gm = "∞" if m["gain_margin_db"] is None else f"{m['gain_margin_db']:.1f} dB"
-    return f"PM {pm}, GM {gm}"
+def _margin_text(loop):
+    """'PM 114°/115°, GM ∞/∞' for a region of ffr.analysis/1's primary_loops: the loop with
+    the other regions' primary closed / the region isolated (PM none: |L| never crosses 1)."""
+    def pm(m):
+        return "none" if m["phase_margin_deg"] is None else f"{m['phase_margin_deg']:.0f}°"
+
+    def gm(m):
+        return "∞" if m["gain_margin_db"] is None else f"{m['gain_margin_db']:.1f} dB"
+    a, b = loop["interconnected"], loop["isolated"]
+    return f"PM {pm(a)}/{pm(b)}, GM {gm(a)}/{gm(b)}"
 
 
 def analysis_figure(doc):
     """The analysis of a design (ffr analyze, docs/analyze.md), one column per region. Top: the
-    gain |G_i(jω)| of the full and the reduced model (ΔP_i → Δf_i, interconnected, no IBR
-    control); middle: their phase; bottom: the primary loop gain |L_i(jω)|, the other regions'
-    loops closed (solid) and the region isolated (dash-dot), the gain crossover marked and the
-    margins written in the panel."""
+    gain of the full and the reduced model from ΔP_i to Δf_i (interconnected, no IBR control);
+    middle: their phase; bottom: the primary loop gain |L_i(jω)|, the other regions' loops
+    closed (solid) and the region isolated (dash-dot), the crossover of the smallest phase
+    margin marked and the margins above the panel (the isolated region's after the slash)."""
     w = np.array(doc["frequency_grid"]["w_rad_s"])
     responses = doc["frequency_responses"]["regions"]
     loops = {r["name"]: r for r in doc["primary_loops"]["regions"]}
@@ -236,20 +241,19 @@ def analysis_figure(doc):
             wc = m[key]["gain_crossover_rad_s"]
             if wc is not None:
                 loop.plot([wc], [1.0], marker="o", ms=3.5, color=style.OKABE_ITO[colour], ls="none")
-        loop.text(0.04, 0.06, f"{_margin_text(m['interconnected'])}\nisolated: {_margin_text(m['isolated'])}",
-                  transform=loop.transAxes, ha="left", va="bottom",
-                  bbox=dict(fc="white", ec="none", alpha=0.85, pad=1.0))
         panel_label(gain, r["name"])
+        panel_label(loop, _margin_text(m))
         for ax in (gain, phase, loop):
             ax.set_xlim(w[0], w[-1])
+            ax.set_xticks([t for t in (1e-3, 1e-1, 1e1, 1e3) if w[0] <= t <= w[-1]])
             ax.grid(True, which="major")
         style.log_ticks(gain, x=True, y=True)
         style.log_ticks(phase, x=True, y=False)
         style.log_ticks(loop, x=True, y=True)
         loop.set_xlabel("ω [rad/s]")
         if j == 0:
-            gain.set_ylabel("|Gᵢ| [pu/pu]")
-            phase.set_ylabel("∠Gᵢ [°]")
+            gain.set_ylabel("|Δfᵢ/ΔPᵢ| [pu/pu]")
+            phase.set_ylabel("∠Δfᵢ/ΔPᵢ [°]")
             loop.set_ylabel("|Lᵢ| [pu/pu]")
     legend_axes(fig, leg, handles, 3)
     return fig

@@ -73,7 +73,7 @@ def main():
     if doc.get("schema") != "ffr.analysis/1":
         fail(f"schema {doc.get('schema')}")
     conv = prim["converter"]
-    thetas = [r["theta"] for r in prim["regions"]]
+    thetas = [{k: r[k] for k in ("h_c", "d_c", "kbar_d", "gamma")} for r in prim["regions"]]
     names = [r["name"] for r in model["regions"]]
     w = np.array(doc["frequency_grid"]["w_rad_s"])
     loops = doc["primary_loops"]["regions"]

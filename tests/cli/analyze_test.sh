@@ -54,7 +54,7 @@ refuse() {
   ls -a "$out" | grep -q '\.tmp' && fail "temporary file left: $(ls -a "$out")"
   return 0
 }
-refuse '^error: .*primary-ufls.json: /source/grid_hash_fnv1a64: got "[0-9a-f]+"; expected "[0-9a-f]+", the hash of .*chain3-hydro.json \(stale or made for another grid: re-run ffr design-primary .*chain3-hydro.json\)$' \
+refuse '^error: .*/reduced.json: /source/grid_hash_fnv1a64: got "[0-9a-f]+"; expected "[0-9a-f]+", the hash of .*chain3-hydro.json \(stale or made for another grid: re-run ffr reduce-model .*chain3-hydro.json\)$' \
   --grid "$cfg/chain3-hydro.json" --primary "$art/primary-ufls.json" --reduced "$art/reduced.json"
 refuse '^error: .*controller-ufls.json: /source/primary/hash_fnv1a64: got "[0-9a-f]+"; expected "[0-9a-f]+", the hash of .*/primary.json \(give the primary design the controller was designed with, or re-run design-controller with it\)$' \
   --grid "$grid" --primary "$art/primary.json" --reduced "$art/reduced.json" --controller "$art/controller-ufls.json"
