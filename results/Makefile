@@ -40,7 +40,7 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/damping-sweep/summary.md
 	@echo
 	@cat $(OUT)/assessment/assessment.md
-	@for f in $(HEADLINE_ANALYSIS); do echo; cat $$f; done
+	@for f in $(HEADLINE_ANALYSIS); do echo; cat $$f; done; echo
 	@echo "Figures (PDF and PNG; captions in figures.md) and CSV in results/$(OUT)/;"
 	@echo "results/$(OUT)/report.md: every table and figure in the paper's order, ours beside the paper's"
 
@@ -230,6 +230,7 @@ $(OUT)/report.md: report.py paper_values.json $(OUT)/model-2030.json $(OUT)/mode
 MPC_TERMINAL_SETTINGS := $(CONFIGS)/mpc/ksa-2030-terminal.json
 HEADLINE_ANALYSIS := $(OUT)/analysis.md $(OUT)/terminal.md
 headline: $(HEADLINE_ANALYSIS) $(OUT)/analysis.pdf
+$(OUT)/report.md: $(HEADLINE_ANALYSIS) $(OUT)/analysis.pdf
 analysis: $(OUT)/analysis.md $(OUT)/analysis.pdf
 terminal: $(OUT)/terminal.md
 ANALYZE_INPUTS := --grid $(GRID_2030) --primary $(OUT)/primary-ufls.json --reduced $(OUT)/reduced.json

@@ -684,7 +684,29 @@ def build(rep):
              (["t4.s8.min", "t4.s8.max", "t4.s8.rocof"],
               "s8 extremes and RoCoF: another realisation of the pseudorandom profile (Fig. 12 above), and "
               "the paper's entry is ambiguous.")])
+    beyond_paper(rep)
     return "\n".join(rep.lines).lstrip("\n") + "\n"
+
+
+# Beyond the paper (issue 21): the design's analysis and the terminal-cost comparison, linked
+# when the main job made them (results/Makefile's analysis block; a folder without them, as the
+# report test's, gets no section).
+BEYOND = [("terminal.md", "the terminal-cost comparison: scenario 4 with `\"terminal\": \"none\"` and "
+           "`\"lqr\"`, from the runs, each with its closed-loop certificate"),
+          ("analysis.md", "the design's analysis (`ffr analyze`): the primary loops' margins, the "
+           "eigenvalues, the certificate and its worst case over damping 0.6-1.0 pu and inertia ±20 %"),
+          ("analysis.png", "its figure: the frequency responses of the full and the reduced model "
+           "and the primary loop gains")]
+
+
+def beyond_paper(rep):
+    present = [(f, what) for f, what in BEYOND if os.path.exists(rep._path(f))]
+    if not present:
+        return
+    rep.add("", "## Beyond the paper: the design's analysis", "",
+            "Not in the paper (" + rep.repo_link("docs/analyze.md") + ", " +
+            rep.repo_link("docs/controller.md", "Closed-loop certificate (`--grid`)") + "):", "")
+    rep.add(*[f"- {rep.output_link(f)}: {what}." for f, what in present])
 
 
 def main():
