@@ -71,6 +71,12 @@ void run_analyze(const AnalyzeOptions& o) {
                        "\", the hash of " + o.primary + " (give the primary design the "
                        "controller was designed with, or re-run design-controller with it)");
   }
+  for (const auto& [file, edited] : {std::pair{reduced.file, reduced.edited},
+                                      std::pair{primary.file, primary.edited},
+                                      std::pair{o.controller, controller && controller->edited}})
+    if (edited)
+      std::fprintf(stderr, "warning: %s was edited after ffr wrote it; used as it is "
+                           "(--accept-edited)\n", file.c_str());
   mpc::AnalysisSettings settings = s;
   settings.variation.damping_pu = o.damping;
   settings.variation.inertia_scale = o.inertia;
