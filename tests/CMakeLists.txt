@@ -369,3 +369,13 @@ add_test(NAME cli.plot
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
                  ${PROJECT_SOURCE_DIR} ${FFR_FIGURES_OUT})
 set_tests_properties(cli.plot PROPERTIES FIXTURES_REQUIRED figure_inputs COST 10)
+# --- issue 19: JSON Schemas and the Python module ------------------------------------------
+# The JSON Schemas of docs/schema/ (tests/schema/schema_test.py): valid draft 2020-12 schemas;
+# every committed config and every artifact kind (made on the small corpus grid) validates;
+# "$schema" accepted at the top of an input file; the malformed corpus split into not-JSON,
+# schema-rejected (each also refused by ffr: its .expected) and the listed schema-accepted.
+# Debian's python3 with python3-jsonschema (scripts/setup.sh).
+add_test(NAME schema.docs
+         COMMAND ${FFR_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/schema/schema_test.py $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/schema-test)
+# --- end issue 19 ----------------------------------------------------------------------------

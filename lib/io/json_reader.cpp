@@ -431,6 +431,13 @@ void JsonView::expect_object(const std::vector<std::string>& allowed) const {
       }
       continue;
     }
+    // "$schema" at the top of a file: the JSON Schema an editor checks it against (docs/schema/).
+    if (key == "$schema" && pointer_.empty()) {
+      if (!it.value().is_string()) {
+        JsonView(it.value(), file_, "/$schema", origins_).fail("a string (the URI of a JSON Schema, for editors)");
+      }
+      continue;
+    }
     bool ok = false;
     for (const auto& a : allowed) ok = ok || (a == key);
     if (!ok) {
