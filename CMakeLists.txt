@@ -74,6 +74,33 @@ endfunction()
 set(FFR_PCH_LIB <algorithm> <cmath> <functional> <map> <memory> <string> <vector> <Eigen/Dense>
     <nlohmann/json.hpp>)
 
+# --- Python module (issue 19; python/, docs/python.md) ----------------------------------------
+# Built when pybind11 (Debian pybind11-dev) and Python 3's headers (python3-dev) are found; then
+# the static libraries are position-independent (they are linked into the module). Not in a
+# sanitizer or fuzzing build: an ASan-built module only loads into a python3 run with the ASan
+# runtime preloaded (docs/hardening.md §2).
+option(FFR_PYTHON "Build the Python module ffr when pybind11 is found" ON)
+set(FFR_PYTHON_MODULE OFF)
+if(FFR_PYTHON AND (FFR_SANITIZE OR FFR_FUZZ))
+  message(STATUS "Python module ffr: not built in a sanitizer or fuzzing build (docs/hardening.md §2)")
+elseif(FFR_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)  # Debian's, with numpy (not a pyenv shim on PATH)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(FFR_PYTHON_MODULE ON)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    message(STATUS "Python module ffr: built into build/python (pybind11 ${pybind11_VERSION}, Python ${Python3_VERSION})")
+  else()
+    message(STATUS "Python module ffr: not built (needs pybind11-dev, python3-pybind11 and python3-dev: bash scripts/setup.sh)")
+  endif()
+endif()
+# --- end Python module ---------------------------------------------------------------------
+
 configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp @ONLY)
 
 add_subdirectory(lib)
@@ -83,6 +110,9 @@ if(FFR_BUILD_BENCH)
 endif()
 if(FFR_FUZZ)
   add_subdirectory(fuzz)
+endif()
+if(FFR_PYTHON_MODULE)
+  add_subdirectory(python)
 endif()
 
 include(cmake/install.cmake)

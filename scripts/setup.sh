@@ -28,6 +28,8 @@ dev=(
   clang libclang-rt-14-dev ninja-build  # the sanitizer build (scripts/sanitize.sh) and the fuzz targets
   python3-scipy python3-cvxopt  # only to REGENERATE tests/reference/ksa-references.json (scripts/reference/make_references.py); the tests read the committed file
   slurm-wlm munge      # studies as Slurm job arrays; the single-node test cluster (scripts/slurm-local.sh)
+  # issue 19: the JSON Schemas' test (tests/schema/), and the Python module ffr (python/, docs/python.md)
+  python3-jsonschema pybind11-dev python3-pybind11 python3-dev
 )
 packages=("${runtime[@]}")
 if [ "$mode" = dev ]; then packages+=("${dev[@]}"); fi

@@ -378,4 +378,22 @@ set_tests_properties(cli.plot PROPERTIES FIXTURES_REQUIRED figure_inputs COST 10
 add_test(NAME schema.docs
          COMMAND ${FFR_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/schema/schema_test.py $<TARGET_FILE:ffr>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/schema-test)
+# The Python module (python/, docs/python.md), imported from the build tree; not built in the
+# sanitizer build (docs/hardening.md §2), so these tests are not registered there.
+if(FFR_PYTHON_MODULE)
+  set(FFR_PYTHONPATH PYTHONPATH=${CMAKE_BINARY_DIR}/python)
+  # build_model against build-model, simulate s4 against the recorded answer, the dict chain
+  # against the command line's, an InputError's message.
+  add_test(NAME python.module
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/module_test.py $<TARGET_FILE:ffr>
+                   ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK} ${CMAKE_BINARY_DIR}/python-module-test)
+  set_tests_properties(python.module PROPERTIES FIXTURES_REQUIRED ksa_artifacts ENVIRONMENT "${FFR_PYTHONPATH}")
+  # docs/python.md's example as written (the KSA pipeline and scenario 4, plotted with
+  # matplotlib's Agg backend), in an empty folder with configs/ linked; its run reproduces the
+  # recorded s4 answer.
+  add_test(NAME python.docs-example
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/docs_example_test.py
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/python-docs-example)
+  set_tests_properties(python.docs-example PROPERTIES ENVIRONMENT "${FFR_PYTHONPATH};MPLBACKEND=Agg" COST 15)
+endif()
 # --- end issue 19 ----------------------------------------------------------------------------

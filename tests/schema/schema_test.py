@@ -20,6 +20,7 @@ what ffr reads and writes (docs/schema/README.md).
 Uses /usr/bin/python3's jsonschema (Debian python3-jsonschema, 4.10: RefResolver).
 """
 import json
+import os
 import pathlib
 import shutil
 import subprocess
@@ -164,7 +165,7 @@ def run(cmd, cwd, expect_rc=0):
 
 
 def main():
-    ffr = sys.argv[1]
+    ffr = os.path.abspath(sys.argv[1]) if os.sep in sys.argv[1] else sys.argv[1]
     src, work = pathlib.Path(sys.argv[2]).resolve(), pathlib.Path(sys.argv[3]).resolve()
     schemas = Schemas(src / "docs/schema")
     print(f"{len(schemas.store)} schemas; kinds: {', '.join(sorted(schemas.by_kind))}")
