@@ -76,7 +76,8 @@ set(FFR_PCH_LIB <algorithm> <cmath> <functional> <map> <memory> <string> <vector
 
 # --- Python module (issue 19; python/, docs/python.md) ----------------------------------------
 # Built when pybind11 (Debian pybind11-dev) and Python 3's headers (python3-dev) are found; then
-# the static libraries are position-independent (they are linked into the module). Not in a
+# the static libraries (lib/, below) are compiled position-independent, as a shared module needs;
+# the programs and the tests are not (their precompiled headers would not match). Not in a
 # sanitizer or fuzzing build: an ASan-built module only loads into a python3 run with the ASan
 # runtime preloaded (docs/hardening.md §2).
 option(FFR_PYTHON "Build the Python module ffr when pybind11 is found" ON)
@@ -93,7 +94,6 @@ elseif(FFR_PYTHON)
   endif()
   if(Python3_FOUND AND pybind11_FOUND)
     set(FFR_PYTHON_MODULE ON)
-    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
     message(STATUS "Python module ffr: built into build/python (pybind11 ${pybind11_VERSION}, Python ${Python3_VERSION})")
   else()
     message(STATUS "Python module ffr: not built (needs pybind11-dev, python3-pybind11 and python3-dev: bash scripts/setup.sh)")
@@ -103,7 +103,11 @@ endif()
 
 configure_file(lib/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ffr/version.hpp @ONLY)
 
+if(FFR_PYTHON_MODULE)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # the libraries only (the Python module links them)
+endif()
 add_subdirectory(lib)
+unset(CMAKE_POSITION_INDEPENDENT_CODE)
 add_subdirectory(tools)
 if(FFR_BUILD_BENCH)
   add_subdirectory(bench)

@@ -107,26 +107,50 @@ def _path(obj, tmp, name, absolute_keys=()):
     return path
 
 
+class _Session:
+    """A temporary folder for the dicts of one call; messages about them name the dict
+    ("<scenario dict>: /duration_s: got -1; ...") rather than its temporary file."""
+
+    def __enter__(self):
+        self._tmp = tempfile.TemporaryDirectory(prefix="ffr-")
+        self.dir = self._tmp.name
+        return self
+
+    def path(self, obj, name, absolute_keys=()):
+        return _path(obj, self.dir, name + ".json", absolute_keys)
+
+    def __exit__(self, kind, error, trace):
+        try:
+            if isinstance(error, (InputError, NumericalError)) and error.args:
+                message = str(error.args[0])
+                for f in sorted(os.listdir(self.dir), key=len, reverse=True):
+                    message = message.replace(os.path.join(self.dir, f), f"<{f[:-5]} dict>")
+                if message != error.args[0]:
+                    raise type(error)(message).with_traceback(trace) from None
+        finally:
+            self._tmp.cleanup()
+        return False
+
+
 def build_model(grid):
     """ffr build-model: the full-order model (ffr.model/1) of an ffr.grid/1 grid."""
-    with tempfile.TemporaryDirectory(prefix="ffr-") as tmp:
-        return _from_json(json.loads(_ffr.build_model(_path(grid, tmp, "grid.json"))))
+    with _Session() as s:
+        return _from_json(json.loads(_ffr.build_model(s.path(grid, "grid"))))
 
 
 def reduce_model(grid, settings=None, order=None):
     """ffr reduce-model: the reduced model (ffr.reduced/1); settings an ffr.reduction/1 file or
     dict, order the --order override."""
-    with tempfile.TemporaryDirectory(prefix="ffr-") as tmp:
-        text = _ffr.reduce_model(_path(grid, tmp, "grid.json"), _path(settings, tmp, "reduction.json"),
-                                 int(order or 0))
+    with _Session() as s:
+        text = _ffr.reduce_model(s.path(grid, "grid"), s.path(settings, "reduction"), int(order or 0))
         return _from_json(json.loads(text))
 
 
 def design_primary(grid, settings=None, starts=None, seed=None):
     """ffr design-primary: the primary design (ffr.primary/1); settings an ffr.primary-design/1
     file or dict; starts and seed the --starts and --seed overrides."""
-    with tempfile.TemporaryDirectory(prefix="ffr-") as tmp:
-        text = _ffr.design_primary(_path(grid, tmp, "grid.json"), _path(settings, tmp, "primary-design.json"),
+    with _Session() as s:
+        text = _ffr.design_primary(s.path(grid, "grid"), s.path(settings, "primary-design"),
                                    int(starts or 0), -1 if seed is None else int(seed))
         return _from_json(json.loads(text))
 
@@ -134,9 +158,9 @@ def design_primary(grid, settings=None, starts=None, seed=None):
 def design_controller(reduced, primary, mpc, reference_solve=True):
     """ffr design-controller: the frozen observer and MPC (ffr.controller/1) from a reduced model,
     a primary design and ffr.mpc/1 settings (each a path or a dict)."""
-    with tempfile.TemporaryDirectory(prefix="ffr-") as tmp:
-        text = _ffr.design_controller(_path(reduced, tmp, "reduced.json"), _path(primary, tmp, "primary.json"),
-                                      _path(mpc, tmp, "mpc.json"), bool(reference_solve))
+    with _Session() as s:
+        text = _ffr.design_controller(s.path(reduced, "reduced"), s.path(primary, "primary"),
+                                      s.path(mpc, "mpc"), bool(reference_solve))
         return _from_json(json.loads(text))
 
 
@@ -163,13 +187,11 @@ def simulate(scenario, primary=None, controller=None, grid=None, output_dir=None
     output_dir if given (replaced as a whole, as ffr does), else a temporary one. Returns a dict:
     "metrics" (metrics.json), "t" (s), "timeseries" ({column of timeseries.csv: numpy array}),
     "mpc_log" (mpc_log.csv likewise, None without an MPC) and "report" (the printed table)."""
-    with tempfile.TemporaryDirectory(prefix="ffr-") as tmp:
-        out = os.fspath(output_dir) if output_dir is not None else os.path.join(tmp, "run")
+    with _Session() as s:
+        out = os.fspath(output_dir) if output_dir is not None else os.path.join(s.dir, "run")
         report = _ffr.simulate(
-            _path(scenario, tmp, "scenario.json",
-                  absolute_keys=[("grid",), ("control", "primary"), ("control", "controller")]),
-            out, _path(grid, tmp, "grid.json"), _path(primary, tmp, "primary.json"),
-            _path(controller, tmp, "controller.json"))
+            s.path(scenario, "scenario", absolute_keys=[("grid",), ("control", "primary"), ("control", "controller")]),
+            out, s.path(grid, "grid"), s.path(primary, "primary"), s.path(controller, "controller"))
         with open(os.path.join(out, "metrics.json")) as f:
             metrics = json.load(f)
         series = _read_csv(os.path.join(out, "timeseries.csv"))

@@ -155,7 +155,8 @@ def main():
         ffr.simulate({"schema": "ffr.scenario/1", "name": "x", "grid": small, "duration_s": -1})
         check(False, "a dict scenario with duration_s -1 raised nothing")
     except ValueError as e:
-        check("/duration_s: got -1; expected a number in (0, 1e+06] (s)" in str(e), f"duration_s -1: {e}")
+        check(str(e) == "<scenario dict>: /duration_s: got -1; expected a number in (0, 1e+06] (s)",
+              f"duration_s -1 in a dict: the message names the dict: {e}")
 
     if failures:
         print(f"{len(failures)} failures")
