@@ -381,3 +381,31 @@ add_test(NAME cli.analyze
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
                  ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
 set_tests_properties(cli.analyze PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 5)
+# --- issue 19: JSON Schemas and the Python module ------------------------------------------
+# The JSON Schemas of docs/schema/ (tests/schema/schema_test.py): valid draft 2020-12 schemas;
+# every committed config and every artifact kind (made on the small corpus grid) validates;
+# "$schema" accepted at the top of an input file; the malformed corpus split into not-JSON,
+# schema-rejected (each also refused by ffr: its .expected) and the listed schema-accepted.
+# Debian's python3 with python3-jsonschema (scripts/setup.sh).
+add_test(NAME schema.docs
+         COMMAND ${FFR_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/schema/schema_test.py $<TARGET_FILE:ffr>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/schema-test)
+# The Python module (python/, docs/python.md), imported from the build tree; not built in the
+# sanitizer build (docs/hardening.md §2), so these tests are not registered there.
+if(FFR_PYTHON_MODULE)
+  set(FFR_PYTHONPATH PYTHONPATH=${CMAKE_BINARY_DIR}/python)
+  # build_model against build-model, simulate s4 against the recorded answer, the dict chain
+  # against the command line's, an InputError's message.
+  add_test(NAME python.module
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/module_test.py $<TARGET_FILE:ffr>
+                   ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK} ${CMAKE_BINARY_DIR}/python-module-test)
+  set_tests_properties(python.module PROPERTIES FIXTURES_REQUIRED ksa_artifacts ENVIRONMENT "${FFR_PYTHONPATH}")
+  # docs/python.md's example as written (the KSA pipeline and scenario 4, plotted with
+  # matplotlib's Agg backend), in an empty folder with configs/ linked; its run reproduces the
+  # recorded s4 answer.
+  add_test(NAME python.docs-example
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/docs_example_test.py
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/python-docs-example)
+  set_tests_properties(python.docs-example PROPERTIES ENVIRONMENT "${FFR_PYTHONPATH};MPLBACKEND=Agg" COST 15)
+endif()
+# --- end issue 19 ----------------------------------------------------------------------------

@@ -32,7 +32,7 @@ struct AnalyzeOptions {
 void check_grid_hash(const std::string& file, const std::string& got, const std::string& grid,
                      const std::string& hash, const std::string& rerun) {
   if (got != hash)
-    throw InputError(file + ": /source/grid_hash_fnv1a64: got \"" + got + "\"; expected \"" +
+    throw InputError(file + ": /source/grid_hash_sha256: got \"" + got + "\"; expected \"" +
                      hash + "\", the hash of " + grid + " (stale or made for another grid: " +
                      rerun + ")");
 }
@@ -61,12 +61,12 @@ void run_analyze(const AnalyzeOptions& o) {
     check_grid_hash(o.controller, controller->grid_hash, o.grid, hash,
                     "re-run reduce-model, design-primary and design-controller");
     if (controller->reduced.hash != reduced.hash)
-      throw InputError(o.controller + ": /source/reduced/hash_fnv1a64: got \"" +
+      throw InputError(o.controller + ": /source/reduced/hash_sha256: got \"" +
                        controller->reduced.hash + "\"; expected \"" + reduced.hash +
                        "\", the hash of " + o.reduced + " (give the reduced model the controller "
                        "was designed on, or re-run design-controller with it)");
     if (controller->settings.primary_in_prediction && controller->primary.hash != primary.hash)
-      throw InputError(o.controller + ": /source/primary/hash_fnv1a64: got \"" +
+      throw InputError(o.controller + ": /source/primary/hash_sha256: got \"" +
                        controller->primary.hash + "\"; expected \"" + primary.hash +
                        "\", the hash of " + o.primary + " (give the primary design the "
                        "controller was designed with, or re-run design-controller with it)");
@@ -83,12 +83,12 @@ void run_analyze(const AnalyzeOptions& o) {
   const mpc::Analysis a =
       mpc::analyze(grid, primary, reduced, controller ? &*controller : nullptr, settings);
   io::Json doc{{"schema", "ffr.analysis/1"}, {"grid_name", grid.name}};
-  io::Json source{{"grid", {{"file", io::record_path(o.grid, o.output)}, {"hash_fnv1a64", hash}}},
-                  {"primary", {{"file", io::record_path(o.primary, o.output)}, {"hash_fnv1a64", primary.hash}}},
-                  {"reduced", {{"file", io::record_path(o.reduced, o.output)}, {"hash_fnv1a64", reduced.hash}}}};
+  io::Json source{{"grid", {{"file", io::record_path(o.grid, o.output)}, {"hash_sha256", hash}}},
+                  {"primary", {{"file", io::record_path(o.primary, o.output)}, {"hash_sha256", primary.hash}}},
+                  {"reduced", {{"file", io::record_path(o.reduced, o.output)}, {"hash_sha256", reduced.hash}}}};
   if (controller)
     source["controller"] = {{"file", io::record_path(o.controller, o.output)},
-                            {"hash_fnv1a64", controller->hash}};
+                            {"hash_sha256", controller->hash}};
   doc["source"] = source;
   doc.update(mpc::analysis_to_json(a, settings));
   io::write_json_atomic(o.output, doc);
