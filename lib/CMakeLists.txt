@@ -41,7 +41,8 @@ ffr_library(ffr_artifacts SOURCES primary/primary_controller.cpp primary/primary
 ffr_library(ffr_qp SOURCES qp/qp.cpp qp/goldfarb_idnani.cpp DEPS ffr_io Eigen3::Eigen)
 ffr_library(ffr_closedloop SOURCES closedloop/run_inputs.cpp closedloop/disturbance.cpp
   closedloop/loop_system.cpp closedloop/pi_agc.cpp closedloop/mpc_runtime.cpp
-  closedloop/propagation.cpp closedloop/time_grid.cpp closedloop/closed_loop.cpp
+  closedloop/propagation.cpp closedloop/deadband.cpp closedloop/time_grid.cpp
+  closedloop/closed_loop.cpp
   closedloop/run_output.cpp closedloop/simulate.cpp
   DEPS ffr_artifacts ffr_qp ffr_sim ffr_model ffr_dense)
 ffr_library(ffr_study SOURCES study/study.cpp study/backend.cpp DEPS ffr_closedloop Threads::Threads)

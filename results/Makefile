@@ -22,7 +22,7 @@ GRID_PRE  := $(CONFIGS)/ksa-pre-res.json
 all: headline
 
 headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)/controller.md \
-          $(OUT)/table4.md figs studies $(OUT)/assessment/assessment.json $(OUT)/report.md
+          $(OUT)/table4.md $(OUT)/handover.md figs studies $(OUT)/assessment/assessment.json $(OUT)/report.md
 	@echo
 	@echo "================ ffr: KSA headline results ================"
 	@cat $(OUT)/table2.md
@@ -38,6 +38,8 @@ headline: $(OUT)/table2.md $(OUT)/fig2.md $(OUT)/table3.md $(OUT)/fig6.md $(OUT)
 	@cat $(OUT)/table4.md
 	@echo
 	@cat $(OUT)/damping-sweep/summary.md
+	@echo
+	@cat $(OUT)/handover.md
 	@echo
 	@cat $(OUT)/assessment/assessment.md
 	@echo "Figures (PDF and PNG; captions in figures.md) and CSV in results/$(OUT)/;"
@@ -143,6 +145,17 @@ $(OUT)/table4.md: $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) plot/tab
 	  --run s8-pseudorandom=$(OUT)/runs/s8-pseudorandom:Southern \
 	  $(foreach d,0.6 0.7 0.8 0.9 1.0,--damping $(d)=$(OUT)/runs/s6-damping-$(d)) > /dev/null
 
+# ---- i21 hand-over (paper Remark 3; docs/closed_loop.md section 6) ----------------------------
+# Scenario 4 with a deadband on primary regulation, without and with the supervisor's hand-over
+# to the MPC (which continues with controller-no-primary.json); the table from the two runs.
+HANDOVER_RUNS := s4-central-deadband s4-central-handover
+$(OUT)/handover.md: $(foreach r,$(HANDOVER_RUNS),$(OUT)/runs/$(r)/metrics.json) plot/handover_table.py
+	$(PYTHON) plot/handover_table.py --out $@ \
+	  --run "deadband, no hand-over=$(OUT)/runs/s4-central-deadband" \
+	  --run "deadband + hand-over=$(OUT)/runs/s4-central-handover" > /dev/null
+handover: $(OUT)/runs/s4-central-deadband/metrics.json $(OUT)/runs/s4-central-handover/metrics.json
+# ---- end i21 hand-over ---------------------------------------------------------------------
+
 # Every figure of the main job (docs/plot.md), drawn by one process once every run it reads
 # exists: OUT/NAME.pdf and OUT/NAME.png, the captions in figures.md and the manifest
 # figures.json (the target: written last). `make fig2` (fig5, fig6, ...) makes that figure's
@@ -152,8 +165,9 @@ PLOT := plot/figures.py plot/style.py plot/fig_runs.py plot/fig_design.py plot/f
 FIGURE_INPUTS := $(OUT)/model-2030.json $(OUT)/fig2-2030/metrics.json $(OUT)/fig2-pre-res/metrics.json \
                  $(OUT)/primary.json $(OUT)/primary-ufls.json $(OUT)/reduced.json \
                  $(OUT)/controller-ufls.json $(OUT)/controller-no-primary.json \
-                 $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) $(OUT)/damping-sweep/summary.md
-FIGURES := fig2 fig5 fig6 fig6-bode fig7 fig8 fig9 fig10 fig11 fig12 damping-sweep
+                 $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) $(OUT)/damping-sweep/summary.md \
+                 $(foreach r,$(HANDOVER_RUNS),$(OUT)/runs/$(r)/metrics.json)
+FIGURES := fig2 fig5 fig6 fig6-bode fig7 fig8 fig9 fig10 fig11 fig12 damping-sweep handover
 figs: $(OUT)/figures.json
 $(OUT)/figures.json $(OUT)/figures.md &: $(FIGURE_INPUTS) $(PLOT)
 	$(PYTHON) plot/figures.py main $(OUT)

@@ -299,6 +299,8 @@ endforeach()
 set_tests_properties(cli.limits.mpc-dt PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
 # Grid-code checks (lib/assess/checks.hpp) on analytic responses.
 ffr_test(assess_test assess/checks_test.cpp)
+# i21 hand-over: last, so that the unity batches of the files before it stay as they were.
+ffr_test(deadband_test closedloop/deadband_test.cpp)
 
 get_property(FFR_TEST_SOURCES GLOBAL PROPERTY FFR_TEST_SOURCES)
 add_executable(ffr_tests ${FFR_TEST_SOURCES} $<TARGET_OBJECTS:ffr_test_main>)

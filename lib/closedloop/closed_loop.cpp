@@ -21,7 +21,8 @@ namespace {
 // The outputs of every sample at once from the stored states: Δf, dΔf/dt (with the forcing in
 // force from the sample on), tie flows, u_prim, ΔP̂.
 void form_outputs(const model::Model& m, const LoopSystem& loop, const Eigen::MatrixXd& Xs,
-                  RunResult& r) {
+                  RunResult& r, const PrimaryInputs* cut = nullptr,
+                  const Eigen::MatrixXd* primary_input = nullptr) {
   const int N = m.num_regions(), L = m.num_tie_lines();
   const StateLayout::Block pp = loop.layout.plant_and_primary();
   const auto xp = Xs.middleCols(pp.first, pp.size);
@@ -34,7 +35,9 @@ void form_outputs(const model::Model& m, const LoopSystem& loop, const Eigen::Ma
   for (int j = 0; j < N; ++j) {
     const int fs = m.regions[static_cast<std::size_t>(j)].frequency_state;
     r.df.col(j) = xp.col(fs);
-    Af.row(j) = loop.plant_A.row(fs);
+    // With a deadband (i21) the primary's input is e, recorded per sample, not −Δf.
+    Af.row(j) = cut ? Eigen::RowVectorXd(cut->A_open.row(fs).segment(pp.first, pp.size))
+                    : Eigen::RowVectorXd(loop.plant_A.row(fs));
     Bdf.row(j) = loop.plant_B_disturbance.row(fs);
     Buf.row(j) = loop.plant_B_ibr.row(fs);
   }
@@ -42,7 +45,14 @@ void form_outputs(const model::Model& m, const LoopSystem& loop, const Eigen::Ma
   r.rocof.noalias() += r.dp * Bdf.transpose();
   r.rocof.noalias() += r.u_secondary * Buf.transpose();
   r.tie.noalias() = xp * loop.C_outputs.bottomRows(L).transpose();
-  r.u_primary.noalias() = xp * loop.C_primary.transpose();
+  if (cut) {
+    const Eigen::MatrixXd feedthrough = *primary_input * cut->D.asDiagonal();
+    r.rocof.noalias() += feedthrough * Buf.transpose();
+    r.u_primary.noalias() = xp * cut->C_primary_open.transpose();
+    r.u_primary += feedthrough;
+  } else {
+    r.u_primary.noalias() = xp * loop.C_primary.transpose();
+  }
   r.injection = r.u_primary + r.u_secondary;
   const StateLayout::Block de = loop.layout.disturbance_estimate;
   if (de.size > 0)
@@ -144,6 +154,36 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
   }
   std::optional<MpcRuntime> mpc;
   if (use_mpc) mpc.emplace(*k, lay, c.backend);
+  // i21 hand-over: the deadband's switched loop, and the supervisor's second MPC (no primary in
+  // its prediction: its parameter takes no primary states).
+  std::optional<PrimaryInputs> cut;
+  std::optional<SwitchedLoop> switched;
+  std::optional<MpcRuntime> mpc_after;
+  MpcRuntime* active = mpc ? &*mpc : nullptr;
+  Eigen::MatrixXd primary_input;
+  const bool use_deadband = c.present && c.deadband.present;
+  const bool use_handover = use_deadband && c.handover.present && use_mpc;
+  const double handover_threshold = (c.deadband.band_hz + c.handover.margin_hz) / m.f0_hz;
+  bool handover_armed = false, handed_over = false;
+  int handover_count = 0;
+  if (use_deadband) {
+    cut = cut_primary_inputs(loop, m, *prim, use_mpc ? k : nullptr);
+    Eigen::MatrixXd B_forcing(lay.size, 2 * N);
+    B_forcing << loop.B_disturbance, loop.B_ibr;
+    std::vector<int> fs;
+    for (const auto& reg : m.regions) fs.push_back(reg.frequency_state);
+    switched.emplace(cut->A_open, B_forcing, cut->E, fs,
+                     DeadbandParameters{c.deadband.band_hz / m.f0_hz,
+                                        c.deadband.hysteresis_hz / m.f0_hz,
+                                        c.deadband.min_dwell_s, c.deadband.step});
+    primary_input.resize(ns, N);
+  }
+  if (use_handover) {
+    StateLayout no_primary = lay;
+    no_primary.primary.size = 0;
+    mpc_after.emplace(*in.handover_controller, no_primary, c.backend);
+  }
+  Eigen::VectorXd forcing(2 * N);
   std::vector<double> lambda;
   for (const auto& reg : m.regions) lambda.push_back(reg.ibr_share);
   const PiAgc agc(agc_setup ? agc_setup->gains : std::vector<double>(lambda.size(), 0.0),
@@ -165,12 +205,34 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
                                   X.segment(lay.disturbance_estimate.first, N));
     // 3. SCADA instants: an MPC solve or an AGC dispatch.
     for (; next_scada < grid.scada.size() && grid.scada[next_scada] <= now + tol; ++next_scada) {
+      if (use_handover && !handed_over) {
+        // The supervisor (i21): every |Δf_i| within b + margin at confirm_instants consecutive
+        // instants, after the excursion left it, hands the recovery to the MPC.
+        double worst = 0.0;
+        for (int f : frequency_states) worst = std::max(worst, std::abs(X(f)));
+        handover_count = handover_armed && worst <= handover_threshold ? handover_count + 1 : 0;
+        if (handover_count >= c.handover.confirm_instants) {
+          // Bumpless: the primary output in force moves into the setpoint, the filters stop
+          // (their input cut, their states zero), so μ = u_prim + u is continuous.
+          const StateLayout::Block pp = lay.plant_and_primary();
+          const Eigen::VectorXd e = switched->primary_input(X);
+          const Eigen::VectorXd u_h =
+              cut->C_primary_open * X.segment(pp.first, pp.size) + cut->D.cwiseProduct(e);
+          u += u_h;
+          X.segment(lay.primary.first, lay.primary.size).setZero();
+          switched->switch_off(now);
+          active = &*mpc_after;
+          handed_over = true;
+          r.handover_t_s = now;
+          r.handover_transfer_pu = u_h;
+        }
+      }
       if (use_mpc) {
-        SolveRecord rec = mpc->solve(now, X, u, hooks);
+        SolveRecord rec = active->solve(now, X, u, hooks);
         if (!rec.applied) ++r.failed_solves;
         if (rec.applied && r.first_prediction_t_s < 0) {
           r.first_prediction_t_s = now;
-          r.first_prediction_df = mpc->predicted_df(rec.parameter);
+          r.first_prediction_df = active->predicted_df(rec.parameter);
         }
         r.solves.push_back(std::move(rec));
       }
@@ -183,11 +245,15 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
     // 4. Setpoint moves (ZOH at Δt) from the plan.
     for (; use_mpc && next_move < grid.moves.size() && grid.moves[next_move] <= now + tol;
          ++next_move)
-      mpc->move(now, u);
+      active->move(now, u);
     // 5. Record (the outputs are formed from the stored states after the loop).
     Xs.row(i) = X.transpose();
     r.u_secondary.row(i) = u.transpose();
     r.dp.row(i) = dp.transpose();
+    if (switched) primary_input.row(i) = switched->primary_input(X).transpose();
+    if (use_handover)
+      for (int f : frequency_states)
+        if (std::abs(X(f)) > handover_threshold) handover_armed = true;
     // The bounds apply to every state before the ACE integrators, which integrate a bounded ACE
     // and may wind up while the dispatch is clipped (they are checked for finiteness only).
     if (const sim::Divergence d = sim::find_divergence(X, frequency_states, lay.agc.first))
@@ -195,14 +261,24 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
     if (i + 1 == ns) break;
     // 6. Propagate to the next sample with the forcing constant.
     const double next = t[static_cast<std::size_t>(i + 1)];
-    propagator.advance(now, next, dp, u, state_jumped || dp != dp_prev || u != u_prev, X);
+    if (switched) {
+      forcing << dp, u;
+      switched->advance(now, next, forcing, X);
+    } else {
+      propagator.advance(now, next, dp, u, state_jumped || dp != dp_prev || u != u_prev, X);
+    }
     dp_prev = dp;
     u_prev = u;
     ++r.propagation_steps;
     if (progress) progress(next, s.duration_s);
   }
   r.cvode_stats = propagator.stats();
-  form_outputs(m, loop, Xs, r);
+  if (switched) {
+    r.deadband_switches = switched->switches();
+    form_outputs(m, loop, Xs, r, &*cut, &primary_input);
+  } else {
+    form_outputs(m, loop, Xs, r);
+  }
   return r;
 }
 

@@ -2,6 +2,8 @@
 
 #include "closedloop/pi_agc.hpp"
 
+#include <stdexcept>
+
 namespace ffr::closedloop {
 
 std::string LoopSystem::describe_state(Eigen::Index j) const {
@@ -70,5 +72,38 @@ LoopSystem assemble_loop(const model::Model& m, const primary::PrimaryArtifact* 
   }
   return s;
 }
+
+// ---- i21 hand-over (Remark 3) --------------------------------------------------------------
+PrimaryInputs cut_primary_inputs(const LoopSystem& loop, const model::Model& m,
+                                 const primary::PrimaryArtifact& primary,
+                                 const mpc::Controller* k) {
+  const int N = m.num_regions(), n = m.num_states();
+  const StateLayout& lay = loop.layout;
+  PrimaryInputs p;
+  p.E = Eigen::MatrixXd::Zero(lay.size, N);
+  p.D.resize(N);
+  p.A_open = loop.A;
+  p.C_primary_open = loop.C_primary;
+  for (int i = 0; i < N; ++i) {
+    const primary::PrimaryParameters& th = primary.theta[static_cast<std::size_t>(i)];
+    const primary::PrimaryBlock<double> b =
+        primary::primary_block(th.h_c, th.d_c, th.kbar_d, th.gamma, primary.converter);
+    const int fs = m.regions[static_cast<std::size_t>(i)].frequency_state;
+    Eigen::RowVectorXd unit = Eigen::RowVectorXd::Zero(n);
+    unit(fs) = 1.0;
+    if (m.C.row(i) != unit)
+      throw std::logic_error("cut_primary_inputs: the frequency of region " + std::to_string(i) +
+                             " is not one plant state");
+    p.D(i) = b.D;
+    p.E.col(i).head(lay.plant.size) = loop.plant_B_ibr.col(i).head(lay.plant.size) * b.D;
+    p.E.col(i).segment(lay.primary.first + 2 * i, 2) = b.B;
+    if (k && lay.observer.size > 0)
+      p.E.col(i).segment(lay.observer.first, lay.observer.size) = k->observer_B_ibr.col(i) * b.D;
+    p.A_open.col(fs) += p.E.col(i);
+    p.C_primary_open(i, fs) += b.D;
+  }
+  return p;
+}
+// ---- end i21 hand-over ---------------------------------------------------------------------
 
 }  // namespace ffr::closedloop

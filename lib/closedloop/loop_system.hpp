@@ -50,4 +50,19 @@ struct LoopSystem {
 LoopSystem assemble_loop(const model::Model& model, const primary::PrimaryArtifact* primary,
                          const mpc::Controller* controller, bool agc);
 
+// ---- i21 hand-over (Remark 3) --------------------------------------------------------------
+/// The loop with its primary inputs cut (docs/closed_loop.md §6): the filters of region i take
+/// e_i instead of −Δf_i. E's column i is the loop's response to a unit e_i (the filter input
+/// B_i, and the feed-through D_i into the plant's and the observer's IBR input), so that
+/// loop.A = A_open − Σ_i E_i e_{f,i}ᵀ; u_prim = C_primary_open [x; z] + D ∘ e.
+struct PrimaryInputs {
+  Eigen::MatrixXd A_open, E, C_primary_open;
+  Eigen::VectorXd D;
+};
+/// Throws std::logic_error if a region's Δf is not one state of the plant.
+PrimaryInputs cut_primary_inputs(const LoopSystem& loop, const model::Model& model,
+                                 const primary::PrimaryArtifact& primary,
+                                 const mpc::Controller* controller);
+// ---- end i21 hand-over ---------------------------------------------------------------------
+
 }  // namespace ffr::closedloop

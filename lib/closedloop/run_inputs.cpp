@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <utility>
 
 #include "io/errors.hpp"
 #include "io/hash.hpp"
@@ -12,12 +13,68 @@ namespace ffr::closedloop {
 namespace {
 
 using sim::Secondary;
+// Relative agreement of the two controllers' observers (i21): both come from the same reduced
+// model and observer settings, so they differ by rounding at most.
+constexpr double kHandoverObserverTolerance = 1e-9;
 
 std::string list_names(const std::vector<std::string>& v) {
   std::string out;
   for (const auto& n : v) out += (out.empty() ? "" : ", ") + n;
   return out;
 }
+
+// ---- i21 hand-over: the second controller must continue the first one's loop ----------------
+// The observer keeps running through the hand-over (it is driven by the measured total
+// injection μ, so it needs no switch), so the second controller must have the same observer;
+// and the same grid, regions, reduced model and timing.
+void check_handover_controller(const mpc::Controller& first, const mpc::Controller& second,
+                               const std::string& first_path, const std::string& path) {
+  const std::string why = " (the controller the MPC continues with after the hand-over; design it "
+                          "from the same reduced.json with the ffr.mpc/1 settings of " +
+                          first.settings_file.file + " and \"primary_in_prediction\": false)";
+  if (second.settings.primary_in_prediction)
+    throw InputError(path + ": /settings/primary_in_prediction: got true; expected false" + why);
+  if (second.settings.embedding != mpc::PrimaryEmbedding::kExact)
+    throw InputError(path + ": /settings/primary_embedding: got \"tustin\"; expected \"exact\"" +
+                     why);
+  if (second.grid_hash != first.grid_hash)
+    throw InputError(path + ": /source/grid_hash_fnv1a64: got \"" + second.grid_hash +
+                     "\"; expected \"" + first.grid_hash + "\", the grid of " + first_path + why);
+  if (second.region_names != first.region_names)
+    throw InputError(path + ": /regions: got " + list_names(second.region_names) + "; expected " +
+                     list_names(first.region_names) + why);
+  if (second.reduced.hash != first.reduced.hash)
+    throw InputError(path + ": /source/reduced/hash_fnv1a64: got \"" + second.reduced.hash +
+                     "\"; expected \"" + first.reduced.hash + "\", the reduced model of " +
+                     first_path + why);
+  const auto same_int = [&](const char* key, int a, int b) {
+    if (a != b)
+      throw InputError(path + ": /settings/" + key + ": got " + std::to_string(b) + "; expected " +
+                       std::to_string(a) + ", as " + first_path + why);
+  };
+  same_int("horizon_steps", first.settings.horizon_steps, second.settings.horizon_steps);
+  same_int("applied_steps", first.settings.applied_steps, second.settings.applied_steps);
+  if (second.settings.dt_s != first.settings.dt_s)
+    throw InputError(path + ": /settings/dt_s: got " + format_number(second.settings.dt_s) +
+                     "; expected " + format_number(first.settings.dt_s) + ", as " + first_path +
+                     why);
+  // The same observer, to rounding (both are designed from the same matrices).
+  const std::pair<const char*, std::pair<const Eigen::MatrixXd*, const Eigen::MatrixXd*>> obs[] = {
+      {"A", {&first.observer_A, &second.observer_A}},
+      {"B_ibr", {&first.observer_B_ibr, &second.observer_B_ibr}},
+      {"C", {&first.observer_C, &second.observer_C}},
+      {"gain", {&first.observer_gain, &second.observer_gain}}};
+  for (const auto& [key, mats] : obs) {
+    const Eigen::MatrixXd& a = *mats.first;
+    const Eigen::MatrixXd& b = *mats.second;
+    const double scale = std::max(1.0, a.cwiseAbs().maxCoeff());
+    if (a.rows() != b.rows() || a.cols() != b.cols() ||
+        (a - b).cwiseAbs().maxCoeff() > kHandoverObserverTolerance * scale)
+      throw InputError(path + ": /observer/" + key + ": differs from the observer of " +
+                       first_path + "; expected the same observer" + why);
+  }
+}
+// ---- end i21 hand-over ---------------------------------------------------------------------
 
 }  // namespace
 
@@ -42,6 +99,13 @@ io::Json artifacts_json(const RunInputs& in) {
                                {"payload_hash_fnv1a64", k.payload_hash},
                                {"edited", k.edited},
                                {"designed_from_edited", inputs}};
+  }
+  if (in.handover_controller) {  // i21 hand-over
+    const mpc::Controller& k = *in.handover_controller;
+    artifacts["handover_controller"] = {{"file", k.file},
+                                        {"hash_fnv1a64", k.hash},
+                                        {"payload_hash_fnv1a64", k.payload_hash},
+                                        {"edited", k.edited}};
   }
   artifacts["accept_edited"] = in.accept_edited;
   return artifacts;
@@ -159,6 +223,18 @@ RunInputs load_run(sim::Scenario scenario, ArtifactCache* cache, const io::ReadO
                          "design-controller with it)");
       }
     }
+  }
+  if (c.handover.present && in.controller) {
+    const std::string& hp = c.handover.controller_path;
+    if (cache) {
+      auto it = cache->controller.find(hp);
+      if (it == cache->controller.end())
+        it = cache->controller.emplace(hp, mpc::read_controller(hp, options)).first;
+      in.handover_controller = it->second;
+    } else {
+      in.handover_controller = mpc::read_controller(hp, options);
+    }
+    check_handover_controller(*in.controller, *in.handover_controller, c.controller_path, hp);
   }
   for (const auto& [region, value] : c.initial_disturbance) {
     if (std::find(names.begin(), names.end(), region) == names.end()) {

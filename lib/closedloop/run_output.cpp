@@ -234,6 +234,30 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
   }
   j["failed_qp_solves"] = s.failed_qp_solves;
   j["mpc_solves"] = s.mpc_solves;
+  if (c.present && c.deadband.present) {  // i21 hand-over
+    const std::size_t N = in.model.regions.size();
+    std::vector<int> off(N, 0), on(N, 0);
+    for (const DeadbandSwitch& w : r.deadband_switches)
+      ++(w.engaged ? on : off)[static_cast<std::size_t>(w.region)];
+    j["deadband"] = {{"type", c.deadband.step ? "step" : "non_step"},
+                     {"band_hz", c.deadband.band_hz},
+                     {"hysteresis_hz", c.deadband.hysteresis_hz},
+                     {"min_dwell_s", c.deadband.min_dwell_s},
+                     {"disengagements", off},
+                     {"engagements", on}};
+    if (c.handover.present) {
+      io::Json h = {{"margin_hz", c.handover.margin_hz},
+                    {"confirm_instants", c.handover.confirm_instants},
+                    {"handed_over", r.handover_t_s >= 0.0}};
+      if (r.handover_t_s >= 0.0) {
+        h["time_s"] = r.handover_t_s;
+        h["primary_output_transferred_pu"] = std::vector<double>(
+            r.handover_transfer_pu.data(),
+            r.handover_transfer_pu.data() + r.handover_transfer_pu.size());
+      }
+      j["handover"] = h;
+    }
+  }
   return j;
 }
 

@@ -105,12 +105,57 @@ void load_disturbances(const JsonView& root, const std::string& path, Scenario& 
   }
 }
 
+// ---- i21 hand-over (Remark 3): control.deadband and control.handover ----------------------
+constexpr double kMaxDeadbandHz = 0.5;  // far beyond any AGC deadband (mHz to tens of mHz)
+
+void load_handover(const JsonView& c, const std::string& path, Scenario& s) {
+  ControlSpec& k = s.control;
+  if (auto d = c.find("deadband")) {
+    d->expect_object({"band_hz", "hysteresis_hz", "min_dwell_s", "type"});
+    DeadbandSpec& db = k.deadband;
+    db.present = true;
+    db.step = d->choice_or("type", "step", {"step", "non_step"}) == "step";
+    db.band_hz = d->number("band_hz", Range::closed(0.0, kMaxDeadbandHz), "Hz");
+    db.hysteresis_hz = d->number("hysteresis_hz", Range::closed(0.0, kMaxDeadbandHz), "Hz");
+    if (db.band_hz > 0.0 && db.hysteresis_hz <= 0.0)
+      d->at("hysteresis_hz", "").fail(
+          "a number in (0, " + format_number(kMaxDeadbandHz) +
+          "] (Hz) with band_hz > 0 (a deadband without hysteresis switches endlessly at its edge)");
+    db.min_dwell_s = d->number_or("min_dwell_s", 0.0, Range::closed(0.0, s.duration_s), "s");
+    if (!k.primary)
+      d->fail_message("a deadband acts on primary regulation; expected control.primary to be the "
+                      "path of an ffr.primary/1 file");
+    if (k.secondary == Secondary::kPiAgc)
+      d->fail_message("a deadband with the PI-AGC is not supported; expected control.secondary "
+                      "\"mpc\" or \"none\"");
+    if (k.propagator == Propagator::kCvode)
+      c.at("propagator", "").fail(
+          "\"zoh\" with control.deadband (the switched loop is propagated by the exact "
+          "zero-order hold with located band crossings)");
+  }
+  if (auto h = c.find("handover")) {
+    h->expect_object({"controller", "margin_hz", "confirm_instants"});
+    HandoverSpec& ho = k.handover;
+    ho.present = true;
+    ho.controller_path = resolve_path(h->at("controller", "the path of an ffr.controller/1 file"),
+                                      path, "the path of an ffr.controller/1 file");
+    ho.margin_hz = h->number("margin_hz", Range::closed(0.0, kMaxDeadbandHz), "Hz");
+    ho.confirm_instants = static_cast<int>(h->integer_or("confirm_instants", 1, 1, 100));
+    if (!k.deadband.present)
+      h->fail_message("the hand-over acts at the deadband; expected control.deadband too");
+    if (k.secondary != Secondary::kMpc)
+      h->fail_message("the hand-over gives the recovery to the MPC; expected control.secondary "
+                      "\"mpc\"");
+  }
+}
+// ---- end i21 hand-over ----------------------------------------------------------------------
+
 void load_control(const JsonView& root, const std::string& path, Scenario& s) {
   auto c = root.find("control");
   if (!c) return;
   c->expect_object({"primary", "secondary", "controller", "first_instant_s", "agc", "qp_backend",
                     "initial_disturbance_pu", "reinitialize_on_event", "propagator",
-                    "effort_window_s"});
+                    "effort_window_s", "deadband", "handover"});
   ControlSpec& k = s.control;
   k.present = true;
   if (auto p = c->find("primary")) {
@@ -187,6 +232,7 @@ void load_control(const JsonView& root, const std::string& path, Scenario& s) {
                      : Propagator::kZeroOrderHold;
   k.effort_window_s =
       c->number_or("effort_window_s", k.effort_window_s, Range::open_closed(0.0, 1e6), "s");
+  load_handover(*c, path, s);
 }
 
 // The total disturbance acting on one region at any time is bounded: |Σ steps so far| plus the

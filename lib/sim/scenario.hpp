@@ -78,6 +78,32 @@ enum class Secondary { kNone, kMpc, kPiAgc };
 enum class Propagator { kZeroOrderHold, kCvode };
 enum class Detector { kOracle, kRocof };
 
+// ---- i21 hand-over (Remark 3) ------------------------------------------------------------
+/// The deadband on primary regulation (`control.deadband`, docs/closed_loop.md §6): the primary
+/// filters' input is e_i = −Δf_i while region i is engaged (step type) or e_i = −(Δf_i − s b)
+/// (non-step: continuous at the band edge, s the sign of Δf_i), and 0 while it is not. A region
+/// disengages when |Δf_i| falls to b and re-engages when |Δf_i| reaches b + h, no sooner than
+/// `min_dwell_s` after it disengaged.
+struct DeadbandSpec {
+  bool present = false;
+  bool step = true;            ///< "type": "step" (the Remark's) or "non_step"
+  double band_hz = 0.0;        ///< b, the half-width
+  double hysteresis_hz = 0.0;  ///< h: re-engagement at |Δf| = b + h
+  double min_dwell_s = 0.0;    ///< shortest time disengaged before re-engaging
+};
+/// The supervisor that hands the final recovery to the MPC (`control.handover`): at a SCADA
+/// instant, after some |Δf_i| has exceeded b + margin, once every |Δf_i| ≤ b + margin at
+/// `confirm_instants` consecutive instants, primary regulation is switched off everywhere
+/// (its output moved into the MPC setpoint, bumpless) and the MPC continues with `controller`,
+/// designed without primary in its prediction.
+struct HandoverSpec {
+  bool present = false;
+  std::string controller_path;  ///< ffr.controller/1 with primary_in_prediction false
+  double margin_hz = 0.0;
+  int confirm_instants = 1;
+};
+// ---- end i21 hand-over ---------------------------------------------------------------------
+
 /// The closed-loop part of a scenario (docs/scenario.md §5); absent: the open-loop run.
 struct ControlSpec {
   bool present = false;
@@ -103,6 +129,8 @@ struct ControlSpec {
   std::uint64_t reinit_seed = 1;
   Propagator propagator = Propagator::kZeroOrderHold;
   double effort_window_s = 30.0;
+  DeadbandSpec deadband;  ///< i21 hand-over
+  HandoverSpec handover;  ///< i21 hand-over
 };
 
 struct Scenario {

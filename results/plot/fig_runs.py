@@ -364,3 +364,50 @@ def comparison_figure(runs, labels, tmax, regions, width):
         ax.axis("off")
     legend_axes(fig, leg, handles, ncol)
     return fig
+
+
+# ---- i21 hand-over (Remark 3) ------------------------------------------------------------------
+def handover_figure(without, with_handover, tmax, t_zoom=10.0):
+    """The deadband pair: Δf of every region without (dashed) and with (solid) the hand-over,
+    enlarged after t_zoom around the band ±b (dash-dot-dot), and below the total IBR injection μ
+    of every region; a black dotted line at the hand-over instant."""
+    regions = with_handover.regions
+    colours = region_colours(regions)
+    band = with_handover.metrics["deadband"]["band_hz"]
+    t_h = with_handover.metrics["handover"].get("time_s")
+    handles = region_handles(colours) + [style_handle("--", "deadband, no hand-over"),
+                                         style_handle("-", "deadband + hand-over"),
+                                         Line2D([], [], color=style.GREY, lw=0.8, ls=style.BAND_LS,
+                                                label=f"deadband ±{band * 1e3:g} mHz")]
+    if t_h is not None:
+        handles.append(Line2D([], [], color="k", lw=0.8, ls=":", label=f"hand-over ({t_h:g} s)"))
+    fig, axes, leg = with_legend_row(COLUMN_IN, 5.0, 3, 1, (len(handles) + 1) // 2, sharex=False)
+    full, zoom, inj = axes[0, 0], axes[1, 0], axes[2, 0]
+    for ax, t0 in ((full, 0.0), (zoom, t_zoom)):
+        for run, ls, lw in ((without, "--", 0.9), (with_handover, "-", 1.1)):
+            sel = (run.t >= t0) & (run.t <= tmax)
+            for r, c in colours.items():
+                ax.plot(run.t[sel], run.df(r)[sel], color=c, ls=ls, lw=lw)
+        ax.set_ylabel(DF_LABEL)
+    for s in (-1.0, 1.0):
+        zoom.axhline(s * band, color=style.GREY, lw=0.8, ls=style.BAND_LS)
+    lo = min(float(np.min(run.df(r)[run.t >= t_zoom])) for run in (without, with_handover) for r in regions)
+    hi = max(float(np.max(run.df(r)[run.t >= t_zoom])) for run in (without, with_handover) for r in regions)
+    pad = 0.1 * max(hi - lo, 2 * band)
+    zoom.set_ylim(min(lo, -band) - pad, max(hi, band) + pad)
+    zoom.set_xlim(t_zoom, tmax)
+    for run, ls, lw in ((without, "--", 0.9), (with_handover, "-", 1.1)):
+        sel = run.t <= tmax
+        for r, c in colours.items():
+            inj.plot(run.t[sel], run.cols[f"mu_{r}_pu"][sel], color=c, ls=ls, lw=lw)
+    inj.set_ylabel(MU_LABEL.replace(" of rating", ""))
+    inj.set_xlabel(T_LABEL)
+    for ax in (full, inj):
+        time_axis(ax, tmax)
+    if t_h is not None:
+        for ax in (full, zoom, inj):
+            ax.axvline(t_h, color="k", lw=0.8, ls=":", zorder=1)
+    panel_label(zoom, f"after {t_zoom:g} s")
+    legend_axes(fig, leg, handles, 2)
+    return fig
+# ---- end i21 hand-over ---------------------------------------------------------------------------

@@ -154,6 +154,10 @@ class MainJob:
     def fig12(self):
         return fig_runs.profile_figure(self.run("runs/s8-pseudorandom"), "Southern")
 
+    def handover(self):  # i21 hand-over (Remark 3)
+        return fig_runs.handover_figure(self.run("runs/s4-central-deadband"),
+                                        self.run("runs/s4-central-handover"), tmax=60.0)
+
     def damping_sweep(self):
         ufls = load_json(self.path("model-2030.json"))["ufls_deviation_hz"]
         return fig_study.study_figure(self.path("damping-sweep"), ufls)
@@ -190,6 +194,13 @@ CAPTIONS = {
     "fig12": "Fig. 12. Regional frequency deviations under a multilevel pseudorandom load in "
              "Southern with Gaussian noise (below: the load change), full architecture; dashed "
              "grey: the MPC instants.",
+    "handover": "Deadband hand-over (paper Remark 3). A 0.02 pu load increase in Central with a "
+                "step deadband on primary regulation: without the hand-over (dashed) the primary "
+                "output is cut as the frequency recovers into the band and the frequency "
+                "re-deteriorates and fluctuates; with it (solid) the supervisor switches primary "
+                "off bumplessly when every deviation is within band + margin and the MPC, "
+                "predicting without primary, finishes the recovery. Middle: enlarged after 10 s "
+                "with the band; below: the total IBR injection.",
     "damping-sweep": "Damping sweep (scenario 6 as a study): the worst minimum Δf over the regions "
                      "against the damping D_i of every region.",
 }
@@ -208,6 +219,7 @@ INPUTS = {
     "fig11": ["runs/s7-multi-area/"],
     "fig12": ["runs/s8-pseudorandom/"],
     "damping-sweep": ["damping-sweep/cases.csv", "model-2030.json"],
+    "handover": ["runs/s4-central-deadband/", "runs/s4-central-handover/"],
 }
 
 
@@ -230,7 +242,8 @@ def smallest(a, b):
 # are given the figures most expensive first, each to the least loaded (the longest-processing-
 # time rule), which balances two workers within a few tenths of a second.
 COST_S = {"fig6-bode": 1.5, "fig8": 0.9, "fig5": 0.8, "fig10": 0.65, "fig9": 0.6, "fig6": 0.6,
-          "fig2": 0.55, "fig12": 0.5, "fig7": 0.4, "fig11": 0.4, "damping-sweep": 0.3}
+          "fig2": 0.55, "fig12": 0.5, "fig7": 0.4, "fig11": 0.4, "damping-sweep": 0.3,
+          "handover": 0.6}
 
 
 def render(job, name):

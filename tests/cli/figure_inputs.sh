@@ -18,6 +18,7 @@ cp "$art/controller-ufls.json" "$art/controller-no-primary.json" "$out/"
 "$ffr" simulate "$cfg/scenarios/fig2-ksa-2030.json" -q -o "$out/fig2-2030"
 "$ffr" simulate "$cfg/scenarios/fig2-ksa-pre-res.json" -q -o "$out/fig2-pre-res"
 for s in s4-central s5-central-no-primary s6-damping-0.6 s6-damping-0.7 s6-damping-0.8 \
+         s4-central-deadband s4-central-handover \
          s6-damping-0.9 s6-damping-1.0 s7-multi-area s8-pseudorandom; do
   "$ffr" simulate "$cfg/scenarios/$s.json" -q -o "$out/runs/$s"
 done

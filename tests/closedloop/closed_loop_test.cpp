@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "closedloop/closed_loop.hpp"
 #include "closedloop/loop_system.hpp"
@@ -20,6 +21,7 @@
 #include "mpc/controller_design.hpp"
 #include "primary/primary_design.hpp"
 #include "primary/primary_io.hpp"
+#include "qp/qp.hpp"
 #include "reduce/reduction.hpp"
 #include "reduce/reduction_io.hpp"
 #include "sim/metrics.hpp"
@@ -622,3 +624,143 @@ TEST_CASE("a closed-loop run that would not fit in the memory limit is refused b
                           Catch::Contains("--max-memory-gb"));
   CHECK_NOTHROW(closedloop::run(in, {}, nullptr, 1.0));
 }
+
+// ---- i21 hand-over (Remark 3): the deadband and the supervisor on the KSA loop --------------
+namespace {
+
+// The controller the MPC continues with after the hand-over: the case sheet's settings with
+// "primary_in_prediction": false, from the same reduced model and primary design.
+const mpc::ControllerDesign& ksa_handover_design() {
+  static const mpc::ControllerDesign d = [] {
+    const Ksa& k = ksa();
+    mpc::MpcConfig cfg = mpc::load_mpc_config(test::source_path("configs/mpc/ksa-2030.json"),
+                                              k.reduced.region_names);
+    cfg.mpc.primary_in_prediction = false;
+    return mpc::design_controller(k.reduced, k.primary, cfg, false);
+  }();
+  return d;
+}
+
+closedloop::RunInputs handover_case(double band_hz, bool handover) {
+  closedloop::RunInputs in = central_step(true, sim::Secondary::kMpc, 60.0);
+  in.scenario.control.initial_disturbance = {{"Central", -0.018}, {"Western", -0.001}};
+  sim::DeadbandSpec& db = in.scenario.control.deadband;
+  db.present = true;
+  db.band_hz = band_hz;
+  db.hysteresis_hz = band_hz > 0.0 ? 0.002 : 0.0;
+  db.min_dwell_s = band_hz > 0.0 ? 1.0 : 0.0;
+  if (handover) {
+    in.scenario.control.handover.present = true;
+    in.scenario.control.handover.margin_hz = 0.01;
+    in.handover_controller = ksa_handover_design().controller;
+  }
+  return in;
+}
+
+}  // namespace
+
+TEST_CASE("a deadband of zero width, without the hand-over, reproduces the linear run",
+          "[closedloop][deadband]") {
+  closedloop::RunInputs lin = central_step(true, sim::Secondary::kMpc);
+  lin.scenario.control.initial_disturbance = {{"Central", -0.018}, {"Western", -0.001}};
+  const closedloop::RunResult a = closedloop::run(lin);
+  closedloop::RunInputs zero = lin;
+  zero.scenario.control.deadband.present = true;  // b = h = 0: the deadband is the identity
+  const closedloop::RunResult b = closedloop::run(zero);
+  REQUIRE(a.t_s == b.t_s);
+  CHECK(b.deadband_switches.empty());
+  // Both are exact ZOHs of the same loop, the second with the primary input as a separate
+  // column (A_open − E e_fᵀ): they differ by rounding, carried through 8 QPs (1e-12 pu seen).
+  constexpr double kSameLoopTolerancePu = 1e-10;
+  CHECK(max_abs_diff(a.df, b.df) <= kSameLoopTolerancePu);
+  CHECK(max_abs_diff(a.rocof, b.rocof) <= kSameLoopTolerancePu);
+  CHECK(max_abs_diff(a.u_primary, b.u_primary) <= kSameLoopTolerancePu);
+  CHECK(max_abs_diff(a.u_secondary, b.u_secondary) <= kSameLoopTolerancePu);
+}
+
+TEST_CASE("the hand-over controller predicts with the reduced model alone, as its matrix exponential does",
+          "[closedloop][deadband][handover]") {
+  const Ksa& k = ksa();
+  const mpc::PredictionModel& pm = ksa_handover_design().controller.prediction;
+  const Eigen::Index r = k.reduced.A.rows(), N = k.reduced.B_ibr.cols();
+  const double dt = pm.dt_s;
+  // [[A, B_u, B_d], 0] Δt: its exponential holds Φ = e^{AΔt} and Γ = ∫_0^Δt e^{As} ds B.
+  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(r + 2 * N, r + 2 * N);
+  aug.topLeftCorner(r, r) = k.reduced.A * dt;
+  aug.block(0, r, r, N) = k.reduced.B_ibr * dt;
+  aug.block(0, r + N, r, N) = k.reduced.B_disturbance * dt;
+  const Eigen::MatrixXd e = aug.exp();
+  // 1e-12: the rounding of two exponentials of a 24-state matrix with entries up to ~20/s.
+  constexpr double kExpmTolerance = 1e-12;
+  CHECK(max_abs_diff(pm.Phi.topLeftCorner(r, r), e.topLeftCorner(r, r)) <= kExpmTolerance);
+  CHECK(max_abs_diff(pm.Gamma_u.topRows(r), e.block(0, r, r, N)) <= kExpmTolerance);
+  CHECK(max_abs_diff(pm.Gamma_d.topRows(r), e.block(0, r + N, r, N)) <= kExpmTolerance);
+  // The filter states ξ keeps for the layout (θ = 0): per region z_d has no input and decays
+  // alone, z_c is driven by Δf but enters nothing. The runner passes z = 0, so z_d stays 0 and
+  // x̂, the predicted Δf and the tie flows are the reduced model's alone. The zeros that make
+  // it so, to the rounding of the exponential (entries O(1), 32 states): 1e-14.
+  constexpr double kStructuralZero = 1e-14;
+  const Eigen::Index nxi = pm.Phi.rows();
+  for (Eigen::Index i = 0; i < N; ++i) {
+    const Eigen::Index zd = r + 2 * i, zc = zd + 1;
+    for (Eigen::Index j = 0; j < nxi; ++j)
+      if (j != zd) CHECK(std::abs(pm.Phi(zd, j)) <= kStructuralZero);
+    CHECK(pm.Gamma_u.row(zd).cwiseAbs().maxCoeff() <= kStructuralZero);
+    CHECK(pm.Gamma_d.row(zd).cwiseAbs().maxCoeff() <= kStructuralZero);
+    CHECK(pm.Phi.col(zc).head(r).cwiseAbs().maxCoeff() <= kStructuralZero);
+  }
+  CHECK(pm.C_f.rightCols(nxi - r).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(pm.C_t.rightCols(nxi - r).cwiseAbs().maxCoeff() == 0.0);
+}
+
+TEST_CASE("the supervisor hands over when every deviation nears the band, bumplessly, and the deadband stays off",
+          "[closedloop][deadband][handover]") {
+  closedloop::RunInputs in = handover_case(0.01, true);
+  const closedloop::RunResult r = closedloop::run(in);
+  const int N = in.model.num_regions();
+  const double f0 = in.model.f0_hz, threshold = (0.01 + 0.01) / f0;
+  REQUIRE(r.handover_t_s > 0.0);
+  CHECK(r.failed_solves == 0);
+  // The instant: the first SCADA instant with every |Δf_i| ≤ b + margin after the excursion.
+  const auto sample_at = [&](double t) {
+    for (std::size_t i = 0; i < r.t_s.size(); ++i)
+      if (std::abs(r.t_s[i] - t) < 1e-9) return static_cast<Eigen::Index>(i);
+    FAIL("no sample at " << t);
+    return Eigen::Index(-1);
+  };
+  const Eigen::Index ih = sample_at(r.handover_t_s);
+  CHECK(r.df.row(ih).cwiseAbs().maxCoeff() <= threshold);
+  const double ts = in.controller->settings.applied_steps * in.controller->settings.dt_s;
+  for (double t = 1.0; t < r.handover_t_s - 1e-9; t += ts) {
+    const Eigen::Index j = sample_at(t);
+    bool armed = false;
+    for (Eigen::Index q = 0; q <= j; ++q) armed = armed || r.df.row(q).cwiseAbs().maxCoeff() > threshold;
+    CHECK((!armed || r.df.row(j).cwiseAbs().maxCoeff() > threshold));
+  }
+  // Bumpless: the transferred output is the primary output just before, to its drift over one
+  // 0.01 s sample; the setpoint then moves by at most one slew step.
+  const double slew = in.controller->settings.slew_pu_per_step;
+  for (int i = 0; i < N; ++i) {
+    CHECK(std::abs(r.handover_transfer_pu(i) - r.u_primary(ih - 1, i)) <= 1e-3);
+    CHECK(std::abs(r.injection(ih, i) - r.injection(ih - 1, i)) <= slew + 1e-3);
+  }
+  // After it: no primary output, no re-engagement, and every solve on the second controller.
+  CHECK(r.u_primary.bottomRows(r.t_s.size() - ih).cwiseAbs().maxCoeff() == 0.0);
+  for (const closedloop::DeadbandSwitch& w : r.deadband_switches)
+    if (w.t_s > r.handover_t_s) CHECK_FALSE(w.engaged);
+  // The first solve after it is the second controller's QP at that parameter (solved cold
+  // here; the runner warm-starts: the same optimum to the solver's tolerance).
+  const closedloop::SolveRecord* after = nullptr;
+  for (const closedloop::SolveRecord& s : r.solves)
+    if (!after && s.t_s >= r.handover_t_s - 1e-9) after = &s;
+  REQUIRE(after != nullptr);
+  REQUIRE(after->applied);
+  const mpc::Controller& k2 = *in.handover_controller;
+  const qp::QpResult cold = qp::make_solver("goldfarb-idnani")
+                                ->solve(k2.qp.instantiate(after->parameter), k2.qp_settings, nullptr);
+  REQUIRE(cold.status == qp::QpStatus::kSolved);
+  const Eigen::VectorXd u0 = after->parameter.tail(N) + cold.x.head(N);
+  // 1e-8 pu: two solves of one strictly convex QP to the backend's tolerances.
+  CHECK((u0 - after->plan.col(0)).cwiseAbs().maxCoeff() <= 1e-8);
+}
+// ---- end i21 hand-over ----------------------------------------------------------------------
