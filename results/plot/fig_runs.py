@@ -367,7 +367,7 @@ def comparison_figure(runs, labels, tmax, regions, width):
 
 
 # ---- i21 hand-over (Remark 3) ------------------------------------------------------------------
-def handover_figure(without, with_handover, tmax, t_zoom=10.0):
+def handover_figure(without, with_handover, tmax, t_zoom=2.0):
     """The deadband pair: Δf of every region without (dashed) and with (solid) the hand-over,
     enlarged after t_zoom around the band ±b (dash-dot-dot), and below the total IBR injection μ
     of every region; a black dotted line at the hand-over instant."""

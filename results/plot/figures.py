@@ -156,7 +156,7 @@ class MainJob:
 
     def handover(self):  # i21 hand-over (Remark 3)
         return fig_runs.handover_figure(self.run("runs/s4-central-deadband"),
-                                        self.run("runs/s4-central-handover"), tmax=60.0)
+                                        self.run("runs/s4-central-handover"), tmax=30.0)
 
     def damping_sweep(self):
         ufls = load_json(self.path("model-2030.json"))["ufls_deviation_hz"]
@@ -199,7 +199,7 @@ CAPTIONS = {
                 "output is cut as the frequency recovers into the band and the frequency "
                 "re-deteriorates and fluctuates; with it (solid) the supervisor switches primary "
                 "off bumplessly when every deviation is within band + margin and the MPC, "
-                "predicting without primary, finishes the recovery. Middle: enlarged after 10 s "
+                "predicting without primary, finishes the recovery. Middle: enlarged after 2 s "
                 "with the band; below: the total IBR injection.",
     "damping-sweep": "Damping sweep (scenario 6 as a study): the worst minimum Δf over the regions "
                      "against the damping D_i of every region.",

@@ -8,6 +8,8 @@ Per run, over all regions (b: the deadband's half-width from metrics.json):
 - first recovery: the first time every |Δf_i| is within b after the excursion left it;
 - re-deteriorations: the times some |Δf_i| leaves the band b again after the first recovery;
 - worst |Δf| after the first recovery (mHz);
+- injection variation: Σ_i Σ_k |μ_i(t_k+1) − μ_i(t_k)| after the first recovery, the total
+  IBR injection's movement (pu of each region's IBR rating): the power fluctuations;
 - late peak-to-peak: max over regions of max Δf_i − min Δf_i over the last 20 s (mHz);
 - settled: the time after which every |Δf_i| stays within b;
 - primary re-engagements after the first engagement (metrics.json deadband.engagements);
@@ -32,10 +34,11 @@ def read(folder):
     regions = [r["name"] for r in metrics["regions"]]
     t = [r[0] for r in data]
     df = {g: [r[header.index(f"df_{g}_hz")] for r in data] for g in regions}
-    return metrics, t, df
+    mu = {g: [r[header.index(f"mu_{g}_pu")] for r in data] for g in regions}
+    return metrics, t, df, mu
 
 
-def summarise(metrics, t, df):
+def summarise(metrics, t, df, mu):
     band = metrics["deadband"]["band_hz"]
     n = len(t)
     worst = [max(abs(df[g][k]) for g in df) for k in range(n)]
@@ -49,6 +52,9 @@ def summarise(metrics, t, df):
             if inside and worst[k] > band:
                 redet += 1
             inside = worst[k] <= band
+    variation = 0.0
+    if first is not None:
+        variation = sum(abs(mu[g][k + 1] - mu[g][k]) for g in mu for k in range(first, n - 1))
     last_out = max((k for k in range(n) if worst[k] > band), default=None)
     settled = t[last_out + 1] if last_out is not None and last_out + 1 < n else None
     t_late = t[-1] - LATE_WINDOW_S
@@ -61,6 +67,7 @@ def summarise(metrics, t, df):
         "redet": redet,
         "peak_after_mhz": 1e3 * peak_after,
         "p2p_mhz": 1e3 * p2p,
+        "variation": variation,
         "settled": settled,
         "reeng": reeng,
         "handover": ho.get("time_s") if ho.get("handed_over") else None,
@@ -85,11 +92,13 @@ def main():
     lines = [f"### Deadband hand-over (Remark 3): band ±{band * 1e3:g} mHz on primary regulation, "
              "0.02 pu load step in Central", "",
              "| run | hand-over | first recovery | re-deteriorations | worst abs(Δf) after [mHz] "
+             "| injection variation after [pu] "
              f"| late peak-to-peak (last {LATE_WINDOW_S:g} s) [mHz] | settled in band | primary re-engagements |",
-             "|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     for label, s in rows:
         lines.append(f"| {label} | {fmt_t(s['handover']) if s['handover'] is not None else 'none'} | "
                      f"{fmt_t(s['first'])} | {s['redet']} | {s['peak_after_mhz']:.2f} | "
+                     f"{s['variation']:.4f} | "
                      f"{s['p2p_mhz']:.3f} | {fmt_t(s['settled'])} | {s['reeng']} |")
     lines += ["", "Computed from each run's timeseries.csv and metrics.json by "
               "results/plot/handover_table.py (definitions in its docstring)."]
