@@ -763,4 +763,40 @@ TEST_CASE("the supervisor hands over when every deviation nears the band, bumple
   // 1e-8 pu: two solves of one strictly convex QP to the backend's tolerances.
   CHECK((u0 - after->plan.col(0)).cwiseAbs().maxCoeff() <= 1e-8);
 }
+TEST_CASE("the hand-over controller must continue the first one's loop, or the run is refused",
+          "[closedloop][deadband][handover]") {
+  const Ksa& k = ksa();
+  mpc::Controller second = ksa_handover_design().controller;
+  test::write_artifact(k.dir + "/controller-handover.json", mpc::to_json(second), second);
+  mpc::Controller other_observer = second;
+  other_observer.observer_gain(0, 0) *= 1.001;
+  test::write_artifact(k.dir + "/controller-other-observer.json", mpc::to_json(other_observer),
+                       other_observer);
+  const auto scenario = [&](const std::string& handover_controller) {
+    const std::string path = k.dir + "/handover.json";
+    io::write_file_atomic(path, R"({
+      "schema": "ffr.scenario/1", "name": "handover", "grid": ")" +
+                                    test::source_path("configs/ksa-2030.json") + R"(",
+      "duration_s": 10.0,
+      "events": [{"region": "Central", "time_s": 0.0, "magnitude_pu": -0.02}],
+      "control": {"primary": "primary.json", "secondary": "mpc", "controller": "controller.json",
+                  "deadband": {"band_hz": 0.015, "hysteresis_hz": 0.005},
+                  "handover": {"controller": ")" + handover_controller + R"(", "margin_hz": 0.01}}
+    })");
+    return path;
+  };
+  const closedloop::RunInputs ok = closedloop::load_run(scenario("controller-handover.json"));
+  REQUIRE(ok.handover_controller);
+  CHECK_FALSE(ok.handover_controller->settings.primary_in_prediction);
+  CHECK(closedloop::artifacts_json(ok).at("handover_controller").at("file") ==
+        k.dir + "/controller-handover.json");
+  REQUIRE_THROWS_WITH(closedloop::load_run(scenario("controller.json")),
+                      Catch::StartsWith(k.dir + "/controller.json: /settings/primary_in_prediction: "
+                                                "got true; expected false (the controller the MPC "
+                                                "continues with after the hand-over"));
+  REQUIRE_THROWS_WITH(closedloop::load_run(scenario("controller-other-observer.json")),
+                      Catch::StartsWith(k.dir + "/controller-other-observer.json: /observer/gain: "
+                                                "differs from the observer of " + k.dir +
+                                                "/controller.json; expected the same observer"));
+}
 // ---- end i21 hand-over ----------------------------------------------------------------------
