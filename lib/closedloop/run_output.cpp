@@ -237,14 +237,20 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
   if (c.present && c.deadband.present) {  // i21 hand-over
     const std::size_t N = in.model.regions.size();
     std::vector<int> off(N, 0), on(N, 0);
-    for (const DeadbandSwitch& w : r.deadband_switches)
+    io::Json switches = io::Json::array();
+    for (const DeadbandSwitch& w : r.deadband_switches) {
       ++(w.engaged ? on : off)[static_cast<std::size_t>(w.region)];
+      switches.push_back({{"time_s", w.t_s},
+                          {"region", in.model.regions[static_cast<std::size_t>(w.region)].name},
+                          {"engaged", w.engaged}});
+    }
     j["deadband"] = {{"type", c.deadband.step ? "step" : "non_step"},
                      {"band_hz", c.deadband.band_hz},
                      {"hysteresis_hz", c.deadband.hysteresis_hz},
                      {"min_dwell_s", c.deadband.min_dwell_s},
                      {"disengagements", off},
-                     {"engagements", on}};
+                     {"engagements", on},
+                     {"switches", switches}};
     if (c.handover.present) {
       io::Json h = {{"margin_hz", c.handover.margin_hz},
                     {"confirm_instants", c.handover.confirm_instants},
