@@ -49,5 +49,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     check_number(c.reinit_fraction_min, "control.reinit_fraction");
     check_number(c.reinit_fraction_max, "control.reinit_fraction");
     check_number(c.effort_window_s, "control.effort_window_s");
+    check_number(c.deadband.band_hz, "control.deadband.band_hz");  // i21 hand-over
+    check_number(c.deadband.hysteresis_hz, "control.deadband.hysteresis_hz");
+    check_number(c.deadband.min_dwell_s, "control.deadband.min_dwell_s");
+    check_number(c.handover.margin_hz, "control.handover.margin_hz");
   });
 }

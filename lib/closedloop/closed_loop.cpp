@@ -90,7 +90,8 @@ void check_memory(const sim::Scenario& s, const model::Model& m, const LoopSyste
       sim::count_samples(s) + static_cast<double>(dist.change_times.size()) + moves;
   // X, Δf, RoCoF, u_prim, u, μ, ΔP̂, ΔP, the tie flows and the time per sample; the text of
   // timeseries.csv (about 16 characters a number).
-  const double cols = static_cast<double>(loop.layout.size) + 7.0 * N + L + 2.0;
+  const double cols = static_cast<double>(loop.layout.size) + 7.0 * N + L + 2.0 +
+                      (s.control.deadband.present ? N : 0.0);  // + the primary input e (i21)
   const double per_sample = 8.0 * cols + 16.0 * (1.0 + 7.0 * N + L);
   // Each MPC solve keeps its parameter, plan and slacks (and a row of mpc_log.csv).
   const double per_solve =
