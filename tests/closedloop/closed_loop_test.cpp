@@ -649,9 +649,12 @@ closedloop::RunInputs handover_case(double band_hz, bool handover) {
   db.band_hz = band_hz;
   db.hysteresis_hz = band_hz > 0.0 ? 0.002 : 0.0;
   db.min_dwell_s = band_hz > 0.0 ? 1.0 : 0.0;
+  // The first SCADA instant at 3 s and a margin of 0.1 Hz: the hand-over comes at 3 s, after
+  // the nadir, while Central's primary is still engaged, so a real output is transferred.
+  in.scenario.control.first_instant_s = 3.0;
   if (handover) {
     in.scenario.control.handover.present = true;
-    in.scenario.control.handover.margin_hz = 0.01;
+    in.scenario.control.handover.margin_hz = 0.1;
     in.handover_controller = ksa_handover_design().controller;
   }
   return in;
@@ -717,8 +720,9 @@ TEST_CASE("the supervisor hands over when every deviation nears the band, bumple
           "[closedloop][deadband][handover]") {
   closedloop::RunInputs in = handover_case(0.01, true);
   const closedloop::RunResult r = closedloop::run(in);
+  const closedloop::RunResult without = closedloop::run(handover_case(0.01, false));
   const int N = in.model.num_regions();
-  const double f0 = in.model.f0_hz, threshold = (0.01 + 0.01) / f0;
+  const double f0 = in.model.f0_hz, threshold = (0.01 + 0.1) / f0;
   REQUIRE(r.handover_t_s > 0.0);
   CHECK(r.failed_solves == 0);
   // The instant: the first SCADA instant with every |Δf_i| ≤ b + margin after the excursion.
@@ -731,18 +735,21 @@ TEST_CASE("the supervisor hands over when every deviation nears the band, bumple
   const Eigen::Index ih = sample_at(r.handover_t_s);
   CHECK(r.df.row(ih).cwiseAbs().maxCoeff() <= threshold);
   const double ts = in.controller->settings.applied_steps * in.controller->settings.dt_s;
-  for (double t = 1.0; t < r.handover_t_s - 1e-9; t += ts) {
+  for (double t = in.scenario.control.first_instant_s; t < r.handover_t_s - 1e-9; t += ts) {
     const Eigen::Index j = sample_at(t);
     bool armed = false;
     for (Eigen::Index q = 0; q <= j; ++q) armed = armed || r.df.row(q).cwiseAbs().maxCoeff() > threshold;
     CHECK((!armed || r.df.row(j).cwiseAbs().maxCoeff() > threshold));
   }
-  // Bumpless: the transferred output is the primary output just before, to its drift over one
-  // 0.01 s sample; the setpoint then moves by at most one slew step.
+  // Bumpless: the transferred output is the primary output the plant had at t_h, that is the
+  // output of the run without the hand-over at the same sample (the two runs are the same up to
+  // t_h): to rounding. The setpoint then takes it over, and moves by at most one slew step.
   const double slew = in.controller->settings.slew_pu_per_step;
+  CHECK(r.handover_transfer_pu.cwiseAbs().maxCoeff() > 1e-3);  // a real output is transferred
   for (int i = 0; i < N; ++i) {
-    CHECK(std::abs(r.handover_transfer_pu(i) - r.u_primary(ih - 1, i)) <= 1e-3);
-    CHECK(std::abs(r.injection(ih, i) - r.injection(ih - 1, i)) <= slew + 1e-3);
+    CHECK(std::abs(r.handover_transfer_pu(i) - without.u_primary(ih, i)) <= 1e-12);
+    CHECK(std::abs(r.u_secondary(ih, i) - r.u_secondary(ih - 1, i) - r.handover_transfer_pu(i)) <=
+          slew + 1e-9);
   }
   // After it: no primary output, no re-engagement, and every solve on the second controller.
   CHECK(r.u_primary.bottomRows(r.t_s.size() - ih).cwiseAbs().maxCoeff() == 0.0);
