@@ -38,13 +38,13 @@ void check_handover_controller(const mpc::Controller& first, const mpc::Controll
     throw InputError(path + ": /settings/primary_embedding: got \"tustin\"; expected \"exact\"" +
                      why);
   if (second.grid_hash != first.grid_hash)
-    throw InputError(path + ": /source/grid_hash_fnv1a64: got \"" + second.grid_hash +
+    throw InputError(path + ": /source/grid_hash_sha256: got \"" + second.grid_hash +
                      "\"; expected \"" + first.grid_hash + "\", the grid of " + first_path + why);
   if (second.region_names != first.region_names)
     throw InputError(path + ": /regions: got " + list_names(second.region_names) + "; expected " +
                      list_names(first.region_names) + why);
   if (second.reduced.hash != first.reduced.hash)
-    throw InputError(path + ": /source/reduced/hash_fnv1a64: got \"" + second.reduced.hash +
+    throw InputError(path + ": /source/reduced/hash_sha256: got \"" + second.reduced.hash +
                      "\"; expected \"" + first.reduced.hash + "\", the reduced model of " +
                      first_path + why);
   const auto same_int = [&](const char* key, int a, int b) {
@@ -103,8 +103,8 @@ io::Json artifacts_json(const RunInputs& in) {
   if (in.handover_controller) {  // i21 hand-over
     const mpc::Controller& k = *in.handover_controller;
     artifacts["handover_controller"] = {{"file", k.file},
-                                        {"hash_fnv1a64", k.hash},
-                                        {"payload_hash_fnv1a64", k.payload_hash},
+                                        {"hash_sha256", k.hash},
+                                        {"payload_hash_sha256", k.payload_hash},
                                         {"edited", k.edited}};
   }
   artifacts["accept_edited"] = in.accept_edited;
