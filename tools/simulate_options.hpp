@@ -20,6 +20,11 @@ inline void add_simulate_options(CLI::App& app, closedloop::SimulateOptions& o, 
   app.add_option("--max-memory-gb", o.max_memory_gb,
                  "refuse a run whose samples would take more memory than this (GB, default 2)")
       ->check(CLI::Range(1e-3, 1e6));
+  app.add_option_function<std::string>(
+         "--timeseries", [&o](const std::string& v) { o.timeseries_npy = v == "npy"; },
+         "the time series as timeseries.csv (csv, the default) or timeseries.npy (npy: binary, "
+         "full precision, numpy.load; for long runs)")
+      ->check(CLI::IsMember({"csv", "npy"}));
 }
 
 }  // namespace ffr::tools

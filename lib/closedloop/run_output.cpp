@@ -115,28 +115,31 @@ RunSummary summarise(const RunInputs& in, const RunResult& r) {
   return out;
 }
 
-std::string closed_loop_csv(const RunInputs& in, const RunResult& r) {
+io::Table closed_loop_table(const RunInputs& in, const RunResult& r) {
   const model::Model& m = in.model;
-  std::string out = "t_s";
-  for (const auto& g : m.regions) out += ",df_" + g.name + "_hz";
-  for (const auto& g : m.regions) out += ",rocof_" + g.name + "_hz_per_s";
-  for (const auto& g : m.regions) out += ",u_prim_" + g.name + "_pu";
-  for (const auto& g : m.regions) out += ",u_mpc_" + g.name + "_pu";
-  for (const auto& g : m.regions) out += ",mu_" + g.name + "_pu";
-  for (const auto& t : m.tie_lines) out += ",ptie_" + t.name + "_pu";
-  for (const auto& g : m.regions) out += ",dp_hat_" + g.name + "_pu";
-  for (const auto& g : m.regions) out += ",dp_" + g.name + "_pu";
-  out += "\n";
+  io::Table t;
+  auto names = [&](const char* prefix, const char* suffix, bool lines) {
+    if (lines)
+      for (const auto& l : m.tie_lines) t.names.push_back(prefix + io::column_name_part(l.name) + suffix);
+    else
+      for (const auto& g : m.regions) t.names.push_back(prefix + io::column_name_part(g.name) + suffix);
+  };
+  t.names.push_back("t_s");
+  names("df_", "_hz", false);
+  names("rocof_", "_hz_per_s", false);
+  names("u_prim_", "_pu", false);
+  names("u_mpc_", "_pu", false);
+  names("mu_", "_pu", false);
+  names("ptie_", "_pu", true);
+  names("dp_hat_", "_pu", false);
+  names("dp_", "_pu", false);
   const Eigen::Index N = m.num_regions(), L = m.num_tie_lines();
   for (std::size_t k = 0; k < r.t_s.size(); ++k) {
     if (!r.in_output[k]) continue;
     const Eigen::Index kk = static_cast<Eigen::Index>(k);
-    append_number(out, r.t_s[k]);
+    t.values.push_back(r.t_s[k]);
     auto cols = [&](const Eigen::MatrixXd& M, Eigen::Index n, double scale) {
-      for (Eigen::Index i = 0; i < n; ++i) {
-        out += ",";
-        append_number(out, scale * M(kk, i));
-      }
+      for (Eigen::Index i = 0; i < n; ++i) t.values.push_back(scale * M(kk, i));
     };
     cols(r.df, N, m.f0_hz);
     cols(r.rocof, N, m.f0_hz);
@@ -146,18 +149,21 @@ std::string closed_loop_csv(const RunInputs& in, const RunResult& r) {
     cols(r.tie, L, 1.0);
     cols(r.dp_hat, N, 1.0);
     cols(r.dp, N, 1.0);
-    out += "\n";
   }
-  return out;
+  return t;
+}
+
+std::string closed_loop_csv(const RunInputs& in, const RunResult& r) {
+  return io::table_csv(closed_loop_table(in, r));
 }
 
 std::string mpc_log_csv(const RunInputs& in, const RunResult& r) {
   const model::Model& m = in.model;
   std::string out = "t_s,status,applied,iterations,objective";
   for (const char* kind : {"frequency", "rocof"})
-    for (const auto& g : m.regions) out += std::string(",eps_") + kind + "_" + g.name;
-  for (const auto& t : m.tie_lines) out += ",eps_tie_" + t.name;
-  for (const auto& g : m.regions) out += ",eps_scheduled_" + g.name;
+    for (const auto& g : m.regions) out += std::string(",eps_") + kind + "_" + io::column_name_part(g.name);
+  for (const auto& t : m.tie_lines) out += ",eps_tie_" + io::column_name_part(t.name);
+  for (const auto& g : m.regions) out += ",eps_scheduled_" + io::column_name_part(g.name);
   // A controller with terminal ingredients has one more slack, the terminal set's.
   if (in.controller && in.controller->qp.num_slacks > 3 * m.num_regions() + m.num_tie_lines())
     out += ",eps_terminal";
@@ -265,11 +271,11 @@ std::string format_run_table(const RunInputs& in, const RunSummary& s) {
 std::vector<std::pair<std::string, std::string>> closed_loop_files(const std::string& dir,
                                                                    const RunInputs& in,
                                                                    const RunResult& r,
-                                                                   const RunSummary& s) {
+                                                                   const RunSummary& s,
+                                                                   sim::TimeseriesFormat format) {
   const bool mpc = in.scenario.control.secondary == sim::Secondary::kMpc;
   std::vector<std::pair<std::string, std::string>> files;
-  files.emplace_back("timeseries.csv", io::checked_table_text(dir + "/timeseries.csv",
-                                                              [&] { return closed_loop_csv(in, r); }));
+  files.push_back(sim::timeseries_file(dir, closed_loop_table(in, r), format));
   if (mpc)
     files.emplace_back("mpc_log.csv", io::checked_table_text(dir + "/mpc_log.csv",
                                                              [&] { return mpc_log_csv(in, r); }));

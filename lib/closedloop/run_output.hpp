@@ -37,6 +37,8 @@ sim::Timeseries as_timeseries(const RunInputs& inputs, const RunResult& result);
 
 RunSummary summarise(const RunInputs& inputs, const RunResult& result);
 
+/// The output table (docs/closed_loop.md §4) and its CSV text.
+io::Table closed_loop_table(const RunInputs& inputs, const RunResult& result);
 std::string closed_loop_csv(const RunInputs& inputs, const RunResult& result);
 /// One row per solve: time, status, iterations, objective, slacks, active constraints per
 /// kind, residuals, solve time.
@@ -51,7 +53,9 @@ std::string format_run_table(const RunInputs& inputs, const RunSummary& summary)
 std::vector<std::pair<std::string, std::string>> closed_loop_files(const std::string& out_dir,
                                                                    const RunInputs& inputs,
                                                                    const RunResult& result,
-                                                                   const RunSummary& summary);
+                                                                   const RunSummary& summary,
+                                                                   sim::TimeseriesFormat format =
+                                                                       sim::TimeseriesFormat::kCsv);
 
 /// Writes the run's files as the run folder out_dir (io::RunFolder: replaced in one step).
 void write_closed_loop_outputs(const std::string& out_dir, const RunInputs& inputs,

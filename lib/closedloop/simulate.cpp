@@ -51,7 +51,8 @@ std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario) {
       in, [&progress](double t, double t_end) { progress(t, t_end); }, nullptr, o.max_memory_gb);
   const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const RunSummary summary = summarise(in, r);
-  folder.commit(closed_loop_files(o.output_dir, in, r, summary));
+  const auto format = o.timeseries_npy ? sim::TimeseriesFormat::kNpy : sim::TimeseriesFormat::kCsv;
+  folder.commit(closed_loop_files(o.output_dir, in, r, summary, format));
   char line[512];
   std::snprintf(line, sizeof line, "Scenario %s on grid %s, %.1f s closed loop (%s), %zu samples, %.1f ms\n",
                 in.scenario.name.c_str(), in.model.grid_name.c_str(), in.scenario.duration_s,
@@ -59,7 +60,7 @@ std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario) {
                 r.t_s.size(), 1e3 * run_s);
   std::string out = line;
   out += format_run_table(in, summary);
-  out += "wrote " + o.output_dir + "/timeseries.csv, " + o.output_dir + "/metrics.json" +
+  out += "wrote " + o.output_dir + "/" + sim::timeseries_file_name(format) + ", " + o.output_dir + "/metrics.json" +
          (in.scenario.control.secondary == sim::Secondary::kMpc ? ", mpc_log.csv" : "") + "\n";
   return out;
 }
@@ -77,11 +78,10 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
       m, scenario, [&progress](double t, double t_end) { progress(t, t_end); },
       o.max_memory_gb);
   sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
-  folder.commit(sim::run_files(
-      o.output_dir,
-      io::checked_table_text(o.output_dir + "/timeseries.csv",
-                             [&] { return sim::timeseries_csv(m, result.series); }),
-      sim::metrics_to_json(m, scenario, metrics, result.stats)));
+  const auto format = o.timeseries_npy ? sim::TimeseriesFormat::kNpy : sim::TimeseriesFormat::kCsv;
+  folder.commit({sim::timeseries_file(o.output_dir, sim::timeseries_table(m, result.series), format),
+                 {"metrics.json", io::checked_json_text(o.output_dir + "/metrics.json",
+                                                        sim::metrics_to_json(m, scenario, metrics, result.stats), 2)}});
   std::size_t rows = 0;
   for (bool b : result.series.in_output) rows += b;
   char line[512];
@@ -92,7 +92,7 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario) {
                 result.series.t_s.size());
   std::string out = line;
   out += sim::format_metrics_table(m, metrics);
-  out += "wrote " + o.output_dir + "/timeseries.csv, " + o.output_dir + "/metrics.json\n";
+  out += "wrote " + o.output_dir + "/" + sim::timeseries_file_name(format) + ", " + o.output_dir + "/metrics.json\n";
   return out;
 }
 

@@ -24,6 +24,9 @@ struct SimulateOptions {
   /// replace the scenario's grid and control.primary / control.controller (empty: the
   /// scenario's). A pipeline's own artifacts run with the shipped scenarios this way.
   std::string grid, primary, controller;
+  /// `--timeseries npy`: the time series as timeseries.npy (binary, full precision) instead of
+  /// timeseries.csv (docs/outputs.md §3.1).
+  bool timeseries_npy = false;
 };
 
 /// Runs the scenario and writes its outputs into options.output_dir. Returns the report (the

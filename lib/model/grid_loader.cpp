@@ -6,6 +6,7 @@
 #include <queue>
 #include <set>
 
+#include "io/csv.hpp"
 #include "io/hash.hpp"
 #include "model/grid.hpp"
 
@@ -192,6 +193,29 @@ Unit read_unit(const JsonView& uv, const std::map<std::string, ParameterSet>& se
   return u;
 }
 
+// A region or tie-line name appears in the output tables' column names in its column form
+// (io::column_name_part: every character but letters, digits and '_' as '_'; docs/outputs.md §1):
+// two names of one kind with the same column form, or a name too long for a MATLAB identifier
+// once decorated, are refused. `seen` maps the column forms met so far to their names.
+void check_column_name(const JsonView& where, const char* kind, const std::string& name,
+                       std::map<std::string, std::string>& seen) {
+  if (name.size() > io::kMaxColumnNamePart) {
+    where.fail_message(std::string(kind) + " name \"" + name + "\" has " +
+                       std::to_string(name.size()) + " characters; expected at most " +
+                       std::to_string(io::kMaxColumnNamePart) +
+                       " (its output columns, such as rocof_<name>_hz_per_s, must stay within " +
+                       std::to_string(io::kMaxColumnNameLength) + " characters)");
+  }
+  const std::string part = io::column_name_part(name);
+  auto [it, inserted] = seen.emplace(part, name);
+  if (!inserted) {
+    where.fail_message(std::string(kind) + " name \"" + name + "\" has the column form \"" +
+                       part + "\" of " + kind + " \"" + it->second +
+                       "\"; expected names that differ in more than '-' and '.' (output columns "
+                       "write both as '_')");
+  }
+}
+
 Region read_region(const JsonView& rv, const std::map<std::string, ParameterSet>& sets) {
   rv.expect_object(
       {"name", "damping_pu", "ibr_capacity_gw", "units", "dimensioning_incident_pu", "reference"});
@@ -319,12 +343,14 @@ Grid parse_grid(const io::Json& document, const std::string& origin,
   JsonView regions = root.at("regions", "a non-empty array of regions");
   regions.expect_array(1, "a non-empty array of regions");
   std::set<std::string> region_names;
+  std::map<std::string, std::string> column_parts;  // column form -> the region name
   for (std::size_t i = 0; i < regions.size(); ++i) {
     JsonView rv = regions.element(i);
     Region r = read_region(rv, sets);
     if (!region_names.insert(r.name).second) {
       rv.find("name")->fail("a region name not used before (duplicate)");
     }
+    check_column_name(*rv.find("name"), "region", r.name, column_parts);
     g.regions.push_back(std::move(r));
   }
 
@@ -336,6 +362,7 @@ Grid parse_grid(const io::Json& document, const std::string& origin,
   if (auto tl = root.find("tie_lines")) {
     tl->expect_array(0, "an array of tie-lines");
     std::set<std::string> line_names;
+    std::map<std::string, std::string> line_columns;
     for (std::size_t k = 0; k < tl->size(); ++k) {
       JsonView lv = tl->element(k);
       lv.expect_object(
@@ -361,6 +388,8 @@ Grid parse_grid(const io::Json& document, const std::string& origin,
                           "\" is used twice; expected unique names (give \"name\" to parallel "
                           "lines)");
       }
+      check_column_name(lv.has("name") ? *lv.find("name") : lv, "tie-line", t.name,
+                        line_columns);
       t.capacity_gw =
           lv.number("capacity_gw", Range::closed(kMinCapacityGw, kMaxCapacityGw), "GW");
       if (auto sc = lv.find("synchronizing_coefficient_gw")) {

@@ -51,38 +51,31 @@ RunMetrics compute_run_metrics(const model::Model& model, const Scenario& scenar
   return rm;
 }
 
-std::string timeseries_csv(const model::Model& model, const Timeseries& s) {
-  std::string out = "t_s";
-  for (const auto& r : model.regions) out += ",df_" + r.name + "_hz";
-  for (const auto& r : model.regions) out += ",rocof_" + r.name + "_hz_per_s";
-  for (const auto& t : model.tie_lines) out += ",ptie_" + t.name + "_pu";
-  for (const auto& r : model.regions) out += ",dp_" + r.name + "_pu";
-  out += "\n";
+io::Table timeseries_table(const model::Model& model, const Timeseries& s) {
+  io::Table t;
+  // Names in their column form (io::column_name_part): MATLAB identifiers, numpy field names.
+  auto part = [](const std::string& n) { return io::column_name_part(n); };
+  t.names.push_back("t_s");
+  for (const auto& r : model.regions) t.names.push_back("df_" + part(r.name) + "_hz");
+  for (const auto& r : model.regions) t.names.push_back("rocof_" + part(r.name) + "_hz_per_s");
+  for (const auto& l : model.tie_lines) t.names.push_back("ptie_" + part(l.name) + "_pu");
+  for (const auto& r : model.regions) t.names.push_back("dp_" + part(r.name) + "_pu");
   const int nr = model.num_regions(), nl = model.num_tie_lines();
-  out.reserve(out.size() + s.t_s.size() * static_cast<std::size_t>(3 * nr + nl + 1) * 16);
+  t.values.reserve(s.t_s.size() * t.names.size());
   for (std::size_t k = 0; k < s.t_s.size(); ++k) {
     if (!s.in_output.empty() && !s.in_output[k]) continue;
     const Eigen::Index kk = static_cast<Eigen::Index>(k);
-    append_number(out, s.t_s[k]);
-    for (int i = 0; i < nr; ++i) {
-      out += ",";
-      append_number(out, model.f0_hz * s.outputs(kk, i));
-    }
-    for (int i = 0; i < nr; ++i) {
-      out += ",";
-      append_number(out, model.f0_hz * s.frequency_rate(kk, i));
-    }
-    for (int l = 0; l < nl; ++l) {
-      out += ",";
-      append_number(out, s.outputs(kk, nr + l));
-    }
-    for (int i = 0; i < nr; ++i) {
-      out += ",";
-      append_number(out, s.disturbance(kk, i));
-    }
-    out += "\n";
+    t.values.push_back(s.t_s[k]);
+    for (int i = 0; i < nr; ++i) t.values.push_back(model.f0_hz * s.outputs(kk, i));
+    for (int i = 0; i < nr; ++i) t.values.push_back(model.f0_hz * s.frequency_rate(kk, i));
+    for (int l = 0; l < nl; ++l) t.values.push_back(s.outputs(kk, nr + l));
+    for (int i = 0; i < nr; ++i) t.values.push_back(s.disturbance(kk, i));
   }
-  return out;
+  return t;
+}
+
+std::string timeseries_csv(const model::Model& model, const Timeseries& s) {
+  return io::table_csv(timeseries_table(model, s));
 }
 
 io::Json metrics_to_json(const model::Model& model, const Scenario& scenario, const RunMetrics& rm,
@@ -165,8 +158,22 @@ std::string format_metrics_table(const model::Model& model, const RunMetrics& rm
 }
 
 const std::vector<std::string>& run_file_names() {
-  static const std::vector<std::string> names = {"timeseries.csv", "mpc_log.csv", "metrics.json"};
+  static const std::vector<std::string> names = {"timeseries.csv", "timeseries.npy", "mpc_log.csv",
+                                                 "metrics.json"};
   return names;
+}
+
+const char* timeseries_file_name(TimeseriesFormat format) {
+  return format == TimeseriesFormat::kNpy ? "timeseries.npy" : "timeseries.csv";
+}
+
+std::pair<std::string, std::string> timeseries_file(const std::string& out_dir,
+                                                    const io::Table& table,
+                                                    TimeseriesFormat format) {
+  const std::string name = timeseries_file_name(format);
+  return {name, io::checked_table_text(out_dir + "/" + name, [&] {
+            return format == TimeseriesFormat::kNpy ? io::table_npy(table) : io::table_csv(table);
+          })};
 }
 
 std::vector<std::pair<std::string, std::string>> run_files(const std::string& out_dir,

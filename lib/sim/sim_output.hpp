@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/csv.hpp"
 #include "io/json_reader.hpp"
 #include "model/model_builder.hpp"
 #include "sim/metrics.hpp"
@@ -30,9 +31,22 @@ struct RunMetrics {
 RunMetrics compute_run_metrics(const model::Model& model, const Scenario& scenario,
                                const Timeseries& series);
 
-/// The CSV text: header t_s, df_<region>_hz..., rocof_<region>_hz_per_s...,
-/// ptie_<line>_pu..., dp_<region>_pu...; one row per sample.
+/// The output table: t_s, df_<region>_hz..., rocof_<region>_hz_per_s..., ptie_<line>_pu...,
+/// dp_<region>_pu... (names in their column form, io::column_name_part); one row per output
+/// sample.
+io::Table timeseries_table(const model::Model& model, const Timeseries& series);
+/// Its CSV text (io::table_csv).
 std::string timeseries_csv(const model::Model& model, const Timeseries& series);
+
+/// How a run writes its time series (`--timeseries`): timeseries.csv (text, the default) or
+/// timeseries.npy (NumPy, binary: io::table_npy).
+enum class TimeseriesFormat { kCsv, kNpy };
+const char* timeseries_file_name(TimeseriesFormat format);
+/// (name, content) of the run's time series, checked (no non-finite number; the message names
+/// out_dir/name).
+std::pair<std::string, std::string> timeseries_file(const std::string& out_dir,
+                                                    const io::Table& table,
+                                                    TimeseriesFormat format);
 
 io::Json metrics_to_json(const model::Model& model, const Scenario& scenario,
                          const RunMetrics& metrics, const IntegratorStats& stats);

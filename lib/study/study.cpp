@@ -1,3 +1,4 @@
+#include <cctype>
 #include "study/study.hpp"
 
 #include <algorithm>
@@ -112,6 +113,11 @@ Study load_study(const std::string& path) {
       a.expect_object({"name", "grid", "scenario", "values"});
       Axis ax;
       ax.name = a.name("name");
+      // The axis is a column of cases.csv: a MATLAB identifier and numpy field name.
+      if (io::column_name_part(ax.name) != ax.name || !std::isalpha(static_cast<unsigned char>(ax.name[0])) ||
+          ax.name.size() > io::kMaxColumnNameLength)
+        a.at("name", "").fail("a column name: a letter, then letters, digits and '_', at most " +
+                              std::to_string(io::kMaxColumnNameLength) + " characters");
       for (const char* where : {"grid", "scenario"}) {
         if (auto t = a.find(where)) {
           t->expect_array(1, "an array of JSON pointers");

@@ -2,15 +2,43 @@
 import csv
 import json
 import os
+import re
+
+
+def column(key):
+    """A column name as ffr writes it: a region or tie-line name inside it has every character
+    other than letters, digits and '_' as '_' (docs/outputs.md §1), e.g. ptie_Central_Eastern_pu
+    for the line Central-Eastern. The mapping is idempotent."""
+    return re.sub(r"[^A-Za-z0-9_]", "_", key)
+
+
+class Columns(dict):
+    """timeseries.csv's columns by name; looked up by a name built from a grid name
+    (f"ptie_{line}_pu"), which column() maps to the name in the file."""
+
+    def __getitem__(self, key):
+        return dict.__getitem__(self, column(key))
+
+    def __contains__(self, key):
+        return dict.__contains__(self, column(key))
+
+    def get(self, key, default=None):
+        return dict.get(self, column(key), default)
 
 
 def read_run(folder):
     """Returns (columns: name -> list of floats from timeseries.csv, metrics.json as a dict,
     the MPC solve instants from mpc_log.csv or [] without an MPC)."""
+    npy = os.path.join(folder, "timeseries.npy")
+    if os.path.exists(npy):  # ffr simulate --timeseries npy
+        import numpy as np
+        data = np.load(npy)
+        columns = Columns({name: [float(x) for x in data[name]] for name in data.dtype.names})
+        return columns, read_metrics(folder), read_instants(folder)
     with open(os.path.join(folder, "timeseries.csv"), newline="") as f:
         rows = list(csv.reader(f))
     header, data = rows[0], [[float(x) for x in r] for r in rows[1:]]
-    columns = {name: [r[i] for r in data] for i, name in enumerate(header)}
+    columns = Columns({name: [r[i] for r in data] for i, name in enumerate(header)})
     return columns, read_metrics(folder), read_instants(folder)
 
 
@@ -34,11 +62,16 @@ class Run:
     def __init__(self, folder):
         import numpy as np  # only the figures need numpy
         self.folder = folder
-        path = os.path.join(folder, "timeseries.csv")
-        with open(path, newline="") as f:
-            header = f.readline().strip().split(",")
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        self.cols = {h: data[:, i] for i, h in enumerate(header)}
+        npy = os.path.join(folder, "timeseries.npy")
+        if os.path.exists(npy):  # ffr simulate --timeseries npy
+            data = np.load(npy)
+            self.cols = Columns({h: np.asarray(data[h]) for h in data.dtype.names})
+        else:
+            path = os.path.join(folder, "timeseries.csv")
+            with open(path, newline="") as f:
+                header = f.readline().strip().split(",")
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+            self.cols = Columns({h: data[:, i] for i, h in enumerate(header)})
         self.t = self.cols["t_s"]
         self.metrics = read_metrics(folder)
         self.instants = read_instants(folder)

@@ -24,7 +24,14 @@ one line per difference.
 """
 import csv
 import json
+import re
 import sys
+
+
+def column(key):
+    """A column name as ffr writes it (docs/outputs.md §1): '-', '.' in a grid name as '_'."""
+    return re.sub(r"[^A-Za-z0-9_]", "_", key)
+
 
 DEV_TOL, ROCOF_TOL, TIME_TOL, MU_TOL = 1e-9, 1e-8, 1e-5, 1e-9
 
@@ -53,7 +60,7 @@ def main():
         errors.append(f"{cont} x {var}: did not run: {run['failure']}")
     for reg in run["regions"]:
         name = reg["region"]
-        df = [float(r["df_" + name + "_hz"]) for r in rows]
+        df = [float(r[column("df_" + name + "_hz")]) for r in rows]
         lo = min(df); hi = max(df)
         near(name + " min_deviation_hz", reg["min_deviation_hz"], lo, DEV_TOL)
         near(name + " min_deviation_time_s", reg["min_deviation_time_s"], t[df.index(lo)], 1e-9)
@@ -98,7 +105,7 @@ def main():
             want["recovery"] = (rec, t_rec, t_rec - rec, TIME_TOL)
         elif checks["recovery"]["passed"]:
             errors.append(f"{name}: recovery passed but |df| > band at the run's end")
-        mu = [float(r["mu_" + name + "_pu"]) for r in rows]
+        mu = [float(r[column("mu_" + name + "_pu")]) for r in rows]
         head = min(min(m + p_star, 1.0 - p_star - m) for m in mu) + qp_tol
         want["headroom"] = (None, None, head, MU_TOL)
         for key, (value, limit, margin, tol) in want.items():

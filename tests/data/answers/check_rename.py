@@ -3,7 +3,7 @@
 ones only by nadir_hz/nadir_time_s -> min/max_deviation_*: every other value equal (exact), the old
 signed nadir equal to the new extreme of larger magnitude (and its time). With RUNS_DIR, the new
 min/max also equal the min/max of the run's timeseries.csv df column (to its 10 digits)."""
-import csv, json, os, sys
+import csv, json, os, re, sys
 
 old_dir, new_dir = sys.argv[1], sys.argv[2]
 runs_dir = sys.argv[3] if len(sys.argv) > 3 else None
@@ -43,7 +43,7 @@ for name in sorted(os.listdir(old_dir)):
                 f" | new min {lo:+.6f} at {rn['min_deviation_time_s']:6.2f} s, max {hi:+.6f} at "
                 f"{rn['max_deviation_time_s']:6.2f} s | nadir == {pick[0]}: {ok}")
         if ts is not None:
-            col = [float(x[f"df_{rn['name']}_hz"]) for x in ts]
+            col = [float(x[re.sub(r"[^A-Za-z0-9_]", "_", f"df_{rn['name']}_hz")]) for x in ts]
             tol = 1e-9 * max(abs(lo), abs(hi), 1e-12)
             tsok = abs(min(col) - lo) <= tol and abs(max(col) - hi) <= tol
             line += f" | timeseries min/max agree: {tsok}"
