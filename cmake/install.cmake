@@ -57,6 +57,8 @@ function(_ffr_pc_external dep requires_var libs_var)
     list(APPEND requires nlopt)
   elseif(dep STREQUAL "PkgConfig::IPOPT")
     list(APPEND requires ipopt)
+  elseif(dep STREQUAL "PkgConfig::MATIO")  # ffr export (libmatio-dev)
+    list(APPEND requires matio)
   elseif(dep STREQUAL "SLICOT::SLICOT")  # cmake/FindSLICOT.cmake: SLICOT and LAPACK/BLAS
     list(APPEND libs -lslicot)
     list(APPEND requires lapack blas)

@@ -81,3 +81,10 @@ target_link_libraries(ffr_lib INTERFACE ffr_runtime ffr_design)
 ffr_library(ffr_assessment SOURCES assess/assessment.cpp assess/assessment_folder.cpp
   DEPS ffr_assess ffr_closedloop ffr_study Threads::Threads)
 target_link_libraries(ffr_lib INTERFACE ffr_assessment)
+
+# ffr export (docs/matlab.md): artifacts and run folders as one MATLAB file (libmatio, found by
+# its pkg-config module matio). Design-time tooling: not in ffr_runtime, so ffr-run does not link
+# it (runner.links-runtime-only).
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+ffr_library(ffr_export SOURCES export/mat_export.cpp DEPS ffr_mpc ffr_artifacts ffr_sim PkgConfig::MATIO)
+target_link_libraries(ffr_lib INTERFACE ffr_export)

@@ -16,6 +16,7 @@ void register_simulate(CLI::App& app);
 void register_study(CLI::App& app);
 void register_assess(CLI::App& app);
 void register_plot(CLI::App& app);
+void register_export(CLI::App& app);
 
 /// The machine's hardware threads (1 if unknown): the default worker count.
 int machine_threads();

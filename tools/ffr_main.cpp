@@ -30,5 +30,6 @@ int main(int argc, char** argv) {
   ffr::tools::register_study(app);
   ffr::tools::register_assess(app);
   ffr::tools::register_plot(app);
+  ffr::tools::register_export(app);
   return ffr::tools::run_cli(app, argc, argv);
 }
