@@ -21,12 +21,14 @@ runtime=(
   libcli11-dev         # command line
   libslicot-dev libslicot0 liblapack-dev libblas-dev  # SLICOT: minimal realisation, balanced truncation, H-inf norm
   libnlopt-dev coinor-libipopt-dev  # primary design: NLopt (SLSQP) and Ipopt
+  libmatio-dev         # ffr export: .mat files (docs/matlab.md)
   python3-matplotlib python3-numpy  # figures in results/
 )
 dev=(
   catch2               # unit tests (Catch2 2.x)
   clang libclang-rt-14-dev ninja-build  # the sanitizer build (scripts/sanitize.sh) and the fuzz targets
   python3-scipy python3-cvxopt  # only to REGENERATE tests/reference/ksa-references.json (scripts/reference/make_references.py); the tests read the committed file
+  octave               # only the tests of ffr export: Octave loads every exported .mat (tests/export)
   slurm-wlm munge      # studies as Slurm job arrays; the single-node test cluster (scripts/slurm-local.sh)
 )
 packages=("${runtime[@]}")

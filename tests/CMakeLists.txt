@@ -27,7 +27,7 @@ add_test(NAME tests.registered
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
 ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp
-         io/output_guard_test.cpp
+         io/output_guard_test.cpp io/table_test.cpp
          io/provenance_test.cpp)
 ffr_test(closedloop_test closedloop/closed_loop_test.cpp closedloop/pi_agc_test.cpp)
 ffr_test(study_test study/study_test.cpp)
@@ -225,6 +225,11 @@ add_test(NAME install.consumer
 # layout, the CMake package, the .pc files); the C++ its consumer runs (a CVODE run, SLICOT's
 # Hankel singular values) is run under the sanitizers by the unit and CLI tests.
 set_tests_properties(install.consumer PROPERTIES LABELS "install;sanitizer_skip" TIMEOUT 600 COST 20)
+# ffr export (docs/matlab.md) loaded by Octave and scipy, and --timeseries npy.
+add_test(NAME cli.export
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/export/export_test.sh $<TARGET_FILE:ffr>
+                 $<TARGET_FILE:ffr-run> ${FFR_KSA_WORK})
+set_tests_properties(cli.export PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # The full architecture against primary control alone on scenario 4 (Central nadir, settling).

@@ -306,11 +306,20 @@ Value controller_value(const mpc::Controller& k, const Json& doc) {
               {"dt_s", scalar(pm.dt_s)},
               {"embedding", text(pm.embedding == mpc::PrimaryEmbedding::kExact ? "exact" : "tustin")},
               {"num_reduced_states", scalar(pm.num_reduced_states)}};
+  // The controller's words for the layouts (ξ, v, p), as controller.json states them.
+  auto words = [&](const char* block, const char* key, Fields& into) {
+    if (doc.contains(block) && doc[block].is_object() && doc[block].contains(key) && doc[block][key].is_string())
+      into.emplace_back(key, text(doc[block][key].get<std::string>()));
+  };
+  words("prediction", "state_layout", pred);
   const auto& q = k.qp;
   Fields qp{{"H", matrix(q.H)},         {"G", matrix(q.G)},         {"c", matrix(q.c)},
             {"A", matrix(q.A)},         {"E", matrix(q.E)},         {"lower", matrix(q.lower)},
             {"upper", matrix(q.upper)}, {"row_kind", cells(q.row_kind)},
             {"num_moves", scalar(q.num_moves)}, {"num_slacks", scalar(q.num_slacks)}};
+  words("qp", "form", qp);
+  words("qp", "variables", qp);
+  words("qp", "parameters", qp);
   // The unconstrained law Δu_0..Δu_{Ω−1} = −K p (mpc/certificate.hpp); K0 its first move.
   const Eigen::MatrixXd K = mpc::unconstrained_gain(q);
   const Eigen::Index N = k.num_regions();

@@ -204,15 +204,17 @@ void check_column_name(const JsonView& where, const char* kind, const std::strin
                        std::to_string(name.size()) + " characters; expected at most " +
                        std::to_string(io::kMaxColumnNamePart) +
                        " (its output columns, such as rocof_<name>_hz_per_s, must stay within " +
-                       std::to_string(io::kMaxColumnNameLength) + " characters)");
+                       std::to_string(io::kMaxColumnNameLength) +
+                       " characters; a tie-line named from-to by default can be given a shorter "
+                       "\"name\")");
   }
   const std::string part = io::column_name_part(name);
   auto [it, inserted] = seen.emplace(part, name);
   if (!inserted) {
     where.fail_message(std::string(kind) + " name \"" + name + "\" has the column form \"" +
-                       part + "\" of " + kind + " \"" + it->second +
-                       "\"; expected names that differ in more than '-' and '.' (output columns "
-                       "write both as '_')");
+                       part + "\", as " + kind + " \"" + it->second +
+                       "\" has; expected names that stay distinct when every character but "
+                       "letters, digits and '_' becomes '_' (the output columns' form)");
   }
 }
 
