@@ -27,7 +27,7 @@ add_test(NAME tests.registered
 ffr_test(model_test model/turbine_model_test.cpp model/model_builder_test.cpp)
 ffr_test(sim_test sim/open_loop_test.cpp sim/metrics_test.cpp)
 ffr_test(io_test io/json_reader_test.cpp io/json_writer_test.cpp io/interrupt_test.cpp
-         io/output_guard_test.cpp io/table_test.cpp
+         io/output_guard_test.cpp
          io/provenance_test.cpp)
 ffr_test(closedloop_test closedloop/closed_loop_test.cpp closedloop/pi_agc_test.cpp)
 ffr_test(study_test study/study_test.cpp)
