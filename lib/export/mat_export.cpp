@@ -86,8 +86,8 @@ std::string field_name(const std::string& key) {
 
 // Any JSON value: object -> struct (keys as field_name), number -> double, bool -> logical,
 // string -> char, null -> [], an array of numbers -> a column, of equally long arrays of numbers
-// -> a matrix (rows), of strings -> a cell column, of objects -> a struct array when they have
-// the same keys (else a cell of their texts); anything else -> its JSON text.
+// -> a matrix (rows), of strings -> a cell column, of objects -> a struct array; anything else
+// (a mixed array) -> a cell column of its elements' JSON texts.
 Value from_json(const Json& j) {
   if (j.is_object()) {
     Fields f;
@@ -124,17 +124,18 @@ Value from_json(const Json& j) {
     for (const auto& e : j) s.push_back(e.get<std::string>());
     return cells(s);
   }
-  if (all([&](const Json& e) {
-        if (!e.is_object() || e.size() != j[0].size()) return false;
-        for (auto it = e.begin(); it != e.end(); ++it)
-          if (!j[0].contains(it.key())) return false;
-        return true;
-      })) {
+  if (all([](const Json& e) { return e.is_object(); })) {
+    // A struct array over the union of the keys (in the order first met); an element without a
+    // key has [] there (model.json's regions without reference_inertia_h_s, say).
+    std::vector<std::string> keys;
+    for (const auto& e : j)
+      for (auto it = e.begin(); it != e.end(); ++it)
+        if (std::find(keys.begin(), keys.end(), it.key()) == keys.end()) keys.push_back(it.key());
     std::vector<Fields> el;
     for (const auto& e : j) {
       Fields f;
-      for (auto it = j[0].begin(); it != j[0].end(); ++it)
-        f.emplace_back(field_name(it.key()), from_json(e.at(it.key())));
+      for (const auto& k : keys)
+        f.emplace_back(field_name(k), e.contains(k) ? from_json(e.at(k)) : matrix(Eigen::MatrixXd(0, 0)));
       el.push_back(std::move(f));
     }
     return struct_array(std::move(el));
@@ -342,51 +343,71 @@ Value controller_value(const mpc::Controller& k, const Json& doc) {
 
 // ---- a run folder -------------------------------------------------------------------------
 
-// A CSV of ffr's as a struct of columns: all-numeric columns (empty fields as NaN) as doubles,
-// the others (mpc_log.csv's status) as cells.
+// A CSV of ffr's as a struct of columns: a column whose first data field is a number (or empty)
+// as doubles (empty fields as NaN: a failed solve's in mpc_log.csv), the others (mpc_log.csv's
+// status and active) as cells. Numbers are parsed as they are read (a long run's CSV is large).
 Value csv_columns(const std::string& path) {
   const std::string body = io::read_input_file(path, "a CSV file");
-  std::istringstream in(body);
-  std::string line;
   std::vector<std::string> names;
-  std::vector<std::vector<std::string>> cols;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> out;
-    std::size_t a = 0;
-    for (std::size_t b; (b = s.find(',', a)) != std::string::npos; a = b + 1) out.push_back(s.substr(a, b - a));
-    out.push_back(s.substr(a));
-    return out;
-  };
-  std::size_t row = 0;
-  while (std::getline(in, line)) {
-    auto f = split(line);
-    if (row == 0) {
-      names = f;
-      cols.resize(names.size());
-    } else {
-      if (f.size() != names.size())
-        throw InputError(path + ": line " + std::to_string(row + 1) + ": got " + std::to_string(f.size()) +
-                         " fields; expected " + std::to_string(names.size()) + " as in the header");
-      for (std::size_t c = 0; c < f.size(); ++c) cols[c].push_back(f[c]);
+  std::vector<int> numeric;  // per column: -1 undecided, 0 text, 1 numbers
+  std::vector<std::vector<double>> nums;
+  std::vector<std::vector<std::string>> texts;
+  std::size_t pos = 0, line = 0;
+  while (pos < body.size()) {
+    std::size_t end = body.find('\n', pos);
+    if (end == std::string::npos) end = body.size();
+    ++line;
+    std::size_t c = 0, a = pos;
+    while (true) {
+      std::size_t b = body.find(',', a);
+      if (b == std::string::npos || b > end) b = end;
+      const char* f = body.data() + a;
+      const std::size_t len = b - a;
+      if (line == 1) {
+        names.emplace_back(f, len);
+      } else if (c < names.size()) {
+        if (numeric[c] < 0 && len > 0) {
+          char* stop = nullptr;
+          std::strtod(std::string(f, len).c_str(), &stop);
+          numeric[c] = *stop == '\0' ? 1 : 0;
+          if (!numeric[c]) texts[c].assign(nums[c].size(), "");  // the empty fields before
+        }
+        if (numeric[c] == 0) {
+          texts[c].emplace_back(f, len);
+        } else {
+          double v = std::nan("");
+          if (len > 0) {
+            const std::string field(f, len);
+            char* stop = nullptr;
+            v = std::strtod(field.c_str(), &stop);
+            if (*stop != '\0')
+              throw InputError(path + ": line " + std::to_string(line) + ", column " + names[c] + ": got \"" +
+                               field + "\"; expected a number, as in the column's earlier rows");
+          }
+          nums[c].push_back(v);
+        }
+      }
+      ++c;
+      if (b == end) break;
+      a = b + 1;
     }
-    ++row;
+    if (line == 1) {
+      numeric.assign(names.size(), -1);
+      nums.resize(names.size());
+      texts.resize(names.size());
+    } else if (c != names.size()) {
+      throw InputError(path + ": line " + std::to_string(line) + ": got " + std::to_string(c) +
+                       " fields; expected " + std::to_string(names.size()) + " as in the header");
+    }
+    pos = end + 1;
   }
   if (names.empty()) throw InputError(path + ": empty; expected a header line");
   Fields out;
   for (std::size_t c = 0; c < names.size(); ++c) {
-    Eigen::VectorXd v(static_cast<Eigen::Index>(cols[c].size()));
-    bool numeric = true;
-    for (std::size_t r = 0; r < cols[c].size() && numeric; ++r) {
-      const std::string& s = cols[c][r];
-      if (s.empty()) {
-        v(static_cast<Eigen::Index>(r)) = std::nan("");
-        continue;
-      }
-      char* end = nullptr;
-      v(static_cast<Eigen::Index>(r)) = std::strtod(s.c_str(), &end);
-      numeric = end == s.c_str() + s.size();
-    }
-    out.emplace_back(field_name(names[c]), numeric ? matrix(v) : cells(cols[c]));
+    if (numeric[c] == 0)
+      out.emplace_back(field_name(names[c]), cells(texts[c]));
+    else
+      out.emplace_back(field_name(names[c]), column(nums[c]));
   }
   return structure(std::move(out));
 }
