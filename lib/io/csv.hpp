@@ -16,9 +16,10 @@ std::string column_name_part(const std::string& name);
 
 /// MATLAB's namelengthmax: the longest identifier it keeps whole.
 inline constexpr std::size_t kMaxColumnNameLength = 63;
-/// The longest prefix and suffix the writers put around a name ("rocof_" + name + "_hz_per_s").
-inline constexpr std::size_t kColumnNameDecoration = 15;
-/// The longest region or tie-line name whose columns stay within kMaxColumnNameLength (48).
+/// The longest prefix and suffix the writers put around a name ("df_" + name + "_without_ibr_hz"
+/// in design-primary's --responses table; "rocof_" + name + "_hz_per_s" has 15).
+inline constexpr std::size_t kColumnNameDecoration = 18;
+/// The longest region or tie-line name whose columns stay within kMaxColumnNameLength (45).
 inline constexpr std::size_t kMaxColumnNamePart = kMaxColumnNameLength - kColumnNameDecoration;
 
 /// Appends v as printf's "%.10g" would write it (std::to_chars: the same text, several times

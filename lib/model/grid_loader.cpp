@@ -203,7 +203,7 @@ void check_column_name(const JsonView& where, const char* kind, const std::strin
     where.fail_message(std::string(kind) + " name \"" + name + "\" has " +
                        std::to_string(name.size()) + " characters; expected at most " +
                        std::to_string(io::kMaxColumnNamePart) +
-                       " (its output columns, such as rocof_<name>_hz_per_s, must stay within " +
+                       " (its output columns, such as df_<name>_without_ibr_hz, must stay within " +
                        std::to_string(io::kMaxColumnNameLength) +
                        " characters; a tie-line named from-to by default can be given a shorter "
                        "\"name\")");

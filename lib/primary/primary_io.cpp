@@ -349,8 +349,8 @@ std::string isolated_responses_csv(const model::Grid& grid, const PrimaryDesign&
                                                 d.settings.converter, d.settings.cost);
     cols.push_back(isolated_response_hz(p, PrimaryParameters{}));
     cols.push_back(isolated_response_hz(p, d.regions[i].theta));
-    header +=
-        ",df_" + d.regions[i].name + "_without_ibr_hz,df_" + d.regions[i].name + "_with_ibr_hz";
+    const std::string part = io::column_name_part(d.regions[i].name);  // docs/outputs.md §1
+    header += ",df_" + part + "_without_ibr_hz,df_" + part + "_with_ibr_hz";
   }
   return io::uniform_columns_csv(header, d.settings.cost.nadir_dt_s, cols);
 }

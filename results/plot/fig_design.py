@@ -3,6 +3,7 @@ and the frequency responses of the full and the reduced regions)."""
 import numpy as np
 from matplotlib.lines import Line2D
 
+import runs
 import style
 from fig_runs import grid_labels, legend_axes, panel_label, time_axis, with_legend_row
 from style import COLUMN_IN, PAGE_IN, DF_LABEL, T_LABEL
@@ -17,7 +18,7 @@ def read_csv_columns(path):
     with open(path, newline="") as f:
         header = f.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {h: data[:, i] for i, h in enumerate(header)}
+    return runs.Columns({h: data[:, i] for i, h in enumerate(header)})  # names in column form
 
 
 def primary_figure(designs):

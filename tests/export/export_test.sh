@@ -37,6 +37,34 @@ octave-cli --no-gui --quiet "$here/check_export.m" "$out/all.mat" "$out" 2>"$out
   { fail "Octave: check_export.m"; grep -v "ignoring const execution_exception" "$out/octave.err"; }
 /usr/bin/python3 "$here/check_export.py" "$out/all.mat" "$out" || fail "scipy: check_export.py"
 
+# 2b the longest names: a region of 45 characters and a tie-line "N-S" give columns that are
+# MATLAB identifiers of at most 63 characters, in the open loop and in design-primary's table.
+src=$(cd "$here/../data/malformed" && pwd)
+/usr/bin/python3 - "$src" "$out" <<'PY'
+import json, sys
+src, out = sys.argv[1:3]
+g = json.load(open(f"{src}/grid-ok.json"))
+n = "North" + "x" * 40  # 45 characters: io::kMaxColumnNamePart
+g["regions"][0]["name"] = n
+g["tie_lines"][0].update({"from": n, "name": "N-S"})
+json.dump(g, open(f"{out}/long-names.grid.json", "w"))
+s = json.load(open(f"{src}/scenario-ok.json"))
+s.update({"grid": "long-names.grid.json", "events": [{"region": n, "time_s": 0.0, "magnitude_pu": -0.02}]})
+json.dump(s, open(f"{out}/long-names.scenario.json", "w"))
+PY
+"$ffr" simulate "$out/long-names.scenario.json" -q -o "$out/long-names" || fail "simulate with 45-character names"
+"$ffr" design-primary "$out/long-names.grid.json" -q --starts 1 --responses "$out/long-names.responses.csv" \
+  -o "$out/long-names.primary.json" || fail "design-primary with 45-character names"
+# The longest columns: rocof_<45>_hz_per_s (60) and df_<45>_without_ibr_hz (63, the limit).
+for f_len in "$out/long-names/timeseries.csv:60" "$out/long-names.responses.csv:63"; do
+  f=${f_len%:*}; want=${f_len##*:}
+  bad=$(head -n 1 "$f" | tr ',' '\n' | grep -Evx '[A-Za-z][A-Za-z0-9_]{0,62}')
+  [ -z "$bad" ] || fail "$f: not MATLAB identifiers: $bad"
+  longest=$(head -n 1 "$f" | tr ',' '\n' | awk '{ if (length($0) > n) n = length($0) } END { print n }')
+  [ "$longest" = "$want" ] || fail "$f: longest column $longest characters, expected $want"
+done
+grep -q ',ptie_N_S_pu,' "$out/long-names/timeseries.csv" || fail "no column ptie_N_S_pu for the line N-S"
+
 # 3 refused inputs: exit 2, one line naming the file, the output as it was.
 echo "previous" >"$out/keep.mat"
 refused() {

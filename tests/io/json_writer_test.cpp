@@ -91,9 +91,9 @@ TEST_CASE("column_name_part writes every character but letters, digits and '_' a
   CHECK(io::column_name_part("a.b-c_D9") == "a_b_c_D9");
   CHECK(io::column_name_part("North") == "North");
   CHECK(io::column_name_part("") == "");
-  // The longest name whose columns stay MATLAB identifiers: rocof_ + 48 + _hz_per_s = 63.
-  CHECK(io::kMaxColumnNamePart == 48);
-  CHECK(std::string("rocof_").size() + io::kMaxColumnNamePart + std::string("_hz_per_s").size() ==
+  // The longest name whose columns stay MATLAB identifiers: df_ + 45 + _without_ibr_hz = 63.
+  CHECK(io::kMaxColumnNamePart == 45);
+  CHECK(std::string("df_").size() + io::kMaxColumnNamePart + std::string("_without_ibr_hz").size() ==
         io::kMaxColumnNameLength);
 }
 
