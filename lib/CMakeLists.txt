@@ -86,5 +86,5 @@ target_link_libraries(ffr_lib INTERFACE ffr_assessment)
 # its pkg-config module matio). Design-time tooling: not in ffr_runtime, so ffr-run does not link
 # it (runner.links-runtime-only).
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
-ffr_library(ffr_export SOURCES export/mat_export.cpp DEPS ffr_mpc ffr_artifacts ffr_sim PkgConfig::MATIO)
+ffr_library(ffr_export SOURCES export/mat_export.cpp DEPS ffr_mpc ffr_artifacts PkgConfig::MATIO)
 target_link_libraries(ffr_lib INTERFACE ffr_export)

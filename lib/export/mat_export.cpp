@@ -13,9 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "io/atomic_write.hpp"
 #include "io/csv.hpp"
@@ -28,7 +26,6 @@
 #include "mpc/controller.hpp"
 #include "primary/primary_artifact.hpp"
 #include "reduce/reduced_artifact.hpp"
-#include "sim/sim_output.hpp"
 
 namespace ffr::matexport {
 namespace {
