@@ -46,3 +46,14 @@ add_custom_target(bench-primary
   DEPENDS ffr_bench_primary ffr
   COMMENT "Benchmark: design-primary on KSA and synthetic grids"
   USES_TERMINAL)
+
+# `cmake --build build --target bench-run` times scenario 4 whole and by stage (load, run,
+# metrics, format, write, sync: `ffr simulate --timings`), 20 runs, into build/bench-run.md; it
+# needs the design artifacts of `make -C results`, which it makes first.
+add_custom_target(bench-run
+  COMMAND make -C ${PROJECT_SOURCE_DIR}/results -j2 FFR=$<TARGET_FILE:ffr> ksa/controller-ufls.json
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/run_timings.py $<TARGET_FILE:ffr>
+          ${FFR_SCEN}/s4-central.json --repeat 20 --report ${CMAKE_BINARY_DIR}/bench-run.md
+  DEPENDS ffr
+  COMMENT "Benchmark: one closed-loop run, whole and by stage"
+  USES_TERMINAL)

@@ -226,6 +226,11 @@ add_test(NAME install.consumer
 # layout, the CMake package, the .pc files); the C++ its consumer runs (a CVODE run, SLICOT's
 # Hankel singular values) is run under the sanitizers by the unit and CLI tests.
 set_tests_properties(install.consumer PROPERTIES LABELS "install;sanitizer_skip" TIMEOUT 600 COST 20)
+# ffr export (docs/matlab.md) loaded by Octave and scipy, and --timeseries npy.
+add_test(NAME cli.export
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/export/export_test.sh $<TARGET_FILE:ffr>
+                 $<TARGET_FILE:ffr-run> ${FFR_KSA_WORK})
+set_tests_properties(cli.export PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_test.sh $<TARGET_FILE:ffr> ${FFR_KSA_WORK})
 set_tests_properties(cli.study PROPERTIES FIXTURES_REQUIRED ksa_artifacts)
 # The full architecture against primary control alone on scenario 4 (Central nadir, settling).

@@ -76,7 +76,8 @@ std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario, StageT
   const RunSummary summary = summarise(in, r);
   tm.metrics_ms = ms_since(t0);
   t0 = Clock::now();
-  auto files = closed_loop_files(o.output_dir, in, r, summary);
+  const auto format = o.timeseries_npy ? sim::TimeseriesFormat::kNpy : sim::TimeseriesFormat::kCsv;
+  auto files = closed_loop_files(o.output_dir, in, r, summary, format);
   tm.format_ms = ms_since(t0);
   folder.commit(files, &tm.commit);
   char line[512];
@@ -86,7 +87,7 @@ std::string closed_loop(const SimulateOptions& o, sim::Scenario scenario, StageT
                 r.t_s.size(), 1e3 * run_s);
   std::string out = line;
   out += format_run_table(in, summary);
-  out += "wrote " + o.output_dir + "/timeseries.csv, " + o.output_dir + "/metrics.json" +
+  out += "wrote " + o.output_dir + "/" + sim::timeseries_file_name(format) + ", " + o.output_dir + "/metrics.json" +
          (in.scenario.control.secondary == sim::Secondary::kMpc ? ", mpc_log.csv" : "") + "\n";
   return out;
 }
@@ -110,11 +111,11 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario, StageTim
   sim::RunMetrics metrics = sim::compute_run_metrics(m, scenario, result.series);
   tm.metrics_ms = ms_since(t0);
   t0 = Clock::now();
-  auto files = sim::run_files(
-      o.output_dir,
-      io::checked_table_text(o.output_dir + "/timeseries.csv",
-                             [&] { return sim::timeseries_csv(m, result.series); }),
-      sim::metrics_to_json(m, scenario, metrics, result.stats));
+  const auto format = o.timeseries_npy ? sim::TimeseriesFormat::kNpy : sim::TimeseriesFormat::kCsv;
+  const std::vector<std::pair<std::string, std::string>> files{
+      sim::timeseries_file(o.output_dir, sim::timeseries_table(m, result.series), format),
+      {"metrics.json", io::checked_json_text(o.output_dir + "/metrics.json",
+                                             sim::metrics_to_json(m, scenario, metrics, result.stats), 2)}};
   tm.format_ms = ms_since(t0);
   folder.commit(files, &tm.commit);
   std::size_t rows = 0;
@@ -127,7 +128,7 @@ std::string open_loop(const SimulateOptions& o, sim::Scenario scenario, StageTim
                 result.series.t_s.size());
   std::string out = line;
   out += sim::format_metrics_table(m, metrics);
-  out += "wrote " + o.output_dir + "/timeseries.csv, " + o.output_dir + "/metrics.json\n";
+  out += "wrote " + o.output_dir + "/" + sim::timeseries_file_name(format) + ", " + o.output_dir + "/metrics.json\n";
   return out;
 }
 

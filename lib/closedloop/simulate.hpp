@@ -27,6 +27,9 @@ struct SimulateOptions {
   /// `--timings`: one line on stderr with where the run's wall time went (load, run, metrics,
   /// format, write, sync; docs/outputs.md "Where the time goes").
   bool timings = false;
+  /// `--timeseries npy`: the time series as timeseries.npy (binary, full precision) instead of
+  /// timeseries.csv (docs/outputs.md §3.1).
+  bool timeseries_npy = false;
 };
 
 /// Runs the scenario and writes its outputs into options.output_dir. Returns the report (the

@@ -103,7 +103,7 @@ TEST_CASE("artifact readers round-trip reduced.json and primary.json", "[mpc][io
 TEST_CASE("reduced.json and primary.json edited in range are refused unless accepted",
           "[mpc][io][provenance]") {
   const Artifacts& a = ksa_artifacts();
-  CHECK(a.reduced_read.payload_hash.size() == 16);
+  CHECK(a.reduced_read.payload_hash.size() == 64);
   CHECK_FALSE(a.reduced_read.edited);
   CHECK_FALSE(a.primary_read.edited);
   // The grid is recorded relative to the artifact's folder, and resolved from it.

@@ -104,7 +104,7 @@ def main():
     for cmd in (["reduce-model", small, "-q", "-o", str(cli / "reduced.json")],
                 ["design-primary", small, "--starts", "4", "-q", "-o", str(cli / "primary.json")],
                 ["design-controller", "--reduced", str(cli / "reduced.json"), "--primary", str(cli / "primary.json"),
-                 "--mpc", mpc, "--no-reference-solve", "-q", "-o", str(cli / "controller.json")]):
+                 "--mpc", mpc, "--no-reference-solve", "--inline-qp", "-q", "-o", str(cli / "controller.json")]):  # a dict holds the QP inline
         subprocess.run([ffr_exe] + cmd, check=True)
     # A grid given as a dict is hashed as the text the module writes for it: the designs made
     # from one dict belong together (and the run is given the same dict as its grid).

@@ -37,6 +37,7 @@ SCHEMA_ACCEPTS = {
     "grid/18-unknown-parameter-set", "grid/21-ufls-above-f0", "grid/22-region-without-inertia",
     "grid/33-duplicate-unit-name", "grid/36-region-without-frequency-response",
     "grid/52-over-frequency-below-f0", "grid/53-recovery-band-beyond-ufls",
+    "grid/58-region-column-clash", "grid/59-tie-column-clash",
     # scenario: regions of the grid, times within duration_s, sample counts, totals, grid edits
     "scenario/01-event-unknown-region", "scenario/02-event-after-end", "scenario/04-grid-missing",
     "scenario/09-too-many-samples", "scenario/10-too-long-for-default-step",
@@ -44,6 +45,10 @@ SCHEMA_ACCEPTS = {
     "scenario/21-events-and-pseudorandom-add-up", "scenario/22-grid-set-index-enormous",
     "scenario/23-grid-set-value-out-of-range", "scenario/24-grid-set-capacity-denormal",
     "scenario/25-grid-set-removes-tie-lines",
+    # scenario: the deadband's rules that span keys (hysteresis with a band, primary, zoh), the
+    # hand-over without a deadband
+    "scenario/26-deadband-without-hysteresis", "scenario/29-deadband-without-primary",
+    "scenario/30-deadband-with-cvode", "scenario/31-handover-without-deadband",
     # primary design settings: min <= max, regions of the grid
     "primary/02-bounds-min-above-max", "primary/12-reference-unknown-region",
     # reduction settings: regions of the grid
@@ -54,18 +59,18 @@ SCHEMA_ACCEPTS = {
     "study/08-sweep-product-enormous", "study/12-scenario-missing",
     "study/15-sweep-pointer-not-a-field", "study/16-region-unknown",
     "study/20-sweep-pointer-index-enormous", "study/21-sweep-grid-pointer-index-enormous",
-    "study/22-sweep-grid-pointer-not-a-field",
+    "study/22-sweep-grid-pointer-not-a-field", "study/23-axis-name-not-a-column",
     # reduced.json: matrix shapes and sizes that must agree, the payload hash (an in-range edit)
     "reduced/07-a-ragged", "reduced/11-state-names-short", "reduced/13-b-ibr-wrong-shape",
     "reduced/17-a-entry-edited",
-    # primary.json: the grid's hash (another grid), an in-range edit
-    "primary-artifact/09-other-grid-hash", "primary-artifact/14-gamma-edited",
+    # primary.json: an in-range edit
+    "primary-artifact/14-gamma-edited",
     # controller.json: sizes, detectability, stability, order, bounds, hashes, in-range edits
     "controller/09-h-data-short", "controller/14-regions-reordered",
     "controller/16-observer-gain-ragged", "controller/18-rocof-window-beyond-horizon",
     "controller/19-applied-steps-at-horizon", "controller/20-observer-gain-x1000",
     "controller/21-qp-h-entry-edited", "controller/22-qp-lower-plus-inf",
-    "controller/23-qp-upper-minus-inf", "controller/26-source-hash-edited",
+    "controller/23-qp-upper-minus-inf",
 }
 # At least this many corpus files must be rejected by their schema (the schemas are meant to
 # catch every error of form: type, range, enum, unknown key, missing key); 135 when written.
@@ -78,7 +83,7 @@ CORPUS = {
     "controller": "controller",
 }
 PATCH_BASE = {"reduced": "ok.reduced.json", "primary-artifact": "ok.primary.json",
-              "controller": "ok.controller.json"}
+              "controller": "inline.controller.json"}  # the corpus edits the QP in the JSON
 
 failures = []
 
@@ -191,6 +196,10 @@ def main():
     run([ffr, "design-controller", "--reduced", "ok.reduced.json", "--primary", "ok.primary.json",
          "--mpc", src / "configs/mpc/generic.json", "--no-reference-solve", "-q",
          "-o", "ok.controller.json"], work)
+    # The same controller with its QP inline (--inline-qp), the malformed corpus's base.
+    run([ffr, "design-controller", "--reduced", "ok.reduced.json", "--primary", "ok.primary.json",
+         "--mpc", src / "configs/mpc/generic.json", "--no-reference-solve", "--inline-qp", "-q",
+         "-o", "inline.controller.json"], work)
     template = (m / "controller/scenario.template").read_text()
     (work / "cl.scenario.json").write_text(
         template.replace("@OUT@", "ok.controller.json").replace("../", ""))
@@ -209,6 +218,7 @@ def main():
     artifacts = {
         "ksa.model.json": "ffr.model/1", "ok.reduced.json": "ffr.reduced/1",
         "ok.primary.json": "ffr.primary/1", "ok.controller.json": "ffr.controller/1",
+        "inline.controller.json": "ffr.controller/1",
         "run-ol/metrics.json": "ffr.metrics/1", "run-cl/metrics.json": "ffr.metrics/1",
         "study/plan.json": "ffr.study-plan/1", "study/summary.json": "ffr.study-summary/1",
         "assess/assessment.json": "ffr.assessment-report/1",
