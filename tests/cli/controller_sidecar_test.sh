@@ -6,7 +6,7 @@
 # base64; a run with either file gives the same timeseries.csv byte for byte (the same doubles,
 # so the same arithmetic); and a missing, truncated or damaged sidecar, a record pointing
 # outside it, or a sidecar path that is an input or a link is refused with exit code 2 and one
-# line, nothing written.
+# line, nothing written. Also `simulate --timings`'s line.
 set -u
 ffr=$(cd "$(dirname "$1")" && pwd)/$(basename "$1"); src=$2; w=$3
 expect=$src/tests/cli/expect_error.sh
@@ -61,6 +61,20 @@ JSON
 scen "$w/s-side.json" ctl.json; scen "$w/s-inline.json" inline.json
 "$ffr" simulate "$w/s-side.json" -q -o "$w/run-side" && "$ffr" simulate "$w/s-inline.json" -q -o "$w/run-inline" \
   && cmp -s "$w/run-side/timeseries.csv" "$w/run-inline/timeseries.csv" && ok run.same-timeseries || bad run.same-timeseries
+
+# --timings: one line on stderr whose stages add up to at most the time in simulate (each is a
+# part of it, measured by the same clock); nothing on stderr without it.
+err=$("$ffr" simulate "$w/s-side.json" -q --timings -o "$w/run-timed" 2>&1 >/dev/null)
+if printf '%s\n' "$err" | $py -c '
+import re, sys
+lines = sys.stdin.read().splitlines()
+assert len(lines) == 1, lines
+m = re.fullmatch(r"timings: load ([0-9.]+) ms, run ([0-9.]+) ms, metrics ([0-9.]+) ms, format ([0-9.]+) ms, write ([0-9.]+) ms, sync ([0-9.]+) ms; in simulate ([0-9.]+) ms", lines[0])
+assert m, lines[0]
+v = [float(x) for x in m.groups()]
+assert sum(v[:6]) <= v[6] + 0.06, v  # each printed to 0.01 ms
+'; then ok timings.line; else bad "timings.line: $err"; fi
+[ -z "$("$ffr" simulate "$w/s-side.json" -q -o "$w/run-timed" 2>&1)" ] && ok timings.silent-without || bad timings.silent-without
 
 # 4. Refusals. Each damaged copy is made in its own folder (the sidecar's name is relative).
 copy() {  # copy DIR: ctl.json and its sidecar into $w/DIR, with the scenario
