@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <algorithm>
 #include <cstring>
+#include <utility>
 
 #include "io/errors.hpp"
 
@@ -97,17 +98,26 @@ Eigen::MatrixXd matrix_from_bytes(const JsonView& where, const char* p, long lon
   return out;
 }
 
-Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols,
-                                 bool allow_infinite) {
-  view.expect_object({"rows", "cols", "encoding", "data"});
+// The shape and encoding of a matrix stored as bytes ({"rows", "cols", "encoding", and `data_key`}),
+// checked against the expected shape (-1: any): returns {rows, cols}.
+std::pair<long long, long long> bytes_matrix_shape(const JsonView& view, Eigen::Index rows,
+                                                   Eigen::Index cols, const char* encoding,
+                                                   const char* data_key) {
+  view.expect_object({"rows", "cols", "encoding", data_key});
   const long long r = view.integer_or("rows", -1, 0, 100000000);
   const long long c = view.integer_or("cols", -1, 0, 100000000);
   if (r < 0) view.at("rows", "a row count").fail("a row count");
   if (c < 0) view.at("cols", "a column count").fail("a column count");
   if (rows >= 0 && r != rows) view.at("rows", "").fail(std::to_string(rows) + " rows");
   if (cols >= 0 && c != cols) view.at("cols", "").fail(std::to_string(cols) + " columns");
-  if (view.string("encoding", kPackedEncoding) != kPackedEncoding)
-    view.at("encoding", "").fail(std::string("\"") + kPackedEncoding + "\"");
+  if (view.string("encoding", encoding) != encoding)
+    view.at("encoding", "").fail(std::string("\"") + encoding + "\"");
+  return {r, c};
+}
+
+Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols,
+                                 bool allow_infinite) {
+  const auto [r, c] = bytes_matrix_shape(view, rows, cols, kPackedEncoding, "data");
   const JsonView data = view.at("data", "a base64 string");
   std::string bytes;
   if (!base64_decode(data.as_string("a base64 string"), bytes))
@@ -232,15 +242,7 @@ Eigen::MatrixXd matrix_from_json_or_sidecar(const JsonView& view, const MatrixSi
     view.at("offset_bytes", "").fail_message(
         "is a reference into a binary sidecar; expected the matrix itself (this file names no "
         "sidecar: /qp/binary)");
-  view.expect_object({"rows", "cols", "encoding", "offset_bytes"});
-  const long long r = view.integer_or("rows", -1, 0, 100000000);
-  const long long c = view.integer_or("cols", -1, 0, 100000000);
-  if (r < 0) view.at("rows", "a row count").fail("a row count");
-  if (c < 0) view.at("cols", "a column count").fail("a column count");
-  if (rows >= 0 && r != rows) view.at("rows", "").fail(std::to_string(rows) + " rows");
-  if (cols >= 0 && c != cols) view.at("cols", "").fail(std::to_string(cols) + " columns");
-  if (view.string("encoding", kSidecarEncoding) != kSidecarEncoding)
-    view.at("encoding", "").fail(std::string("\"") + kSidecarEncoding + "\"");
+  const auto [r, c] = bytes_matrix_shape(view, rows, cols, kSidecarEncoding, "offset_bytes");
   const std::size_t size = sidecar->bytes->size();
   const JsonView off = view.at("offset_bytes", "a byte offset");
   const long long offset = view.integer_or("offset_bytes", -1, 0, 1LL << 50);
