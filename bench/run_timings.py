@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""run_timings.py FFR SCENARIO [--controller CTL] [--repeat N] [--report FILE]: where the time of
-one `ffr simulate` goes, over N runs (default 20) after one warm-up: the whole process's wall time
+"""run_timings.py FFR SCENARIO [--controller CTL] [--npy] [--repeat N] [--report FILE]: where the
+time of one `ffr simulate` (or, when FFR is ffr-run, one `ffr-run`; --npy: `--timeseries npy`) goes, over N runs (default 20) after one warm-up: the whole process's wall time
 (start to exit, measured here) and the stages `--timings` prints (load, run, metrics, format,
 write, sync; docs/outputs.md "Where the time goes"), each as min / median / max in ms. The runs
 write into a scratch folder that is removed at the end."""
@@ -22,13 +22,15 @@ def main():
     ap.add_argument("ffr")
     ap.add_argument("scenario")
     ap.add_argument("--controller", default=None)
+    ap.add_argument("--npy", action="store_true")
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--report", default=None)
     a = ap.parse_args()
     work = tempfile.mkdtemp(prefix="ffr-bench-run-")
-    cmd = [a.ffr, "simulate", a.scenario, "-q", "--timings", "-o", os.path.join(work, "run")]
-    if a.controller:
-        cmd += ["--controller", a.controller]
+    sub = [] if os.path.basename(a.ffr) == "ffr-run" else ["simulate"]
+    extra = (["--controller", a.controller] if a.controller else []) + \
+        (["--timeseries", "npy"] if a.npy else [])
+    cmd = [a.ffr] + sub + [a.scenario, "-q", "--timings"] + extra + ["-o", os.path.join(work, "run")]
     rows = {s: [] for s in STAGES + ["in simulate", "whole process"]}
     try:
         for i in range(a.repeat + 1):
@@ -49,7 +51,7 @@ def main():
     finally:
         shutil.rmtree(work, ignore_errors=True)
     out = [f"# ffr simulate {os.path.basename(a.scenario)}: where the time goes",
-           "", f"`{' '.join(cmd[:3] + ['-q', '--timings'] + (cmd[7:] if a.controller else []))}`, "
+           "", f"`{' '.join(cmd[:-2])}`, "
            f"{a.repeat} runs after one warm-up; ms.", "",
            "| stage | min | median | max |", "|---|---:|---:|---:|"]
     for s, v in rows.items():

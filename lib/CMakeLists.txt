@@ -26,6 +26,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 ffr_library(ffr_io SOURCES io/errors.cpp io/json_reader.cpp io/json_matrix.cpp io/atomic_write.cpp
   io/interrupt.cpp io/output_guard.cpp io/hash.cpp io/csv.cpp io/json_writer.cpp io/provenance.cpp
+  io/memory.cpp
   DEPS nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::CRYPTO)
 # The dense kernels (matrix exponential, zero-order hold, eigenvalues), compiled once.
 ffr_library(ffr_dense SOURCES lti/dense.cpp DEPS ffr_io Eigen3::Eigen)

@@ -5,9 +5,11 @@
 #include "commands.hpp"
 #include "ffr/version.hpp"
 #include "io/interrupt.hpp"
+#include "io/memory.hpp"
 #include "qp/ipopt_qp.hpp"
 
 int main(int argc, char** argv) {
+  ffr::io::use_huge_page_heap();  // before any allocation of the run (io/memory.hpp)
   CLI::App app{
       "ffr: design, freeze and test two-layer fast frequency regulation (droop/VSM primary,\n"
       "MPC secondary) for multi-area grids with inverter-based resources.\n"

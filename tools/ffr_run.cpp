@@ -11,8 +11,10 @@
 #include "simulate_options.hpp"
 #include "ffr/version.hpp"
 #include "io/interrupt.hpp"
+#include "io/memory.hpp"
 
 int main(int argc, char** argv) {
+  ffr::io::use_huge_page_heap();  // before any allocation of the run (io/memory.hpp)
   CLI::App app{
       "ffr-run: run an ffr.scenario/1 file against the full-order plant with its frozen\n"
       "artifacts (open loop, or closed loop with primary, observer and MPC or PI-AGC); write\n"
