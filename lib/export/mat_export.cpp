@@ -364,8 +364,9 @@ Value csv_columns(const std::string& path) {
         names.emplace_back(f, len);
       } else if (c < names.size()) {
         if (numeric[c] < 0 && len > 0) {
+          const std::string first(f, len);  // named: stop points into it
           char* stop = nullptr;
-          std::strtod(std::string(f, len).c_str(), &stop);
+          std::strtod(first.c_str(), &stop);
           numeric[c] = *stop == '\0' ? 1 : 0;
           if (!numeric[c]) texts[c].assign(nums[c].size(), "");  // the empty fields before
         }
