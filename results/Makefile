@@ -146,7 +146,7 @@ $(OUT)/table4.md: $(foreach r,$(CL_RUNS),$(OUT)/runs/$(r)/metrics.json) plot/tab
 	  --run s8-pseudorandom=$(OUT)/runs/s8-pseudorandom:Southern \
 	  $(foreach d,0.6 0.7 0.8 0.9 1.0,--damping $(d)=$(OUT)/runs/s6-damping-$(d)) > /dev/null
 
-# ---- i21 hand-over (paper Remark 3; docs/closed_loop.md section 6) ----------------------------
+# ---- Remark 3 hand-over (paper Remark 3; docs/closed_loop.md section 6) ----------------------------
 # Scenario 4 with a deadband on primary regulation, without and with the supervisor's hand-over
 # to the MPC (which continues with controller-no-primary.json); the table from the two runs.
 HANDOVER_RUNS := s4-central-deadband s4-central-handover
@@ -155,7 +155,6 @@ $(OUT)/handover.md: $(foreach r,$(HANDOVER_RUNS),$(OUT)/runs/$(r)/metrics.json) 
 	  --run "deadband, no hand-over=$(OUT)/runs/s4-central-deadband" \
 	  --run "deadband + hand-over=$(OUT)/runs/s4-central-handover" > /dev/null
 handover: $(OUT)/runs/s4-central-deadband/metrics.json $(OUT)/runs/s4-central-handover/metrics.json
-# ---- end i21 hand-over ---------------------------------------------------------------------
 
 # Every figure of the main job (docs/plot.md), drawn by one process once every run it reads
 # exists: OUT/NAME.pdf and OUT/NAME.png, the captions in figures.md and the manifest

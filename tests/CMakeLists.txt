@@ -310,7 +310,7 @@ endforeach()
 set_tests_properties(cli.limits.mpc-dt PROPERTIES FIXTURES_REQUIRED mpc_artifacts)
 # Grid-code checks (lib/assess/checks.hpp) on analytic responses.
 ffr_test(assess_test assess/checks_test.cpp)
-# i21 hand-over: last, so that the unity batches of the files before it stay as they were.
+# Remark 3 hand-over: last, so that the unity batches of the files before it stay as they were.
 ffr_test(deadband_test closedloop/deadband_test.cpp)
 
 get_property(FFR_TEST_SOURCES GLOBAL PROPERTY FFR_TEST_SOURCES)
@@ -388,7 +388,7 @@ add_test(NAME cli.analyze
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/analyze_test.sh $<TARGET_FILE:ffr> ${FFR_PLOT_PYTHON}
                  ${PROJECT_SOURCE_DIR} ${FFR_KSA_WORK})
 set_tests_properties(cli.analyze PROPERTIES FIXTURES_REQUIRED ksa_artifacts COST 5)
-# --- issue 19: JSON Schemas and the Python module ------------------------------------------
+# --- JSON Schemas and the Python module ------------------------------------------
 # The JSON Schemas of docs/schema/ (tests/schema/schema_test.py): valid draft 2020-12 schemas;
 # every committed config and every artifact kind (made on the small corpus grid) validates;
 # "$schema" accepted at the top of an input file; the malformed corpus split into not-JSON,
@@ -415,4 +415,3 @@ if(FFR_PYTHON_MODULE)
                    ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/python-docs-example)
   set_tests_properties(python.docs-example PROPERTIES ENVIRONMENT "${FFR_PYTHONPATH};MPLBACKEND=Agg" COST 15)
 endif()
-# --- end issue 19 ----------------------------------------------------------------------------

@@ -35,7 +35,7 @@ void form_outputs(const model::Model& m, const LoopSystem& loop, const Eigen::Ma
   for (int j = 0; j < N; ++j) {
     const int fs = m.regions[static_cast<std::size_t>(j)].frequency_state;
     r.df.col(j) = xp.col(fs);
-    // With a deadband (i21) the primary's input is e, recorded per sample, not −Δf.
+    // With a deadband the primary's input is e, recorded per sample, not −Δf.
     Af.row(j) = cut ? Eigen::RowVectorXd(cut->A_open.row(fs).segment(pp.first, pp.size))
                     : Eigen::RowVectorXd(loop.plant_A.row(fs));
     Bdf.row(j) = loop.plant_B_disturbance.row(fs);
@@ -91,7 +91,7 @@ void check_memory(const sim::Scenario& s, const model::Model& m, const LoopSyste
   // X, Δf, RoCoF, u_prim, u, μ, ΔP̂, ΔP, the tie flows and the time per sample; the text of
   // timeseries.csv (about 16 characters a number).
   const double cols = static_cast<double>(loop.layout.size) + 7.0 * N + L + 2.0 +
-                      (s.control.deadband.present ? N : 0.0);  // + the primary input e (i21)
+                      (s.control.deadband.present ? N : 0.0);  // + the primary input e
   const double per_sample = 8.0 * cols + 16.0 * (1.0 + 7.0 * N + L);
   // Each MPC solve keeps its parameter, plan and slacks (and a row of mpc_log.csv).
   const double per_solve =
@@ -155,7 +155,7 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
   }
   std::optional<MpcRuntime> mpc;
   if (use_mpc) mpc.emplace(*k, lay, c.backend);
-  // i21 hand-over: the deadband's switched loop, and the supervisor's second MPC (no primary in
+  // Remark 3 hand-over: the deadband's switched loop, and the supervisor's second MPC (no primary in
   // its prediction: its parameter takes no primary states).
   std::optional<PrimaryInputs> cut;
   std::optional<SwitchedLoop> switched;
@@ -207,7 +207,7 @@ RunResult run(const RunInputs& in, const ProgressFn& progress, const TestHooks* 
     // 3. SCADA instants: an MPC solve or an AGC dispatch.
     for (; next_scada < grid.scada.size() && grid.scada[next_scada] <= now + tol; ++next_scada) {
       if (use_handover && !handed_over) {
-        // The supervisor (i21): every |Δf_i| within b + margin at confirm_instants consecutive
+        // The supervisor: every |Δf_i| within b + margin at confirm_instants consecutive
         // instants, after the excursion left it, hands the recovery to the MPC.
         double worst = 0.0;
         for (int f : frequency_states) worst = std::max(worst, std::abs(X(f)));

@@ -46,7 +46,7 @@ struct RunResult {
   /// The PI-AGC's gains and sampled-data stability (runs with secondary "pi_agc").
   std::optional<AgcSetup> agc;
   sim::IntegratorStats cvode_stats;
-  // i21 hand-over: the deadband's switches, and the supervisor's hand-over (t < 0: none) with
+  // Remark 3 hand-over: the deadband's switches, and the supervisor's hand-over (t < 0: none) with
   // the primary output moved into the MPC setpoint then (pu of the IBR rating).
   std::vector<DeadbandSwitch> deadband_switches;
   double handover_t_s = -1.0;

@@ -1,7 +1,7 @@
 #pragma once
 /// @file deadband.hpp
 /// The deadband on primary regulation with hysteresis, and the loop it makes piecewise affine
-/// (paper Remark 3; docs/closed_loop.md §6). i21 hand-over.
+/// (paper Remark 3; docs/closed_loop.md §6). Remark 3 hand-over.
 ///
 /// The primary filters of region i take e_i instead of −Δf_i:
 ///

@@ -73,7 +73,7 @@ LoopSystem assemble_loop(const model::Model& m, const primary::PrimaryArtifact* 
   return s;
 }
 
-// ---- i21 hand-over (Remark 3) --------------------------------------------------------------
+// ---- Remark 3 hand-over (Remark 3) --------------------------------------------------------------
 PrimaryInputs cut_primary_inputs(const LoopSystem& loop, const model::Model& m,
                                  const primary::PrimaryArtifact& primary,
                                  const mpc::Controller* k) {
@@ -104,6 +104,5 @@ PrimaryInputs cut_primary_inputs(const LoopSystem& loop, const model::Model& m,
   }
   return p;
 }
-// ---- end i21 hand-over ---------------------------------------------------------------------
 
 }  // namespace ffr::closedloop

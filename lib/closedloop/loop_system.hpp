@@ -50,7 +50,7 @@ struct LoopSystem {
 LoopSystem assemble_loop(const model::Model& model, const primary::PrimaryArtifact* primary,
                          const mpc::Controller* controller, bool agc);
 
-// ---- i21 hand-over (Remark 3) --------------------------------------------------------------
+// ---- Remark 3 hand-over (Remark 3) --------------------------------------------------------------
 /// The loop with its primary inputs cut (docs/closed_loop.md §6): the filters of region i take
 /// e_i instead of −Δf_i. E's column i is the loop's response to a unit e_i (the filter input
 /// B_i, and the feed-through D_i into the plant's and the observer's IBR input), so that
@@ -63,6 +63,5 @@ struct PrimaryInputs {
 PrimaryInputs cut_primary_inputs(const LoopSystem& loop, const model::Model& model,
                                  const primary::PrimaryArtifact& primary,
                                  const mpc::Controller* controller);
-// ---- end i21 hand-over ---------------------------------------------------------------------
 
 }  // namespace ffr::closedloop

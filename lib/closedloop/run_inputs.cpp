@@ -13,7 +13,7 @@ namespace ffr::closedloop {
 namespace {
 
 using sim::Secondary;
-// Relative agreement of the two controllers' observers (i21): both come from the same reduced
+// Relative agreement of the two controllers' observers: both come from the same reduced
 // model and observer settings, so they differ by rounding at most.
 constexpr double kHandoverObserverTolerance = 1e-9;
 
@@ -23,7 +23,7 @@ std::string list_names(const std::vector<std::string>& v) {
   return out;
 }
 
-// ---- i21 hand-over: the second controller must continue the first one's loop ----------------
+// ---- Remark 3 hand-over: the second controller must continue the first one's loop ----------------
 // The observer keeps running through the hand-over (it is driven by the measured total
 // injection μ, so it needs no switch), so the second controller must have the same observer;
 // and the same grid, regions, reduced model and timing.
@@ -74,7 +74,6 @@ void check_handover_controller(const mpc::Controller& first, const mpc::Controll
                        first_path + "; expected the same observer" + why);
   }
 }
-// ---- end i21 hand-over ---------------------------------------------------------------------
 
 }  // namespace
 
@@ -100,7 +99,7 @@ io::Json artifacts_json(const RunInputs& in) {
                                {"edited", k.edited},
                                {"designed_from_edited", inputs}};
   }
-  if (in.handover_controller) {  // i21 hand-over
+  if (in.handover_controller) {  // Remark 3 hand-over
     const mpc::Controller& k = *in.handover_controller;
     artifacts["handover_controller"] = {{"file", k.file},
                                         {"hash_sha256", k.hash},

@@ -19,7 +19,7 @@ struct RunInputs {
   model::Model model;  ///< the plant: the scenario's grid with grid_set applied
   std::optional<primary::PrimaryArtifact> primary;
   std::optional<mpc::Controller> controller;
-  /// i21 hand-over: the controller the MPC continues with once primary regulation is off
+  /// Remark 3 hand-over: the controller the MPC continues with once primary regulation is off
   /// (control.handover.controller; primary_in_prediction false, the same observer).
   std::optional<mpc::Controller> handover_controller;
   bool accept_edited = false;  ///< artifacts whose payload hash no longer matches were let through

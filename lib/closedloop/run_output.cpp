@@ -240,7 +240,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
   }
   j["failed_qp_solves"] = s.failed_qp_solves;
   j["mpc_solves"] = s.mpc_solves;
-  if (c.present && c.deadband.present) {  // i21 hand-over
+  if (c.present && c.deadband.present) {  // Remark 3 hand-over
     const std::size_t N = in.model.regions.size();
     std::vector<int> off(N, 0), on(N, 0);
     io::Json switches = io::Json::array();

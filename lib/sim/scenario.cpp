@@ -105,7 +105,7 @@ void load_disturbances(const JsonView& root, const std::string& path, Scenario& 
   }
 }
 
-// ---- i21 hand-over (Remark 3): control.deadband and control.handover ----------------------
+// ---- Remark 3 hand-over (Remark 3): control.deadband and control.handover ----------------------
 constexpr double kMaxDeadbandHz = 0.5;  // far beyond any AGC deadband (mHz to tens of mHz)
 
 void load_handover(const JsonView& c, const std::string& path, Scenario& s) {
@@ -148,7 +148,6 @@ void load_handover(const JsonView& c, const std::string& path, Scenario& s) {
                       "\"mpc\"");
   }
 }
-// ---- end i21 hand-over ----------------------------------------------------------------------
 
 void load_control(const JsonView& root, const std::string& path, Scenario& s) {
   auto c = root.find("control");

@@ -78,7 +78,7 @@ enum class Secondary { kNone, kMpc, kPiAgc };
 enum class Propagator { kZeroOrderHold, kCvode };
 enum class Detector { kOracle, kRocof };
 
-// ---- i21 hand-over (Remark 3) ------------------------------------------------------------
+// ---- Remark 3 hand-over (Remark 3) ------------------------------------------------------------
 /// The deadband on primary regulation (`control.deadband`, docs/closed_loop.md §6): the primary
 /// filters' input is e_i = −Δf_i while region i is engaged (step type) or e_i = −(Δf_i − s b)
 /// (non-step: continuous at the band edge, s the sign of Δf_i), and 0 while it is not. A region
@@ -102,7 +102,6 @@ struct HandoverSpec {
   double margin_hz = 0.0;
   int confirm_instants = 1;
 };
-// ---- end i21 hand-over ---------------------------------------------------------------------
 
 /// The closed-loop part of a scenario (docs/scenario.md §5); absent: the open-loop run.
 struct ControlSpec {
@@ -129,8 +128,8 @@ struct ControlSpec {
   std::uint64_t reinit_seed = 1;
   Propagator propagator = Propagator::kZeroOrderHold;
   double effort_window_s = 30.0;
-  DeadbandSpec deadband;  ///< i21 hand-over
-  HandoverSpec handover;  ///< i21 hand-over
+  DeadbandSpec deadband;  ///< Remark 3 hand-over
+  HandoverSpec handover;  ///< Remark 3 hand-over
 };
 
 struct Scenario {

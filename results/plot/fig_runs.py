@@ -366,7 +366,7 @@ def comparison_figure(runs, labels, tmax, regions, width):
     return fig
 
 
-# ---- i21 hand-over (Remark 3) ------------------------------------------------------------------
+# ---- Remark 3 hand-over (Remark 3) ------------------------------------------------------------------
 def handover_figure(without, with_handover, tmax, t_zoom=2.0):
     """The deadband pair: Δf of every region without (dashed) and with (solid) the hand-over,
     enlarged after t_zoom around the band ±b (dash-dot-dot), and below the total IBR injection μ
@@ -410,4 +410,3 @@ def handover_figure(without, with_handover, tmax, t_zoom=2.0):
     panel_label(zoom, f"after {t_zoom:g} s")
     legend_axes(fig, leg, handles, 2)
     return fig
-# ---- end i21 hand-over ---------------------------------------------------------------------------

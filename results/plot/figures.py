@@ -157,7 +157,7 @@ class MainJob:
     def fig12(self):
         return fig_runs.profile_figure(self.run("runs/s8-pseudorandom"), "Southern")
 
-    def handover(self):  # i21 hand-over (Remark 3)
+    def handover(self):  # Remark 3 hand-over (Remark 3)
         return fig_runs.handover_figure(self.run("runs/s4-central-deadband"),
                                         self.run("runs/s4-central-handover"), tmax=30.0)
 

@@ -625,7 +625,7 @@ TEST_CASE("a closed-loop run that would not fit in the memory limit is refused b
   CHECK_NOTHROW(closedloop::run(in, {}, nullptr, 1.0));
 }
 
-// ---- i21 hand-over (Remark 3): the deadband and the supervisor on the KSA loop --------------
+// ---- Remark 3 hand-over (Remark 3): the deadband and the supervisor on the KSA loop --------------
 namespace {
 
 // The controller the MPC continues with after the hand-over: the case sheet's settings with
@@ -806,4 +806,3 @@ TEST_CASE("the hand-over controller must continue the first one's loop, or the r
                                                 "differs from the observer of " + k.dir +
                                                 "/controller.json; expected the same observer"));
 }
-// ---- end i21 hand-over ----------------------------------------------------------------------

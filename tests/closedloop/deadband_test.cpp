@@ -1,4 +1,4 @@
-// i21 hand-over: the deadband with hysteresis on a one-region loop against independent
+// Remark 3 hand-over: the deadband with hysteresis on a one-region loop against independent
 // references: the static deadband against its definition, the band crossings against bisection
 // on the exact solution (Eigen's own matrix exponential, not the runner's zero-order hold), the
 // free motion inside the band against its closed form, and the dwell before re-engagement.
