@@ -13,6 +13,10 @@ namespace {
 
 using qp::kInf;
 
+// Coordination iterations without a new best objective (by more than the tolerance) after
+// which the iterates are taken to wander under the local QPs' noise floor.
+constexpr int kStaleIterations = 20;
+
 double max_abs_row(const std::vector<Eigen::MatrixXd>& y, Eigen::Index row, Eigen::Index col) {
   double m = 0.0;
   for (const Eigen::MatrixXd& Y : y) m = std::max(m, std::abs(Y(row, col)));
@@ -550,6 +554,13 @@ struct DistributedSolver::Impl {
     }
     for (Local& lc : local) lc.time_s = 0.0;
     const double alpha = 1.0 / std::max(1, d.num_colours);
+    const double noise_floor =
+        std::max({s.eta_frequency, s.eta_rocof, s.eta_tie, s.eta_scheduled}) * qs.feasibility_tolerance;
+    double best_J = J;
+    int stale = 0;
+    Eigen::MatrixXd best_D = D;
+    Trajectories best_tr = tr;
+    Eigen::VectorXd best_e = e;
     int failures = 0;
     std::string failure;
     for (int it = 0; it < max_it; ++it) {
@@ -590,17 +601,37 @@ struct DistributedSolver::Impl {
       const double Jn = objective(free, trn, Dn, en);
       r.coordination_iterations = it + 1;
       const double decrease = J - Jn;
+      const double step = (Dn - D).cwiseAbs().maxCoeff();
       if (failures) break;
-      // The combination lowers J in exact arithmetic; the local QPs are solved to their
-      // tolerances, so near the optimum a step may not: it is then not taken (J never rises).
-      if (!(decrease > 0.0)) break;
+      // The combination lowers J in exact arithmetic. The local QPs meet their rows only to
+      // feasibility_tolerance, and a row of a slack costing eta per unit, off by that much,
+      // moves J by up to eta × tolerance (the noise floor): a step that raises J by less is
+      // taken (the iterates go on converging under the noise) but never returned unless it is
+      // the best; one that raises J by more is not taken and ends the iterations.
+      if (!(decrease > -noise_floor)) break;
       D = std::move(Dn);
       tr = std::move(trn);
       e = en;
       J = Jn;
       r.objective_by_iteration.push_back(J);
-      if (decrease <= s.coordination.tolerance * std::max(1.0, std::abs(J))) break;
+      const double resolution = s.coordination.tolerance * std::max(1.0, std::abs(J));
+      stale = J < best_J - resolution ? 0 : stale + 1;
+      if (J < best_J) {
+        best_J = J;
+        best_D = D;
+        best_tr = tr;
+        best_e = e;
+      }
+      // Converged: the moves stand still, or J fell by less than the tolerance.
+      if (step <= s.coordination.tolerance * std::max(1.0, D.cwiseAbs().maxCoeff())) break;
+      if (decrease >= 0.0 && decrease <= resolution) break;
+      // Wandering under the noise floor: no new best by more than the tolerance for a while.
+      if (stale >= kStaleIterations) break;
     }
+    D = std::move(best_D);
+    tr = std::move(best_tr);
+    e = std::move(best_e);
+    J = best_J;
     for (const Local& lc : local) r.area_solve_time_max_s = std::max(r.area_solve_time_max_s, lc.time_s);
     r.moves = D;
     r.slacks = e;

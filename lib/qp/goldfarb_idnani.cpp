@@ -215,6 +215,70 @@ class GoldfarbIdnani final : public QpSolver {
       active_.erase(active_.begin() + static_cast<std::ptrdiff_t>(k));
       u_.erase(u_.begin() + static_cast<std::ptrdiff_t>(k));
     };
+    // Iterative refinement of the active set's KKT point. Rows whose slacks cost eta per unit
+    // have multipliers of eta's size (1e6 in the MPC), and the stationarity H x + g − N u = 0
+    // cancels terms that large: after many updates of J and R its residual z is near 1e-8 of
+    // that scale, 1e-2 in the moves' rows, where H is only 2(SᵀQS + R), so moves 1e-3 pu off.
+    // One Newton step on the linear KKT system of the active set with the same factorisation
+    // (HΔx − NΔu = −z, NᵀΔx = r_A with r_A = b − Nᵀx on the active rows):
+    //   Δu = R⁻¹(R⁻ᵀ r_A + J₁ᵀ z),  Δx = J₁ R⁻ᵀ r_A − J₂ J₂ᵀ z.
+    // A multiplier it turns negative marks a row that is not active at the accurate point: the
+    // most negative is dropped and the step taken again on the smaller set. Returns whether x
+    // moved (the caller then scans the rows again, adding any the accurate point violates).
+    Eigen::VectorXd rz(n), rzn(n), rxn;
+    std::vector<double> run_u;
+    auto kkt_residual = [&](const Eigen::VectorXd& x, const std::vector<double>& u, Eigen::VectorXd& z) {
+      z.noalias() = p.H * x;
+      z += p.g;
+      for (std::size_t k = 0; k < active_.size(); ++k)
+        z -= (active_[k].side * u[k]) * p.A.row(active_[k].row).transpose();
+      return n > 0 ? z.cwiseAbs().maxCoeff() : 0.0;
+    };
+    auto refine = [&](auto&& drop_row) {
+      bool moved = false, dropped = false;
+      double norm = kkt_residual(x_, u_, rz);
+      while (true) {
+        const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+        Eigen::VectorXd w(q), v(q);
+        for (Eigen::Index k = 0; k < q; ++k) {
+          const Constraint& c = active_[static_cast<std::size_t>(k)];
+          w(k) = rhs(c) - c.side * p.A.row(c.row).dot(x_);
+        }
+        if (q > 0) {
+          const auto Rq = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
+          Rq.transpose().solveInPlace(w);  // R⁻ᵀ r_A
+          v.noalias() = J_.leftCols(q).transpose() * rz;
+          v += w;
+          Rq.solveInPlace(v);  // Δu
+        }
+        const Eigen::VectorXd t = J_.rightCols(n - q).transpose() * rz;
+        rxn = x_;
+        rxn.noalias() -= J_.rightCols(n - q) * t;
+        if (q > 0) rxn.noalias() += J_.leftCols(q) * w;
+        if (!rxn.allFinite() || !v.allFinite()) return moved;
+        run_u = u_;
+        Eigen::Index most = -1;
+        for (Eigen::Index k = 0; k < q; ++k) {
+          run_u[static_cast<std::size_t>(k)] += v(k);
+          if (run_u[static_cast<std::size_t>(k)] < 0.0 &&
+              (most < 0 || run_u[static_cast<std::size_t>(k)] < run_u[static_cast<std::size_t>(most)]))
+            most = k;
+        }
+        if (most >= 0) {
+          x_ = rxn;
+          u_ = run_u;
+          drop_row(static_cast<std::size_t>(most));
+          norm = kkt_residual(x_, u_, rz);
+          moved = dropped = true;
+          continue;
+        }
+        const double norm_new = kkt_residual(rxn, run_u, rzn);
+        if (!dropped && !(norm_new < norm)) return moved;
+        x_ = rxn;
+        u_ = run_u;
+        return true;
+      }
+    };
     auto fail = [&](QpStatus status, std::string message, int iterations) {
       res.status = status;
       res.message = std::move(message);
@@ -224,6 +288,7 @@ class GoldfarbIdnani final : public QpSolver {
     };
 
     int iterations = 0;
+    int refinements = 3;  // refinement rounds (each followed by a scan of the rows)
     double primal = 0.0;  // the final scan's largest violation
     while (true) {
       // Step 1: the most violated constraint.
@@ -247,7 +312,10 @@ class GoldfarbIdnani final : public QpSolver {
           }
         }
       }
-      if (pick.row < 0) break;  // primal feasible: optimal
+      if (pick.row < 0) {  // primal feasible: optimal, once refined
+        if (refinements-- > 0 && refine(drop)) continue;
+        break;
+      }
       np_ = static_cast<double>(pick.side) * p.A.row(pick.row).transpose();
       const double b_pick = rhs(pick);
       double u_new = 0.0;

@@ -18,6 +18,7 @@
 #include "mpc/distributed_qp.hpp"
 #include "primary/primary_artifact.hpp"
 #include "primary/primary_design.hpp"
+#include "qp/qp.hpp"
 #include "reduce/reduction.hpp"
 #include "reduce/reduction_io.hpp"
 #include "sim/scenario.hpp"
@@ -30,9 +31,12 @@ namespace {
 // The agreement criteria: the objective to 1e-6 relative, the moves to 1e-5 pu.
 constexpr double kObjectiveRelative = 1e-6;
 constexpr double kMovesPu = 1e-5;
-// Iterated to convergence: the cap is far above what the cases take (tens to a few hundred),
-// and a zero tolerance stops only when an iteration no longer lowers the objective.
+// Iterated to convergence: the cap is far above what the cases take (tens to a few hundred);
+// the tolerance stops the iterations when J falls by less than 1e-12 of itself in one
+// iteration or sets no new best by that much in 20 (the local QPs' noise floor, eta × their
+// feasibility tolerance, is far above J's round-off: docs/controller.md).
 constexpr int kConverged = 20000;
+constexpr double kConvergedTolerance = 1e-12;
 // Superposition of step responses against simulation: round-off of Ω-term sums (1e-9 relative
 // leaves room for the 1e-9 coupling tolerance's dropped responses on the ring).
 constexpr double kSuperposition = 1e-9;
@@ -69,7 +73,7 @@ const Plant& ring_plant() {
 }
 
 mpc::Controller design(const Plant& p, const std::string& mpc_file, bool distributed,
-                       int max_iterations = kConverged, double tolerance = 0.0) {
+                       int max_iterations = kConverged, double tolerance = kConvergedTolerance) {
   mpc::MpcConfig cfg = mpc::load_mpc_config(test::source_path(mpc_file), p.reduced.region_names);
   if (distributed) {
     cfg.mpc.architecture = mpc::Architecture::kDistributed;
@@ -135,9 +139,10 @@ closedloop::RunInputs scenario(const Plant& p, const std::string& file,
 // The centralised QP's objective ½vᵀHv + (Gp + c)ᵀv for moves D (N x Ω) at p, with the smallest
 // slacks they need: the prediction model SIMULATED step by step (ξ_{k+1} = Φ ξ_k + Γ_u u_k +
 // Γ_d ΔP̂), independently of the distributed code's superposition of step responses. Also the
-// largest headroom violation (pu).
+// largest headroom violation (pu) and the sum of the slacks (0: no soft row is active).
 double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
-                           const Eigen::MatrixXd& D, double* headroom = nullptr) {
+                           const Eigen::MatrixXd& D, double* headroom = nullptr,
+                           double* slack_sum = nullptr) {
   const mpc::PredictionModel& pm = k.prediction;
   const mpc::MpcSettings& s = k.settings;
   const Eigen::Index N = pm.Gamma_u.cols(), L = pm.C_t.rows(), nxi = pm.Phi.rows();
@@ -161,11 +166,12 @@ double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
   simulate(D, F, T, M);
   simulate(Eigen::MatrixXd::Zero(N, Om), F0, T0, M0);
   const double f0 = k.f0_hz, rs = f0 / (nr * s.dt_s);
-  double J = 0.0, eps2 = 0.0;
+  double J = 0.0, eps2 = 0.0, eps1 = 0.0;
   auto slack = [&](double worst, double bound, double eta) {
     const double e = std::max(0.0, worst - bound);
     J += eta * e;
     eps2 += e * e;
+    eps1 += e;
   };
   for (Eigen::Index i = 0; i < N; ++i) {
     const std::size_t ii = static_cast<std::size_t>(i);
@@ -182,16 +188,21 @@ double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
     slack(T.row(l).tail(Om).cwiseAbs().maxCoeff(), s.tie_limit_pu, s.eta_tie);
   if (headroom)
     *headroom = std::max((-s.p_star - M.array()).maxCoeff(), (M.array() - (1.0 - s.p_star)).maxCoeff());
+  if (slack_sum) *slack_sum = eps1;
   return J + s.slack_quadratic_weight * eps2;
 }
 
+// Where the moves are held to kMovesPu. Where soft rows of several regions' moves are active
+// at the optimum (their slacks shared by the local QPs), the cooperative scheme can stop at a
+// point no single neighbourhood improves (coupled constraints: docs/controller.md); there the
+// objective is checked, and that the centralised optimum is a fixed point of the scheme.
+enum class Moves { kEveryInstant, kWhereSoftRowsInactive };
+
 // The centralised run, then at each of its SCADA instants the distributed scheme from the same
 // parameter, iterated to convergence.
-// `check_moves`: the moves to kMovesPu too (KSA; on the ring the objective's flat directions
-// leave the moves ~4e-3 pu apart at the local QPs' tolerance floor: docs/controller.md).
 void check_agreement(const Plant& p, const std::string& mpc_file, const std::string& scen,
                      const std::vector<std::pair<std::string, std::string>>& regions,
-                     bool check_moves) {
+                     Moves check_moves) {
   const mpc::Controller central = design(p, mpc_file, false);
   const mpc::Controller dist = design(p, mpc_file, true);
   const closedloop::RunResult run = closedloop::run(scenario(p, scen, regions, central));
@@ -200,8 +211,10 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
   const int N = central.num_regions(), Om = central.settings.horizon_steps;
   mpc::DistributedSolver solver(dist.distributed, dist.prediction, dist.settings, dist.ibr_share,
                                 dist.f0_hz, dist.qp_settings, 1);
-  double worst_obj = 0.0, worst_moves = 0.0;
-  int most_iterations = 0;
+  mpc::DistributedSolver from_optimum(dist.distributed, dist.prediction, dist.settings,
+                                      dist.ibr_share, dist.f0_hz, dist.qp_settings, 1);
+  double worst_obj = 0.0, worst_moves = 0.0, worst_fixed = 0.0;
+  int most_iterations = 0, checked_moves = 0;
   for (const closedloop::SolveRecord& rec : run.solves) {
     CAPTURE(rec.t_s);
     const mpc::DistributedResult r = solver.solve(rec.parameter, central.settings.applied_steps);
@@ -213,8 +226,8 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     for (int j = 1; j < Om; ++j) moves.col(j) = rec.plan.col(j) - rec.plan.col(j - 1);
     // Both evaluated the same way (simulated, the slacks exact): the QPs' own objectives carry
     // their slacks' solver tolerance (1e-9 of rows whose slack costs 1e6 per unit).
-    double headroom = 0.0;
-    const double j_central = simulated_objective(central, rec.parameter, moves);
+    double headroom = 0.0, slacks = 0.0;
+    const double j_central = simulated_objective(central, rec.parameter, moves, nullptr, &slacks);
     const double j_dist = simulated_objective(central, rec.parameter, r.moves, &headroom);
     // Agreement to 1e-6 relative, above a floor: a local QP meets its rows only to
     // feasibility_tolerance, and one frequency row off by that much moves its slack's cost by
@@ -223,47 +236,116 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     const double obj = std::max(0.0, std::abs(j_dist - j_central) - floor) / std::max(1.0, std::abs(j_central));
     const double mv = (r.moves - moves).cwiseAbs().maxCoeff();
     CHECK(obj <= kObjectiveRelative);
-    if (check_moves) CHECK(mv <= kMovesPu);
+    if (check_moves == Moves::kEveryInstant || slacks == 0.0) {
+      CHECK(mv <= kMovesPu);
+      worst_moves = std::max(worst_moves, mv);
+      ++checked_moves;
+    }
+    // The centralised optimum is a fixed point: started there, the scheme stays there.
+    from_optimum.reset();
+    const mpc::DistributedResult fixed = from_optimum.solve(rec.parameter, 0, 0, &moves);
+    REQUIRE(fixed.status == qp::QpStatus::kSolved);
+    const double fx = (fixed.moves - moves).cwiseAbs().maxCoeff();
+    CHECK(fx <= kMovesPu);
+    worst_fixed = std::max(worst_fixed, fx);
     // The hard rows: met to the QP's feasibility tolerance (scaled as the solver scales it).
     CHECK(headroom <= kHeadroomPu);
     // The distributed objective (superposed step responses) is the simulated one.
     CHECK(std::abs(r.objective - j_dist) <= kSuperposition * std::max(1.0, std::abs(j_dist)));
     worst_obj = std::max(worst_obj, obj);
-    worst_moves = std::max(worst_moves, mv);
     most_iterations = std::max(most_iterations, r.coordination_iterations);
-    // The objective never rises along the iterations (the convex-combination argument).
+    // The objective never rises along the iterations by more than the local QPs' noise floor
+    // (the convex-combination argument, with rows met to the feasibility tolerance), and the
+    // answer is the best iterate.
     for (std::size_t k = 1; k < r.objective_by_iteration.size(); ++k)
-      CHECK(r.objective_by_iteration[k] <=
-            r.objective_by_iteration[k - 1] * (1 + 1e-12) + 1e-9);  // round-off of J's sums
+      CHECK(r.objective_by_iteration[k] <= r.objective_by_iteration[k - 1] + floor);
+    for (double jk : r.objective_by_iteration) CHECK(r.objective <= jk);
   }
-  INFO("worst objective " << worst_obj << ", worst move " << worst_moves << " pu, iterations "
-                          << most_iterations);
+  INFO("worst objective " << worst_obj << ", worst move " << worst_moves << " pu at "
+                          << checked_moves << " instants, from the optimum " << worst_fixed
+                          << " pu, iterations " << most_iterations);
   CHECK(worst_obj <= kObjectiveRelative);
+  CHECK(checked_moves > 0);
 }
 
 }  // namespace
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of KSA s4",
           "[mpc][distributed]") {
-  check_agreement(ksa_plant(), "configs/mpc/ksa-2030.json", "configs/scenarios/s4-central.json", {}, true);
+  check_agreement(ksa_plant(), "configs/mpc/ksa-2030.json", "configs/scenarios/s4-central.json", {}, Moves::kEveryInstant);
 }
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of KSA s7",
           "[mpc][distributed]") {
   check_agreement(ksa_plant(), "configs/mpc/ksa-2030-wide-band.json",
-                  "configs/scenarios/s7-multi-area.json", {}, true);
+                  "configs/scenarios/s7-multi-area.json", {}, Moves::kEveryInstant);
 }
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of ring-8 s4",
           "[mpc][distributed]") {
   check_agreement(ring_plant(), "configs/mpc/generic.json", "configs/scenarios/s4-central.json",
-                  {{"Central", "R1"}, {"Western", "R4"}}, false);
+                  {{"Central", "R1"}, {"Western", "R4"}}, Moves::kEveryInstant);
 }
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of ring-8 s7",
           "[mpc][distributed]") {
   check_agreement(ring_plant(), "configs/mpc/generic.json", "configs/scenarios/s7-multi-area.json",
-                  {{"Western", "R3"}, {"Eastern", "R6"}}, false);
+                  {{"Western", "R3"}, {"Eastern", "R6"}}, Moves::kWhereSoftRowsInactive);
+}
+
+TEST_CASE("the centralised QP's answers on ring-8 s7 are the exact optima of their active sets",
+          "[mpc][distributed][qp]") {
+  // The Goldfarb-Idnani refinement (docs/controller.md, "QP backends"): the QPs of the ring's
+  // run, solved in order with warm starts as the runtime does, against the KKT system of each
+  // answer's active set solved by full-pivot LU (independent of the solver's factors), which is
+  // the optimum when its multipliers have their sides' signs and it meets every row. Without
+  // the refinement the moves were up to 1e-3 pu off it.
+  const Plant& p = ring_plant();
+  const mpc::Controller central = design(p, "configs/mpc/generic.json", false);
+  const closedloop::RunResult run = closedloop::run(scenario(
+      p, "configs/scenarios/s7-multi-area.json", {{"Western", "R3"}, {"Eastern", "R6"}}, central));
+  REQUIRE(run.solves.size() >= 10);
+  const mpc::CondensedQp& cq = central.qp;
+  auto solver = qp::make_goldfarb_idnani_solver();
+  qp::ActiveSet warm = cq.slack_bounds();
+  const Eigen::Index nm = cq.num_moves;
+  double worst = 0.0;
+  int with_slacks = 0;
+  for (const closedloop::SolveRecord& rec : run.solves) {
+    CAPTURE(rec.t_s);
+    const qp::QpProblem P = cq.instantiate(rec.parameter);
+    const qp::QpResult r = solver->solve(P, central.qp_settings, &warm);
+    REQUIRE(r.status == qp::QpStatus::kSolved);
+    warm = r.active;
+    const Eigen::Index n = P.g.size(), q = static_cast<Eigen::Index>(r.active.rows.size());
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + q, n + q);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + q);
+    K.topLeftCorner(n, n) = P.H;
+    rhs.head(n) = -P.g;
+    for (Eigen::Index k = 0; k < q; ++k) {
+      const int row = r.active.rows[static_cast<std::size_t>(k)];
+      const int side = r.active.sides[static_cast<std::size_t>(k)];
+      K.block(0, n + k, n, 1) = -P.A.row(row).transpose();
+      K.block(n + k, 0, 1, n) = P.A.row(row);
+      rhs(n + k) = side > 0 ? P.lower(row) : P.upper(row);
+    }
+    const Eigen::VectorXd sol = K.fullPivLu().solve(rhs);
+    // Its multipliers' signs (y = multiplier of aᵀx at its lower bound, > 0; at its upper, < 0),
+    // to 1e-6 of multipliers up to 1e6, and its rows met to 10 × the QP's feasibility tolerance.
+    for (Eigen::Index k = 0; k < q; ++k)
+      CHECK(sol(n + k) * r.active.sides[static_cast<std::size_t>(k)] >= -1e-6);
+    const Eigen::VectorXd ax = P.A * sol.head(n);
+    CHECK((P.lower - ax).cwiseMax(ax - P.upper).maxCoeff() <= kHeadroomPu);
+    if (sol.segment(nm, n - nm).maxCoeff() > 0.0) ++with_slacks;
+    // The moves (pu) to 1e-8: both answers carry the KKT matrix's conditioning (multipliers of
+    // 1e6 against the moves' curvature 2r = 2) times round-off; measured up to 1.1e-9, and 4e-3
+    // without the refinement.
+    const double dx = (r.x.head(nm) - sol.head(nm)).cwiseAbs().maxCoeff();
+    worst = std::max(worst, dx);
+    CHECK(dx <= 1e-8);
+  }
+  INFO("largest move error " << worst << " pu; instants with active slacks " << with_slacks);
+  CHECK(with_slacks > 0);  // the case the test is about
 }
 
 TEST_CASE("distributed MPC with 1 and 3 coordination iterations keeps KSA s4 feasible and stable",
