@@ -485,16 +485,13 @@ struct DistributedSolver::Impl {
       P.lower(row) = 0.0;
       P.upper(row++) = kInf;
     }
+    // The solver ends on a scan of every row (primal feasible to the tolerance) and checks its
+    // stationarity (a miss is numerical_error); a warm-started answer that misses is solved
+    // again from the unconstrained start.
     lc.result = lc.solver->solve(P, qs, &lc.warm);
-    if (lc.result.status == qp::QpStatus::kSolved) {
-      // A warm-started answer is held to the solver's tolerances (stationarity included); one
-      // that misses them is solved again from the unconstrained start.
-      qp::check_solution(P, qs, lc.result, true);
-      if (lc.result.status != qp::QpStatus::kSolved) {
-        ++lc.cold_restarts;
-        lc.result = lc.solver->solve(P, qs, nullptr);
-        if (lc.result.status == qp::QpStatus::kSolved) qp::check_solution(P, qs, lc.result, true);
-      }
+    if (lc.result.status == qp::QpStatus::kNumericalError && !lc.warm.rows.empty()) {
+      ++lc.cold_restarts;
+      lc.result = lc.solver->solve(P, qs, nullptr);
     }
     if (lc.result.status == qp::QpStatus::kSolved && lc.result.x.allFinite())
       lc.warm = lc.result.active;
@@ -554,6 +551,8 @@ struct DistributedSolver::Impl {
     }
     for (Local& lc : local) lc.time_s = 0.0;
     const double alpha = 1.0 / std::max(1, d.num_colours);
+    const Trajectories zero{Eigen::MatrixXd::Zero(N, Om + 1), Eigen::MatrixXd::Zero(N, Om),
+                            Eigen::MatrixXd::Zero(L, Om + 1)};
     const double noise_floor =
         std::max({s.eta_frequency, s.eta_rocof, s.eta_tie, s.eta_scheduled}) * qs.feasibility_tolerance;
     double best_J = J;
@@ -576,8 +575,8 @@ struct DistributedSolver::Impl {
           });
         for (auto& th : pool) th.join();
       }
-      // The convex combination (slacks are re-minimised below: they follow the moves).
-      Eigen::MatrixXd Dn = D;
+      // The direction Σ_i (x_i − x) (slacks are re-minimised below: they follow the moves).
+      Eigen::MatrixXd dir = Eigen::MatrixXd::Zero(N, Om);
       for (int i = 0; i < N; ++i) {
         const Local& lc = local[static_cast<std::size_t>(i)];
         r.qp_iterations_max = std::max(r.qp_iterations_max, lc.result.iterations);
@@ -592,13 +591,43 @@ struct DistributedSolver::Impl {
         }
         for (int m = 0; m < lc.nm; ++m) {
           const int v = lc.movers[static_cast<std::size_t>(m)];
-          Dn.row(v) += alpha * (lc.result.x.segment(m * Om, Om).transpose() - D.row(v));
+          dir.row(v) += lc.result.x.segment(m * Om, Om).transpose() - D.row(v);
         }
       }
+      // The step along it: the convex combination's 1/χ, or a longer one (2/χ, 4/χ, ... up to
+      // 1) when it meets the hard rows (headroom, slew) and lowers J more. The trajectories are
+      // linear in the moves, so each candidate costs a sum and the slacks' maxima.
+      Trajectories step_tr;
+      trajectories(zero, dir, step_tr);
+      Eigen::MatrixXd Dn;
       Trajectories trn;
-      trajectories(free, Dn, trn);
-      const Eigen::VectorXd en = min_slacks(trn);
-      const double Jn = objective(free, trn, Dn, en);
+      Eigen::VectorXd en;
+      double Jn = kInf;
+      // A longer step may not break the hard rows by more than the convex combination does
+      // (which meets them to the local QPs' tolerance): slews and headroom carry multipliers
+      // up to eta's size, and a breach of 1e-8 would buy J an unearned 1e-2.
+      double headroom_limit = 0.0, slew_limit = 0.0;
+      for (double a = alpha;; a = std::min(1.0, 2.0 * a)) {
+        Trajectories tc{tr.F + a * step_tr.F, tr.M + a * step_tr.M, tr.T + a * step_tr.T};
+        Eigen::MatrixXd Dc = D + a * dir;
+        const bool guaranteed = a == alpha;
+        const double hv = headroom_violation(tc), sv = Dc.cwiseAbs().maxCoeff();
+        if (guaranteed) {
+          headroom_limit = std::max(0.0, hv);
+          slew_limit = std::max(s.slew_pu_per_step, sv);
+        }
+        if (guaranteed || (hv <= headroom_limit && sv <= slew_limit)) {
+          Eigen::VectorXd ec = min_slacks(tc);
+          const double Jc = objective(free, tc, Dc, ec);
+          if (guaranteed || Jc < Jn) {
+            Jn = Jc;
+            Dn = std::move(Dc);
+            trn = std::move(tc);
+            en = std::move(ec);
+          }
+        }
+        if (a >= 1.0) break;
+      }
       r.coordination_iterations = it + 1;
       const double decrease = J - Jn;
       const double step = (Dn - D).cwiseAbs().maxCoeff();

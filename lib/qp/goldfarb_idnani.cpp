@@ -226,6 +226,7 @@ class GoldfarbIdnani final : public QpSolver {
     // most negative is dropped and the step taken again on the smaller set. Returns whether x
     // moved (the caller then scans the rows again, adding any the accurate point violates).
     Eigen::VectorXd rz(n), rzn(n), rxn;
+    const double g_scale = std::max(1.0, n > 0 ? p.g.cwiseAbs().maxCoeff() : 0.0);
     std::vector<double> run_u;
     auto kkt_residual = [&](const Eigen::VectorXd& x, const std::vector<double>& u, Eigen::VectorXd& z) {
       z.noalias() = p.H * x;
@@ -237,6 +238,8 @@ class GoldfarbIdnani final : public QpSolver {
     auto refine = [&](auto&& drop_row) {
       bool moved = false, dropped = false;
       double norm = kkt_residual(x_, u_, rz);
+      // Already at round-off of the QP's scale: nothing to refine (and no scan to repeat).
+      if (norm <= 1e-13 * g_scale) return false;
       while (true) {
         const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
         Eigen::VectorXd w(q), v(q);

@@ -63,8 +63,10 @@ void check_solution(const QpProblem& p, const QpSettings& settings, QpResult& r,
   const Eigen::Index m = p.A.rows();
   Eigen::VectorXd y = r.y.size() == m ? r.y : Eigen::VectorXd::Zero(m);
   const Eigen::VectorXd hx = p.H * r.x;
-  const Eigen::VectorXd aty = m > 0 ? Eigen::VectorXd(p.A.transpose() * y)
-                                    : Eigen::VectorXd::Zero(p.g.size());
+  // Aᵀy over the rows with a multiplier (an active-set answer has few among many rows).
+  Eigen::VectorXd aty = Eigen::VectorXd::Zero(p.g.size());
+  for (Eigen::Index i = 0; i < m; ++i)
+    if (y(i) != 0.0) aty.noalias() += y(i) * p.A.row(i).transpose();
   auto inf_norm = [](const Eigen::VectorXd& v) { return v.size() ? v.cwiseAbs().maxCoeff() : 0.0; };
   const double dual = inf_norm(hx + p.g - aty);
   const double scale = std::max({1.0, inf_norm(hx), inf_norm(p.g), inf_norm(aty)});
