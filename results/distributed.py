@@ -35,6 +35,9 @@ def run(cmd):
         sys.exit(f"distributed.py: {' '.join(cmd)} failed (exit {p.returncode}): {p.stderr.strip()}")
 
 
+LOCAL_QP_CAP = 10000
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     for k in ("ffr", "out", "reduced", "primary", "grid"):
@@ -50,6 +53,11 @@ def main():
             if iterations is not None:
                 settings["architecture"] = "distributed"
                 settings["coordination"] = {"max_iterations": iterations, "tolerance": 1e-12}
+                # A local QP's first solve, from its unconstrained start, takes far more
+                # Goldfarb-Idnani iterations than the centralised QP's warm ones (1720 for
+                # Eastern at s7's first instant, against the KSA configs' cap of 1000): the
+                # cap of configs/mpc/generic.json.
+                settings["qp"] = dict(settings.get("qp", {}), max_iterations=LOCAL_QP_CAP)
             mpc_file = os.path.join(a.out, tag + ".mpc.json")
             atomic.write_text(mpc_file, json.dumps(settings, indent=1))
             ctl = os.path.join(a.out, tag + ".controller.json")
@@ -75,14 +83,16 @@ def main():
                              "NA" if r["settling_time_s"] is None else f"{r['settling_time_s']:.2f}",
                              f"{m['control_effort']['abs']:.4f}", ", ".join(viol) or "none",
                              str(m["failed_qp_solves"]),
+                             f"{m['qp_iterations_max']} / {m['qp_iteration_cap']}",
                              "-" if iterations is None else
                              f"{m['coordination_iterations_mean']:.1f} / {m['coordination_iterations_max']}"])
     lines = ["### Distributed MPC against the centralised one (KSA, Table IV's metrics)", "",
              "Same prediction model, weights and limits; per-area observers in the distributed runs, "
              "the centralised Kalman-Bucy filter in the centralised ones.", "",
              "| scenario | controller | region | min Δf [Hz] | RoCoF 0.5 s [Hz/s] | settling [s] | "
-             "effort 0-30 s | violations | failed QPs | coordination iterations (mean / max) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "effort 0-30 s | violations | failed QPs | most QP iterations / cap | "
+             "coordination iterations (mean / max) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     atomic.write_text(os.path.join(a.out, "distributed.md"), "\n".join(lines) + "\n")
     print("\n".join(lines))
