@@ -7,6 +7,7 @@
 // constraint, taking primal steps z = J₂ J₂ᵀ n_p and dual steps r = R⁻¹ J₁ᵀ n_p, dropping active
 // constraints whose multiplier would turn negative. Every iterate is dual feasible; the first
 // primal feasible one is optimal. An unbounded dual step proves infeasibility.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -114,9 +115,10 @@ class GoldfarbIdnani final : public QpSolver {
   }
 
   // Hot start from the warm active set: the equality-constrained optimum on those rows,
-  //   u = (RᵀR)⁻¹ (b − Nᵀ x0),  x = x0 + J₁ R u,
-  // accepted when dual feasible (u >= 0); the factorisation of the same set as in the last hot
-  // start is reused. Returns false (and leaves a cold start) otherwise.
+  //   u = (RᵀR)⁻¹ (b − Nᵀ x0),  x = x0 + J₁ R u;
+  // the factorisation of the same set as in the last hot start is reused. Rows with a negative
+  // multiplier are left in: the caller drops them one at a time (a dual feasible start), which
+  // keeps the rest of the set. Returns false (and leaves a cold start) when no set is installed.
   bool hot_start(const QpProblem& p, const ActiveSet& warm) {
     const Eigen::Index n = p.g.size(), m = p.A.rows();
     std::vector<Constraint> rows;
@@ -165,8 +167,8 @@ class GoldfarbIdnani final : public QpSolver {
     const auto Rq = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
     const Eigen::VectorXd w = Rq.transpose().solve(r);  // R⁻ᵀ r
     const Eigen::VectorXd uq = Rq.solve(w);             // (RᵀR)⁻¹ r
-    if (!uq.allFinite() || uq.minCoeff() < 0.0) {
-      // Not dual feasible: back to the unconstrained start.
+    if (!uq.allFinite()) {
+      // Not solvable: back to the unconstrained start.
       J_ = J0_;
       R_.setZero();
       for (const Constraint& c : active_) is_active_[static_cast<std::size_t>(c.row)] = 0;
@@ -195,7 +197,7 @@ class GoldfarbIdnani final : public QpSolver {
     auto tolerance = [&](int row, double b) {
       return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
     };
-    if (warm) hot_start(p, *warm);
+    const bool hot = warm && hot_start(p, *warm);
     // Removes active constraint k, restoring R upper triangular by rotations applied to J.
     auto drop = [&](std::size_t k) {
       const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
@@ -238,8 +240,11 @@ class GoldfarbIdnani final : public QpSolver {
     auto refine = [&](auto&& drop_row) {
       bool moved = false, dropped = false;
       double norm = kkt_residual(x_, u_, rz);
-      // Already at round-off of the QP's scale: nothing to refine (and no scan to repeat).
-      if (norm <= 1e-13 * g_scale) return false;
+      // Already at round-off of the QP's scale with dual feasible multipliers: nothing to
+      // refine (and no scan to repeat).
+      if (norm <= 1e-13 * g_scale &&
+          std::all_of(u_.begin(), u_.end(), [](double u) { return u >= 0.0; }))
+        return false;
       while (true) {
         const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
         Eigen::VectorXd w(q), v(q);
@@ -292,6 +297,9 @@ class GoldfarbIdnani final : public QpSolver {
 
     int iterations = 0;
     int refinements = 3;  // refinement rounds (each followed by a scan of the rows)
+    // A hot start with negative multipliers: drop them (most negative first, the optimum of the
+    // smaller set recomputed each time) until the start is dual feasible.
+    if (hot && std::any_of(u_.begin(), u_.end(), [](double u) { return u < 0.0; })) refine(drop);
     double primal = 0.0;  // the final scan's largest violation
     while (true) {
       // Step 1: the most violated constraint.

@@ -139,10 +139,11 @@ closedloop::RunInputs scenario(const Plant& p, const std::string& file,
 // The centralised QP's objective ½vᵀHv + (Gp + c)ᵀv for moves D (N x Ω) at p, with the smallest
 // slacks they need: the prediction model SIMULATED step by step (ξ_{k+1} = Φ ξ_k + Γ_u u_k +
 // Γ_d ΔP̂), independently of the distributed code's superposition of step responses. Also the
-// largest headroom violation (pu) and the sum of the slacks (0: no soft row is active).
+// largest headroom violation (pu) and the soft rows' largest excess over their bounds,
+// relative to the bound (< 0: every soft row inside its band).
 double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
                            const Eigen::MatrixXd& D, double* headroom = nullptr,
-                           double* slack_sum = nullptr) {
+                           double* soft_excess = nullptr) {
   const mpc::PredictionModel& pm = k.prediction;
   const mpc::MpcSettings& s = k.settings;
   const Eigen::Index N = pm.Gamma_u.cols(), L = pm.C_t.rows(), nxi = pm.Phi.rows();
@@ -166,12 +167,12 @@ double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
   simulate(D, F, T, M);
   simulate(Eigen::MatrixXd::Zero(N, Om), F0, T0, M0);
   const double f0 = k.f0_hz, rs = f0 / (nr * s.dt_s);
-  double J = 0.0, eps2 = 0.0, eps1 = 0.0;
+  double J = 0.0, eps2 = 0.0, excess = -qp::kInf;
   auto slack = [&](double worst, double bound, double eta) {
     const double e = std::max(0.0, worst - bound);
     J += eta * e;
     eps2 += e * e;
-    eps1 += e;
+    excess = std::max(excess, (worst - bound) / bound);
   };
   for (Eigen::Index i = 0; i < N; ++i) {
     const std::size_t ii = static_cast<std::size_t>(i);
@@ -188,15 +189,19 @@ double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
     slack(T.row(l).tail(Om).cwiseAbs().maxCoeff(), s.tie_limit_pu, s.eta_tie);
   if (headroom)
     *headroom = std::max((-s.p_star - M.array()).maxCoeff(), (M.array() - (1.0 - s.p_star)).maxCoeff());
-  if (slack_sum) *slack_sum = eps1;
+  if (soft_excess) *soft_excess = excess;
   return J + s.slack_quadratic_weight * eps2;
 }
 
-// Where the moves are held to kMovesPu. Where soft rows of several regions' moves are active
-// at the optimum (their slacks shared by the local QPs), the cooperative scheme can stop at a
-// point no single neighbourhood improves (coupled constraints: docs/controller.md); there the
-// objective is checked, and that the centralised optimum is a fixed point of the scheme.
+// Where the moves are held to kMovesPu. Where soft rows that several regions' moves reach bind
+// at the optimum (at or beyond their bounds: coupled constraints, their slacks shared by the
+// local QPs), the cooperative scheme can stop at a point no single neighbourhood improves
+// (docs/controller.md); there the objective is checked, and that the centralised optimum is a
+// fixed point of the scheme. "Inactive": every soft row at least kInsideBand of its bound
+// inside it at the centralised optimum (a row at its bound binds whether or not its slack is
+// zero).
 enum class Moves { kEveryInstant, kWhereSoftRowsInactive };
+constexpr double kInsideBand = 1e-3;
 
 // The centralised run, then at each of its SCADA instants the distributed scheme from the same
 // parameter, iterated to convergence.
@@ -226,8 +231,8 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     for (int j = 1; j < Om; ++j) moves.col(j) = rec.plan.col(j) - rec.plan.col(j - 1);
     // Both evaluated the same way (simulated, the slacks exact): the QPs' own objectives carry
     // their slacks' solver tolerance (1e-9 of rows whose slack costs 1e6 per unit).
-    double headroom = 0.0, slacks = 0.0;
-    const double j_central = simulated_objective(central, rec.parameter, moves, nullptr, &slacks);
+    double headroom = 0.0, excess = 0.0;
+    const double j_central = simulated_objective(central, rec.parameter, moves, nullptr, &excess);
     const double j_dist = simulated_objective(central, rec.parameter, r.moves, &headroom);
     // Agreement to 1e-6 relative, above a floor: a local QP meets its rows only to
     // feasibility_tolerance, and one frequency row off by that much moves its slack's cost by
@@ -236,7 +241,7 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     const double obj = std::max(0.0, std::abs(j_dist - j_central) - floor) / std::max(1.0, std::abs(j_central));
     const double mv = (r.moves - moves).cwiseAbs().maxCoeff();
     CHECK(obj <= kObjectiveRelative);
-    if (check_moves == Moves::kEveryInstant || slacks == 0.0) {
+    if (check_moves == Moves::kEveryInstant || excess <= -kInsideBand) {
       CHECK(mv <= kMovesPu);
       worst_moves = std::max(worst_moves, mv);
       ++checked_moves;
