@@ -253,8 +253,10 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     const double fx = (fixed.moves - moves).cwiseAbs().maxCoeff();
     CHECK(fx <= kMovesPu);
     worst_fixed = std::max(worst_fixed, fx);
-    // The hard rows: met to the QP's feasibility tolerance (scaled as the solver scales it).
+    // The hard rows: met to the QP's feasibility tolerance (scaled as the solver scales it),
+    // the slew limits too (the longer coordination steps may not break them).
     CHECK(headroom <= kHeadroomPu);
+    CHECK(r.moves.cwiseAbs().maxCoeff() <= central.settings.slew_pu_per_step + kHeadroomPu);
     // The distributed objective (superposed step responses) is the simulated one.
     CHECK(std::abs(r.objective - j_dist) <= kSuperposition * std::max(1.0, std::abs(j_dist)));
     worst_obj = std::max(worst_obj, obj);
