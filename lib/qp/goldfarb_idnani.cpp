@@ -94,6 +94,20 @@ class GoldfarbIdnani final : public QpSolver {
     hot_rows_.clear();
     hot_id_ = 0;
     row_norms_ = p.A.rowwise().norm();
+    // Trailing columns with few non-zeros (the MPC's slacks: one per row of theirs) are kept as
+    // a list, and the scan's A x uses the dense leading block only.
+    const Eigen::Index m = p.A.rows();
+    dense_cols_ = n;
+    sparse_.clear();
+    while (dense_cols_ > 0) {
+      const Eigen::Index c = dense_cols_ - 1;
+      const Eigen::Index nonzeros = (p.A.col(c).array() != 0.0).count();
+      if (nonzeros * 10 > m) break;
+      --dense_cols_;
+    }
+    for (Eigen::Index c = dense_cols_; c < n; ++c)
+      for (Eigen::Index i = 0; i < m; ++i)
+        if (p.A(i, c) != 0.0) sparse_.push_back({i, c, p.A(i, c)});
     cached_id_ = p.structure_id;
     cached_n_ = n;
     cached_m_ = p.A.rows();
@@ -303,7 +317,10 @@ class GoldfarbIdnani final : public QpSolver {
     double primal = 0.0;  // the final scan's largest violation
     while (true) {
       // Step 1: the most violated constraint.
-      if (m > 0) ax_.noalias() = p.A * x_;
+      if (m > 0) {
+        ax_.noalias() = p.A.leftCols(dense_cols_) * x_.head(dense_cols_);
+        for (const SparseEntry& e : sparse_) ax_(e.row) += e.value * x_(e.col);
+      }
       Constraint pick{-1, 0};
       double worst = 0.0;
       primal = 0.0;
@@ -401,6 +418,12 @@ class GoldfarbIdnani final : public QpSolver {
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::MatrixXd J0_;
   Eigen::VectorXd row_norms_;
+  struct SparseEntry {
+    Eigen::Index row, col;
+    double value;
+  };
+  Eigen::Index dense_cols_ = 0;       ///< A's leading columns used dense in the scan
+  std::vector<SparseEntry> sparse_;  ///< the non-zeros of the trailing ones
   // Workspace (reused between solves: no allocation once sized).
   Eigen::MatrixXd J_, R_;
   Eigen::VectorXd x_, d_, z_, np_, r_, ax_;
