@@ -402,13 +402,9 @@ class GoldfarbIdnani final : public QpSolver {
       res.active.sides.push_back(active_[k].side);
     }
     // Residuals: primal from the final scan; dual ||H x + g − Aᵀ y||∞ over the active rows.
-    z_.noalias() = p.H * x_;
-    res.objective = 0.5 * x_.dot(z_) + p.g.dot(x_);
-    z_ += p.g;
-    for (std::size_t k = 0; k < active_.size(); ++k)
-      z_ -= (active_[k].side * u_[k]) * p.A.row(active_[k].row).transpose();
+    res.objective = 0.5 * x_.dot(p.H * x_) + p.g.dot(x_);
     res.primal_residual = std::max(0.0, primal);
-    res.dual_residual = n > 0 ? z_.cwiseAbs().maxCoeff() : 0.0;
+    res.dual_residual = kkt_residual(x_, u_, z_);
     residuals_known_ = true;
   }
 
