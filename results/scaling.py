@@ -131,6 +131,7 @@ def run_grid(args, ffr, topo, n, mpc_settings):
         if name == "simulate" and rc == 0:
             with open(f("run/metrics.json")) as fh:
                 row["metrics"] = json.load(fh)
+    row["artifact_bytes"] = {a: os.path.getsize(f(a)) for a in st.ARTIFACTS if os.path.exists(f(a))}
     print(f"{topo} N = {n}: done", file=sys.stderr)
     return row
 

@@ -15,6 +15,8 @@ TARGET_PEAK_MIB = 1024.0
 TARGET_N400_WALL_S = 60.0
 FLAT_FROM_N = 25
 FLAT_MAX_RATIO = 1.5
+# The artifacts whose sizes the table shows (row["artifact_bytes"]: file name -> bytes).
+ARTIFACTS = ["model.json", "reduced.json", "primary.json", "controller.json"]
 
 
 def region_rating_gw(region):
@@ -75,11 +77,21 @@ def budget_ratio(row):
     return t / period
 
 
-def flatness(rows, topology):
-    """(max/min of pipeline wall / N over complete rows with N >= FLAT_FROM_N, the N of the
-    min and of the max), or None with fewer than two such rows."""
-    pts = [(r["N"], pipeline_wall_s(r) / r["N"]) for r in rows
-           if r["topology"] == topology and r["N"] >= FLAT_FROM_N and complete(r)]
+def artifact_kb_per_region(row):
+    """The artifacts' total size per region (kB), None unless every one of ARTIFACTS was written."""
+    sizes = row.get("artifact_bytes", {})
+    if not all(a in sizes for a in ARTIFACTS):
+        return None
+    return sum(sizes[a] for a in ARTIFACTS) / 1e3 / row["N"]
+
+
+def flatness(rows, topology, per_region=None):
+    """(max/min of pipeline wall / N (or of per_region(row)) over complete rows with
+    N >= FLAT_FROM_N, the N of the min and of the max), or None with fewer than two such rows."""
+    value = per_region or (lambda r: pipeline_wall_s(r) / r["N"])
+    pts = [(r["N"], value(r)) for r in rows
+           if r["topology"] == topology and r["N"] >= FLAT_FROM_N and complete(r) and
+           value(r) is not None]
     if len(pts) < 2:
         return None
     lo, hi = min(pts, key=lambda p: p[1]), max(pts, key=lambda p: p[1])
@@ -113,6 +125,15 @@ def verdicts(rows):
         else:
             out.append((name, "met" if f[0] < FLAT_MAX_RATIO else "NOT met",
                         f"max/min = {f[0]:.2f} (min at N = {f[1]}, max at N = {f[2]})"))
+        f = flatness(rows, topo, artifact_kb_per_region)
+        name = (f"{topo}: artifacts' size per region flat from N = {FLAT_FROM_N} "
+                f"(max/min < {FLAT_MAX_RATIO:g})")
+        if f is None:
+            out.append((name, "not measured", "fewer than two complete rows with N >= "
+                        f"{FLAT_FROM_N}"))
+        else:
+            out.append((name, "met" if f[0] < FLAT_MAX_RATIO else "NOT met",
+                        f"max/min = {f[0]:.2f} (min at N = {f[1]}, max at N = {f[2]})"))
     return out
 
 
@@ -126,12 +147,14 @@ def format_table(rows, title):
              "Wall time [s] and peak memory [MiB] of each stage (one process per stage); "
              "pipeline = the sum of the stages' wall times; per region = pipeline / N. MPC "
              "columns from the closed-loop run's metrics.json (\"-\": not in it); budget = "
-             "area_solve_time_max_s / SCADA period.", "",
+             "area_solve_time_max_s / SCADA period; controller = controller.json's size; "
+             "artifacts = model.json, reduced.json, primary.json and controller.json together, "
+             "per region.", "",
              "| topology | N | states | reduced | " + " | ".join(STAGES) +
              " | pipeline [s] | peak [MiB] | per region [ms] | " + " | ".join(METRIC_KEYS) +
-             " | budget |",
+             " | budget | controller [MB] | artifacts [kB/region] |",
              "|---|---:|---:|---:|" + "---|" * len(STAGES) + "---:|---:|---:|" +
-             "---:|" * len(METRIC_KEYS) + "---:|"]
+             "---:|" * len(METRIC_KEYS) + "---:|---:|---:|"]
     notes = []
     for r in rows:
         cells = []
@@ -148,13 +171,16 @@ def format_table(rows, title):
         wall = pipeline_wall_s(r)
         per = None if wall is None else 1e3 * wall / r["N"]
         mets = [metric(r.get("metrics"), k) for k in METRIC_KEYS]
+        ctl = r.get("artifact_bytes", {}).get("controller.json")
+        ctl = None if ctl is None else ctl / 1e6
         met_cells = ["-" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v))
                      for v in mets]
         lines.append(f"| {r['topology']} | {r['N']} | {cell(r.get('states'), '{}')} | "
                      f"{cell(r.get('reduced_states'), '{}')} | " + " | ".join(cells) +
                      f" | {cell(wall, '{:.2f}')}{'' if complete(r) else ' (partial)'} | "
                      f"{cell(peak_mib(r), '{:.0f}')} | {cell(per, '{:.1f}')} | " +
-                     " | ".join(met_cells) + f" | {cell(budget_ratio(r), '{:.3f}')} |")
+                     " | ".join(met_cells) + f" | {cell(budget_ratio(r), '{:.3f}')} | "
+                     f"{cell(ctl, '{:.2f}')} | {cell(artifact_kb_per_region(r), '{:.1f}')} |")
     lines += [""] + notes + ([""] if notes else [])
     lines += ["**Targets** (docs/scaling.md): \"partial\" rows (a stage not run or failed, or no "
               "MPC in the loop) count as not measured.", "",

@@ -13,6 +13,7 @@ namespace {
 
 constexpr const char* kPackedEncoding = "base64-f64le-rowmajor";
 constexpr const char* kSidecarEncoding = "f64le-rowmajor";
+constexpr const char* kCooEncoding = "coo";
 constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
 std::string base64_encode(const std::string& bytes) {
@@ -129,6 +130,53 @@ Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen:
   return matrix_from_bytes(data, bytes.data(), r, c, allow_infinite);
 }
 
+// The nonzero entries of a "coo" matrix: the indices in range and in row-major order, each
+// (row, col) at most once, the values finite (an explicit zero is allowed).
+Eigen::MatrixXd coo_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols) {
+  view.expect_object({"rows", "cols", "encoding", "row", "col", "value"});
+  const long long r = view.integer_or("rows", -1, 0, 100000000);
+  const long long c = view.integer_or("cols", -1, 0, 100000000);
+  if (r < 0) view.at("rows", "a row count").fail("a row count");
+  if (c < 0) view.at("cols", "a column count").fail("a column count");
+  if (rows >= 0 && r != rows) view.at("rows", "").fail(std::to_string(rows) + " rows");
+  if (cols >= 0 && c != cols) view.at("cols", "").fail(std::to_string(cols) + " columns");
+  const JsonView ri = view.at("row", "an array of row indices");
+  const JsonView ci = view.at("col", "an array of column indices");
+  const JsonView vi = view.at("value", "an array of numbers");
+  ri.expect_array(0, "an array of row indices");
+  ci.expect_array(0, "an array of column indices");
+  vi.expect_array(0, "an array of numbers");
+  const std::size_t n = vi.size();
+  if (ri.size() != n || ci.size() != n)
+    view.fail_message("has " + std::to_string(ri.size()) + " row indices, " +
+                      std::to_string(ci.size()) + " column indices and " + std::to_string(n) +
+                      " values; expected as many of each");
+  if (static_cast<double>(n) > static_cast<double>(r) * static_cast<double>(c))
+    vi.fail_message("holds " + std::to_string(n) + " entries; expected at most rows x cols = " +
+                    std::to_string(r * c));
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(r, c);
+  long long last = -1;
+  auto index = [](const JsonView& e, long long hi, const char* what) {
+    if (!e.json().is_number_integer() && !e.json().is_number_unsigned())
+      e.fail(std::string("a ") + what + " index (an integer)");
+    const long long k = e.json().get<long long>();
+    if (k < 0 || k >= hi)
+      e.fail_message("is " + std::to_string(k) + "; expected a " + what + " index in 0.." +
+                     std::to_string(hi - 1));
+    return k;
+  };
+  for (std::size_t k = 0; k < n; ++k) {
+    const long long i = index(ri.element(k), r, "row"), j = index(ci.element(k), c, "column");
+    if (i * c + j <= last)
+      ci.element(k).fail_message("entry (" + std::to_string(i) + ", " + std::to_string(j) +
+                                 ") comes after an entry at or beyond it; expected the entries in "
+                                 "row-major order, each at most once");
+    last = i * c + j;
+    out(i, j) = vi.element(k).as_number(Range::any(), "");
+  }
+  return out;
+}
+
 }  // namespace
 
 namespace {
@@ -164,6 +212,35 @@ Json matrix_to_packed_json(const Eigen::MatrixXd& m) {
               {"data", base64_encode(bytes)}};
 }
 
+Json matrix_to_coo_json(const Eigen::MatrixXd& m) {
+  Json row = Json::array(), col = Json::array(), value = Json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      const double v = m(i, j);
+      if (!std::isfinite(v))
+        throw NumericalError("a sparse matrix has " + format_number(v) + " at row " +
+                             std::to_string(i) + ", column " + std::to_string(j) +
+                             "; refusing to write it");
+      if (v == 0.0) continue;
+      row.push_back(i);
+      col.push_back(j);
+      value.push_back(v);
+    }
+  return Json{{"rows", m.rows()}, {"cols", m.cols()}, {"encoding", kCooEncoding},
+              {"row", std::move(row)}, {"col", std::move(col)}, {"value", std::move(value)}};
+}
+
+bool stores_as_coo(const Eigen::MatrixXd& m) {
+  const long long entries = static_cast<long long>(m.size());
+  return entries >= kCompactMinEntries && m.allFinite() &&
+         3 * static_cast<long long>((m.array() != 0.0).count()) <= entries;
+}
+
+Json matrix_to_compact_json(const Eigen::MatrixXd& m, bool packed) {
+  if (stores_as_coo(m)) return matrix_to_coo_json(m);
+  return packed ? matrix_to_packed_json(m) : matrix_to_json(m);
+}
+
 Json matrix_to_json(const Eigen::MatrixXd& m) {
   Json rows = Json::array();
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
@@ -182,7 +259,12 @@ Json vector_to_json(const Eigen::VectorXd& v) {
 
 Eigen::MatrixXd matrix_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols,
                                  bool allow_infinite) {
-  if (view.json().is_object()) return packed_from_json(view, rows, cols, allow_infinite);
+  if (view.json().is_object()) {
+    const auto enc = view.json().find("encoding");
+    if (enc != view.json().end() && enc->is_string() && enc->get<std::string>() == kCooEncoding)
+      return coo_from_json(view, rows, cols);
+    return packed_from_json(view, rows, cols, allow_infinite);
+  }
   const std::string shape = "an array of " + (rows >= 0 ? std::to_string(rows) : std::string("N")) +
                             " rows of " + (cols >= 0 ? std::to_string(cols) : std::string("M")) +
                             " numbers";

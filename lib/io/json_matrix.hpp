@@ -4,7 +4,11 @@
 /// frozen matrices (the controller's QP data) may instead be stored packed:
 ///   {"rows": m, "cols": n, "encoding": "base64-f64le-rowmajor", "data": "..."}
 /// the IEEE-754 doubles, little-endian, row after row, in base64 (RFC 4648): an exact round trip,
-/// a third of the size of decimal text and parsed in a fraction of its time. Readers accept both.
+/// a third of the size of decimal text and parsed in a fraction of its time. Large matrices that
+/// are mostly zero (the grid's and the prediction model's, whose size would otherwise grow as N²)
+/// may be stored by their nonzero entries, in row-major order, each (row, col) at most once:
+///   {"rows": m, "cols": n, "encoding": "coo", "row": [i, ...], "col": [j, ...], "value": [v, ...]}
+/// (0-based indices; the values decimal, which round-trips exactly). Readers accept every form.
 #include <Eigen/Dense>
 
 #include "io/json_reader.hpp"
@@ -15,6 +19,15 @@ Json matrix_to_json(const Eigen::MatrixXd& m);
 /// The packed form (non-finite entries allowed: bounds may be infinite).
 Json matrix_to_packed_json(const Eigen::MatrixXd& m);
 Json vector_to_json(const Eigen::VectorXd& v);
+/// The nonzero entries (finite; NaN or ±inf refused).
+Json matrix_to_coo_json(const Eigen::MatrixXd& m);
+/// Matrices of at least this many entries and at most a third of them nonzero are written as
+/// "coo" by matrix_to_compact_json (below it the arrays of rows are small anyway).
+inline constexpr long long kCompactMinEntries = 4096;
+/// Whether matrix_to_compact_json writes m as "coo".
+bool stores_as_coo(const Eigen::MatrixXd& m);
+/// "coo" when m is large and sparse (above), else `packed` ? the packed form : arrays of rows.
+Json matrix_to_compact_json(const Eigen::MatrixXd& m, bool packed = false);
 
 /// Reads an array of `rows` arrays of `cols` finite numbers (rows/cols < 0: any size, but
 /// every row the same length). Throws InputError naming the element that is wrong.

@@ -1,5 +1,7 @@
 #include "io/json_writer.hpp"
 
+#include "io/json_matrix.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -135,9 +137,15 @@ std::string checked_json_text_with_matrices(const std::string& path, const Json&
   // Placeholders in a copy of the (small) document, dumped, then each replaced by its matrix.
   Json shell = doc;
   std::vector<std::string> marks;
+  std::vector<const MatrixMember*> dense;
   for (const auto& mm : matrices) {
+    if (stores_as_coo(*mm.matrix)) {  // large and mostly zero: its nonzero entries, small
+      shell[mm.key] = matrix_to_coo_json(*mm.matrix);
+      continue;
+    }
     marks.push_back(std::string("\x01" "ffr-matrix:") + mm.key);
     shell[mm.key] = marks.back();
+    dense.push_back(&mm);
   }
   const std::string text = shell.dump(indent);
   std::vector<std::pair<std::size_t, std::size_t>> at;  // (position in text, matrix index)
@@ -149,15 +157,15 @@ std::string checked_json_text_with_matrices(const std::string& path, const Json&
   }
   std::sort(at.begin(), at.end());
   std::size_t total = text.size() + 1;
-  for (const auto& mm : matrices)
-    total += static_cast<std::size_t>(mm.matrix->size()) * (26 + 3 * static_cast<std::size_t>(
+  for (const MatrixMember* mm : dense)
+    total += static_cast<std::size_t>(mm->matrix->size()) * (26 + 3 * static_cast<std::size_t>(
                                                                      indent < 0 ? 0 : indent));
   std::string out;
   out.reserve(total);
   std::size_t from = 0;
   for (const auto& [pos, k] : at) {
     out.append(text, from, pos - from);
-    append_matrix_text(out, *matrices[k].matrix, 1, indent);
+    append_matrix_text(out, *dense[k]->matrix, 1, indent);
     from = pos + Json(marks[k]).dump().size();
   }
   out.append(text, from, std::string::npos);

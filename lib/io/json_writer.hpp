@@ -26,13 +26,14 @@ std::string checked_json_text(const std::string& path, const Json& doc, int inde
 /// checked_json_text, then write_file_atomic: a refused document writes nothing.
 void write_json_atomic(const std::string& path, const Json& doc, int indent = 1);
 
-/// A top-level member of a document that is a dense matrix, written as an array of rows.
+/// A top-level member of a document that is a matrix, written as io::matrix_to_compact_json
+/// writes it (an array of rows, or its nonzero entries when it is large and mostly zero).
 struct MatrixMember {
   const char* key;
   const Eigen::MatrixXd* matrix;
 };
 /// The text write_json_atomic writes for `doc` with each of `matrices` added as its key's
-/// array of rows (io::matrix_to_json), byte for byte, without building those arrays as JSON
+/// io::matrix_to_compact_json, byte for byte, without building those arrays as JSON
 /// values: a model of 3000 states has 9e6 entries in A alone, whose DOM took 0.6 GB and most
 /// of build-model's time. The same refusal of a non-finite number, naming its pointer (the
 /// first in the document's key order). `doc` must be an object without the matrices' keys.

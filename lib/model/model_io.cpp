@@ -96,10 +96,10 @@ io::Json model_to_json_without_matrices(const Model& m) {
 
 io::Json model_to_json(const Model& m) {
   io::Json j = model_to_json_without_matrices(m);
-  j["A"] = io::matrix_to_json(m.A);
-  j["B_disturbance"] = io::matrix_to_json(m.B_disturbance);
-  j["B_ibr"] = io::matrix_to_json(m.B_ibr);
-  j["C"] = io::matrix_to_json(m.C);
+  j["A"] = io::matrix_to_compact_json(m.A);
+  j["B_disturbance"] = io::matrix_to_compact_json(m.B_disturbance);
+  j["B_ibr"] = io::matrix_to_compact_json(m.B_ibr);
+  j["C"] = io::matrix_to_compact_json(m.C);
   return j;
 }
 

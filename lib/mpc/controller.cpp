@@ -141,10 +141,9 @@ Json controller_json(const Controller& c, std::string* sidecar, const std::strin
   }
   const PredictionModel& pm = c.prediction;
   const CondensedQp& q = c.qp;
-  // The per-area observers' assembled matrices are large and mostly zero: packed.
-  auto obs = [&c](const Eigen::MatrixXd& m) {
-    return c.per_area_observers() ? io::matrix_to_packed_json(m) : io::matrix_to_json(m);
-  };
+  // The per-area observers' assembled matrices are large and mostly zero: by their nonzero
+  // entries when that is smaller, else packed.
+  auto obs = [&c](const Eigen::MatrixXd& m) { return io::matrix_to_compact_json(m, c.per_area_observers()); };
   Json j{
       {"schema", kControllerSchema},
       {"source",
@@ -179,12 +178,12 @@ Json controller_json(const Controller& c, std::string* sidecar, const std::strin
          pm.embedding == PrimaryEmbedding::kExact
              ? "[reduced states; per region the continuous primary states (z_d, z_c)]"
              : "[reduced states; per region the two Tustin filter states]"},
-        {"Phi", io::matrix_to_json(pm.Phi)},
-        {"Gamma_u", io::matrix_to_json(pm.Gamma_u)},
-        {"Gamma_d", io::matrix_to_json(pm.Gamma_d)},
-        {"C_f", io::matrix_to_json(pm.C_f)},
-        {"C_t", io::matrix_to_json(pm.C_t)},
-        {"C_nu", io::matrix_to_json(pm.C_nu)},
+        {"Phi", io::matrix_to_compact_json(pm.Phi)},
+        {"Gamma_u", io::matrix_to_compact_json(pm.Gamma_u)},
+        {"Gamma_d", io::matrix_to_compact_json(pm.Gamma_d)},
+        {"C_f", io::matrix_to_compact_json(pm.C_f)},
+        {"C_t", io::matrix_to_compact_json(pm.C_t)},
+        {"C_nu", io::matrix_to_compact_json(pm.C_nu)},
         {"prediction_error_hz",
          {{"exact", c.prediction_error_exact_hz},
           {"tustin", c.prediction_error_tustin_hz},

@@ -1,5 +1,7 @@
 #include "mpc/prediction.hpp"
 
+#include <limits>
+
 
 #include "io/errors.hpp"
 #include "lti/dense.hpp"
@@ -22,6 +24,16 @@ void zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dt, Eigen::M
   lti::ZeroOrderHold d = lti::zero_order_hold(A, B, dt);
   Phi = std::move(d.Phi);
   Gamma = std::move(d.Gamma);
+}
+
+// Sets to zero the entries at or below the matrix's round-off, eps × its largest magnitude: the
+// exponential's computed entries carry absolute errors of that order, so they hold no
+// information, and dropping them changes a product M x by at most eps max|M| ‖x‖₁. The entries
+// of a zero-order hold decay with the distance between regions, so what remains grows
+// linearly with the number of regions (the artifact stores it by its nonzero entries).
+void drop_roundoff(Eigen::MatrixXd& m) {
+  const double floor = std::numeric_limits<double>::epsilon() * m.cwiseAbs().maxCoeff();
+  m = (m.array().abs() <= floor).select(0.0, m);
 }
 
 }  // namespace
@@ -61,6 +73,9 @@ PredictionModel make_prediction_model(const reduce::ReducedArtifact& red, const 
     pm.C_f = c.C_f;
     pm.C_t = c.C_t;
     pm.C_nu = c.C_nu;
+    drop_roundoff(pm.Phi);
+    drop_roundoff(pm.Gamma_u);
+    drop_roundoff(pm.Gamma_d);
     return pm;
   }
   // Tustin: reduced model by ZOH with input μ = u + ν and ΔP; each F_i bilinear.
@@ -68,6 +83,8 @@ PredictionModel make_prediction_model(const reduce::ReducedArtifact& red, const 
   B << red.B_ibr, red.B_disturbance;
   Eigen::MatrixXd Ad, Gd;
   zoh(red.A, B, dt, Ad, Gd);
+  drop_roundoff(Ad);
+  drop_roundoff(Gd);
   const Eigen::MatrixXd Bu = Gd.leftCols(N), Bdp = Gd.rightCols(N);
   const Eigen::Index n = r + 2 * N;
   pm.Phi = Eigen::MatrixXd::Zero(n, n);

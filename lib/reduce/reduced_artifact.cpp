@@ -61,10 +61,10 @@ io::Json to_json(const ReducedArtifact& a) {
   j["num_states"] = a.A.rows();
   j["state_names"] = a.state_names;
   j["output_names"] = a.output_names;
-  j["A"] = io::matrix_to_json(a.A);
-  j["B_disturbance"] = io::matrix_to_json(a.B_disturbance);
-  j["B_ibr"] = io::matrix_to_json(a.B_ibr);
-  j["C"] = io::matrix_to_json(a.C);
+  j["A"] = io::matrix_to_compact_json(a.A);
+  j["B_disturbance"] = io::matrix_to_compact_json(a.B_disturbance);
+  j["B_ibr"] = io::matrix_to_compact_json(a.B_ibr);
+  j["C"] = io::matrix_to_compact_json(a.C);
   io::Json& regions = j["regions"];
   if (!regions.is_array() || regions.size() != a.region_names.size())
     regions = io::Json::array();

@@ -12,7 +12,8 @@ Every input is a path (str or os.PathLike, read as the command line reads it: re
 working directory, messages naming it as given) or a dict holding the JSON document (an input
 file's or an artifact as these functions return it). Each stage runs the library code of the
 command of the same name (C++, module ffr._ffr) and returns its artifact as a dict: the JSON
-document with every matrix (an array of rows, or a packed base64 matrix) as a numpy array.
+document with every matrix (an array of rows, a packed base64 matrix, or a large sparse matrix
+stored by its nonzero entries, "encoding": "coo") as a numpy array.
 
 Bad input raises ffr.InputError (a ValueError) and a numerical failure ffr.NumericalError (a
 RuntimeError), with the one-line message the command line prints after "error: ".
@@ -29,15 +30,22 @@ from ._ffr import InputError, NumericalError  # noqa: F401  (re-exported)
 from . import _ffr
 
 __all__ = ["build_model", "reduce_model", "design_primary", "design_controller", "simulate",
-           "InputError", "NumericalError", "PackedArray", "to_json"]
+           "InputError", "NumericalError", "PackedArray", "SparseArray", "to_json"]
 
 _PACKED = "base64-f64le-rowmajor"
+_COO = "coo"
 
 
 class PackedArray(np.ndarray):
     """A matrix the artifact stores packed (base64 of little-endian doubles, row-major, as the
     controller's QP data); to_json writes it back packed, so that the artifact's payload hash
     still holds when it is passed to the next stage."""
+
+
+class SparseArray(np.ndarray):
+    """A large, mostly zero matrix the artifact stores by its nonzero entries ("encoding": "coo":
+    0-based "row", "col" and "value" lists in row-major order); here a dense numpy array, which
+    to_json writes back the same way (its nonzero entries), for the payload hash's sake."""
 
 
 def _is_matrix(v):
@@ -51,6 +59,10 @@ def _from_json(v):
         if v.get("encoding") == _PACKED and set(v) == {"rows", "cols", "encoding", "data"}:
             a = np.frombuffer(base64.b64decode(v["data"]), dtype="<f8").astype(float)
             return a.reshape(v["rows"], v["cols"]).view(PackedArray)
+        if v.get("encoding") == _COO and set(v) == {"rows", "cols", "encoding", "row", "col", "value"}:
+            a = np.zeros((v["rows"], v["cols"]))
+            a[np.asarray(v["row"], dtype=int), np.asarray(v["col"], dtype=int)] = v["value"]
+            return a.view(SparseArray)
         return {k: _from_json(x) for k, x in v.items()}
     if _is_matrix(v):
         return np.array(v, dtype=float)
@@ -64,6 +76,11 @@ def _to_plain(v):
         a = np.ascontiguousarray(np.asarray(v, dtype="<f8"))
         return {"rows": int(a.shape[0]), "cols": int(a.shape[1]), "encoding": _PACKED,
                 "data": base64.b64encode(a.tobytes()).decode("ascii")}
+    if isinstance(v, SparseArray):
+        a = np.asarray(v, dtype=float)
+        i, j = np.nonzero(a)  # row-major order
+        return {"rows": int(a.shape[0]), "cols": int(a.shape[1]), "encoding": _COO,
+                "row": i.tolist(), "col": j.tolist(), "value": a[i, j].tolist()}
     if isinstance(v, np.ndarray):
         return v.tolist()
     if isinstance(v, dict):

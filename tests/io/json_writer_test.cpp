@@ -137,11 +137,17 @@ TEST_CASE("table_npy refuses a non-finite number as table_csv does", "[io][table
 TEST_CASE("checked_json_text_with_matrices writes what checked_json_text writes, byte for byte",
           "[io][writer]") {
   // Oracle: nlohmann's dump of the same document with the matrices as arrays of rows
-  // (matrix_to_json), at every indent; the matrices include the empty shapes, -0, the extremes
-  // of the doubles and integral values (which nlohmann writes with ".0").
+  // (matrix_to_compact_json), at every indent; the matrices include the empty shapes, -0, the
+  // extremes of the doubles, integral values (which nlohmann writes with ".0") and a large
+  // sparse matrix (written by its nonzero entries).
   Eigen::MatrixXd a(2, 3), empty(0, 0), no_cols(2, 0), one(1, 1);
   a << 0.1, -0.0, 1e300, 5e-324, -7.0, 123456789.125;
   one << 2.0;
+  Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(70, 60);
+  sparse(0, 0) = 1.5;
+  sparse(3, 59) = -2e-300;
+  sparse(69, 7) = 0.1;
+  REQUIRE(stores_as_coo(sparse));
   Json doc = {{"zeta", {1.5, "x\n"}}, {"Alpha", 3}, {"b", {{"c", true}}}};
   for (int indent : {-1, 0, 1, 2}) {
     Json full = doc;
@@ -149,9 +155,11 @@ TEST_CASE("checked_json_text_with_matrices writes what checked_json_text writes,
     full["E"] = matrix_to_json(empty);
     full["N"] = matrix_to_json(no_cols);
     full["one"] = matrix_to_json(one);
+    full["S"] = matrix_to_compact_json(sparse);
     INFO("indent " << indent);
     CHECK(checked_json_text_with_matrices(
-              "f.json", doc, {{"A", &a}, {"E", &empty}, {"N", &no_cols}, {"one", &one}}, indent) ==
+              "f.json", doc, {{"A", &a}, {"E", &empty}, {"N", &no_cols}, {"one", &one}, {"S", &sparse}},
+              indent) ==
           checked_json_text("f.json", full, indent));
   }
 }
@@ -180,4 +188,52 @@ TEST_CASE("checked_json_text_with_matrices refuses a non-finite entry as checked
     CHECK(!expected.empty());
     CHECK(got == expected);
   }
+}
+
+TEST_CASE("a large sparse matrix round-trips by its nonzero entries, exactly", "[io][matrix]") {
+  // Oracle: the matrix itself (decimal text round-trips doubles exactly), and the form chosen:
+  // nonzero entries only when at least kCompactMinEntries entries and at most a third nonzero.
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(64, 64);
+  for (int i = 0; i < 64; ++i) {
+    m(i, i) = -1.0 / (i + 3.0);
+    if (i + 1 < 64) m(i, i + 1) = std::ldexp(1.0, -1070 + i);  // subnormals too
+  }
+  const Json j = matrix_to_compact_json(m);
+  REQUIRE(j.at("encoding") == "coo");
+  CHECK(j.at("value").size() == 127);
+  const Json parsed = Json::parse(j.dump());
+  const Eigen::MatrixXd back = matrix_from_json(JsonView(parsed, "m.json", "/A"), 64, 64);
+  CHECK((back.array() == m.array()).all());
+  // Dense or small: as before.
+  CHECK(matrix_to_compact_json(Eigen::MatrixXd::Ones(64, 64)).is_array());
+  CHECK(matrix_to_compact_json(Eigen::MatrixXd::Identity(60, 60)).is_array());  // 3600 entries
+  CHECK(matrix_to_compact_json(Eigen::MatrixXd::Ones(64, 64), true).at("encoding") ==
+        "base64-f64le-rowmajor");
+}
+
+TEST_CASE("a malformed sparse matrix is refused, naming the element", "[io][matrix]") {
+  // Oracle: the messages' pointers and the values they quote.
+  auto read = [](const std::string& text) {
+    const Json j = Json::parse(text);
+    (void)matrix_from_json(JsonView(j, "c.json", "/P"), -1, -1);
+  };
+  const std::string head = R"({"rows": 2, "cols": 3, "encoding": "coo", )";
+  CHECK_NOTHROW(read(head + R"("row": [0, 1], "col": [2, 0], "value": [1.5, -2]})"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [0, 2], "col": [2, 0], "value": [1.5, -2]})"),
+                      Catch::Contains("c.json: /P/row/1") && Catch::Contains("is 2; expected a row index in 0..1"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [0, 1], "col": [3, 0], "value": [1.5, -2]})"),
+                      Catch::Contains("/P/col/0") && Catch::Contains("expected a column index in 0..2"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [1, 0], "col": [0, 2], "value": [1.5, -2]})"),
+                      Catch::Contains("/P/col/1") && Catch::Contains("row-major order, each at most once"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [0, 0], "col": [1, 1], "value": [1.5, -2]})"),
+                      Catch::Contains("/P/col/1") && Catch::Contains("row-major order"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [0], "col": [2, 0], "value": [1.5, -2]})"),
+                      Catch::Contains("c.json: /P") && Catch::Contains("expected as many of each"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [0.5], "col": [2], "value": [1.5]})"),
+                      Catch::Contains("/P/row/0") && Catch::Contains("a row index (an integer)"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [0], "col": [2], "value": ["x"]})"),
+                      Catch::Contains("/P/value/0"));
+  REQUIRE_THROWS_WITH(read(head + R"("row": [0], "col": [2], "value": [1], "extra": 1})"),
+                      Catch::Contains("extra"));
+  CHECK_NOTHROW(read(head + R"("row": [], "col": [], "value": []})"));  // all zero: valid
 }

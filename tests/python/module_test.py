@@ -12,6 +12,10 @@ the build tree (PYTHONPATH=build/python, set by CTest), against the command line
    design_controller -> simulate, each stage fed the previous one's dict, equals the command
    line's chain on files (every matrix within MODEL_REL_TOL, the metrics exactly but for paths).
 4. Bad input raises ffr.InputError (a ValueError) with the message the command line prints.
+5. Large sparse matrices ("encoding": "coo", lib/io/json_matrix.hpp) on a 16-region make-grid
+   ring: build_model's A is an ffr.SparseArray equal to the entries model.json stores, and is
+   written back as the same entries; reduce_model's sparse dict passes to design_controller (its
+   payload hash holds through the round trip).
 """
 import json
 import os
@@ -157,6 +161,28 @@ def main():
     except ValueError as e:
         check(str(e) == "<scenario dict>: /duration_s: got -1; expected a number in (0, 1e+06] (s)",
               f"duration_s -1 in a dict: the message names the dict: {e}")
+
+    # 5. Sparse matrices: stored by their nonzero entries, read as dense numpy arrays, written back
+    # the same (exactly: the values are decimal text that round-trips).
+    ring = work / "ring16.json"
+    subprocess.run([ffr_exe, "make-grid", "--regions", "16", "--topology", "ring", "--seed", "1", "-q",
+                    "-o", str(ring)], check=True)
+    ring_model = work / "ring16.model.json"
+    subprocess.run([ffr_exe, "build-model", str(ring), "-q", "-o", str(ring_model)], check=True)
+    want = json.loads(ring_model.read_text())
+    check(want["A"].get("encoding") == "coo", "a 16-region model's A is stored by its nonzero entries")
+    got = ffr.build_model(str(ring))
+    check(isinstance(got["A"], ffr.SparseArray), "... and read as an ffr.SparseArray")
+    dense = np.zeros((want["A"]["rows"], want["A"]["cols"]))
+    dense[want["A"]["row"], want["A"]["col"]] = want["A"]["value"]
+    check(np.array_equal(np.asarray(got["A"]), dense), "the SparseArray holds the stored entries, exactly")
+    check(plain(got)["A"] == want["A"], "... and to_json writes back the very same entries")
+    ring_reduced = ffr.reduce_model(str(ring))
+    ring_primary = ffr.design_primary(str(ring), starts=2)
+    check(isinstance(ring_reduced["A"], ffr.SparseArray), "a 16-region reduced A is an ffr.SparseArray")
+    ring_ctl = ffr.design_controller(ring_reduced, ring_primary, json.loads(pathlib.Path(mpc).read_text()),
+                                     reference_solve=False)  # the reduced artifact's hash held
+    check(ring_ctl["prediction"]["Phi"].shape[0] > 64, "the 16-region controller was designed")
 
     if failures:
         print(f"{len(failures)} failures")

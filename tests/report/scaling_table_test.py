@@ -106,6 +106,28 @@ failed[2]["design-controller_note"] = "error: refused"
 check(dict((t, x) for t, x, _ in st.verdicts(failed))["ring: N = 100 pipeline wall < 10 s"] ==
       "not measured", "failed stage: not measured")
 
+# Artifact sizes: per region flat or not (the same max/min rule), "-" without every file.
+sized = copy.deepcopy(rows)
+for r, per_region_kb in zip(sized[:4], (100.0, 110.0, 120.0, 140.0)):  # max/min 1.4: flat
+    total = per_region_kb * 1e3 * r["N"]
+    r["artifact_bytes"] = {"model.json": total / 2, "reduced.json": total / 4,
+                           "primary.json": total / 8, "controller.json": total / 8}
+close(st.artifact_kb_per_region(sized[2]), 120.0, "artifacts per region N = 100")
+check(st.artifact_kb_per_region(sized[4]) is None, "no artifact sizes: None")
+art_key = "ring: artifacts' size per region flat from N = 25 (max/min < 1.5)"
+v = {t: (verdict, d) for t, verdict, d in st.verdicts(sized)}
+check(v[art_key][0] == "met" and "1.40" in v[art_key][1], "artifacts 1.4: met")
+sized[3]["artifact_bytes"]["controller.json"] += 30e3 * 400  # 170 kB per region: 1.7
+check(dict((t, x) for t, x, _ in st.verdicts(sized))[art_key] == "NOT met", "artifacts 1.7: not met")
+check(dict((t, x) for t, x, _ in st.verdicts(rows))[art_key] == "not measured",
+      "artifacts without sizes: not measured")
+line100 = next(ln for ln in st.format_table(sized, "t").splitlines() if ln.startswith("| ring | 100 |"))
+hdr_s = [c.strip() for c in next(ln for ln in st.format_table(sized, "t").splitlines()
+                                 if ln.startswith("| topology")).strip("|").split("|")]
+col_s = dict(zip(hdr_s, [c.strip() for c in line100.strip("|").split("|")]))
+check(col_s["controller [MB]"] == "1.50" and col_s["artifacts [kB/region]"] == "120.0",
+      "artifact columns printed")
+
 # The table: "-" for absent metrics, the budget ratio printed, "(partial)" marked.
 text = st.format_table(rows, "t")
 line25 = next(ln for ln in text.splitlines() if ln.startswith("| ring | 25 |"))
