@@ -70,8 +70,13 @@ def file_record(path, name):
 
 
 def matrix(j):
-    """An ffr JSON matrix: an array of rows, a flat vector, or the packed form
-    {"rows", "cols", "encoding": "base64-f64le-rowmajor", "data"} (lib/io/json_matrix.hpp)."""
+    """An ffr JSON matrix: an array of rows, a flat vector, the packed form
+    {"rows", "cols", "encoding": "base64-f64le-rowmajor", "data"} or the nonzero entries
+    {"rows", "cols", "encoding": "coo", "row", "col", "value"} (lib/io/json_matrix.hpp)."""
+    if isinstance(j, dict) and j.get("encoding") == "coo":
+        m = np.zeros((j["rows"], j["cols"]))
+        m[np.asarray(j["row"], dtype=int), np.asarray(j["col"], dtype=int)] = j["value"]
+        return m
     if isinstance(j, dict):
         assert j["encoding"] == "base64-f64le-rowmajor", j["encoding"]
         raw = base64.b64decode(j["data"])

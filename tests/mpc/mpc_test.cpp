@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "closedloop/loop_system.hpp"
@@ -762,4 +763,43 @@ TEST_CASE("terminal lqr: a mode at 1 the cost sees and no move reaches is refuse
                                         "model [xi; u_-1]") &&
                           Catch::Contains("no stabilising solution: the mode at lambda = 1 "
                                           "(|lambda| = 1 >= 1) is not reached by B"));
+}
+
+TEST_CASE("the prediction model drops exactly the entries at or below its round-off",
+          "[mpc][prediction]") {
+  // Oracle: the zero-order hold of the continuous loop computed directly (lti), whose entries
+  // at or below eps x its largest magnitude must be zero in the prediction model and every other
+  // entry bit for bit the same. On an 8-region ring some entries are that small (the response
+  // between distant regions over one step), so the rule is exercised (REQUIREd below).
+  const model::Grid g = model::load_grid(test::source_path("tests/data/ring8.json"));
+  primary::DesignSettings s;
+  s.starts = 1;
+  const reduce::ReducedArtifact red = reduce::to_artifact(reduce::reduce_model(g, {}));
+  const primary::PrimaryArtifact prim = primary::to_artifact(primary::design_primary(g, s));
+  const mpc::PredictionModel pm =
+      mpc::make_prediction_model(red, prim, 0.2, mpc::PrimaryEmbedding::kExact);
+  const mpc::ContinuousLoop c = mpc::continuous_loop(red, prim);
+  const Eigen::Index N = red.num_regions();
+  Eigen::MatrixXd B(c.A.rows(), 2 * N);
+  B << c.B_u, c.B_d;
+  const lti::ZeroOrderHold raw = lti::zero_order_hold(c.A, B, 0.2);
+  int dropped = 0;
+  auto check_matrix = [&](const Eigen::MatrixXd& got, const Eigen::MatrixXd& exact, const char* name) {
+    INFO(name);
+    REQUIRE(got.rows() == exact.rows());
+    REQUIRE(got.cols() == exact.cols());
+    const double floor = std::numeric_limits<double>::epsilon() * exact.cwiseAbs().maxCoeff();
+    int wrong = 0;
+    for (Eigen::Index i = 0; i < exact.rows(); ++i)
+      for (Eigen::Index j = 0; j < exact.cols(); ++j) {
+        const bool small = std::abs(exact(i, j)) <= floor;
+        dropped += small && exact(i, j) != 0.0;
+        wrong += small ? got(i, j) != 0.0 : got(i, j) != exact(i, j);
+      }
+    CHECK(wrong == 0);
+  };
+  check_matrix(pm.Phi, raw.Phi, "Phi");
+  check_matrix(pm.Gamma_u, raw.Gamma.leftCols(N), "Gamma_u");
+  check_matrix(pm.Gamma_d, raw.Gamma.rightCols(N), "Gamma_d");
+  REQUIRE(dropped > 0);
 }
