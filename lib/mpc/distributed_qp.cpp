@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 #include <thread>
 
 #include "io/errors.hpp"
@@ -296,51 +297,53 @@ struct DistributedSolver::Impl {
     H.bottomRightCorner(lc.nv - nd, lc.nv - nd).diagonal().array() += 2.0 * s.slack_quadratic_weight;
     lc.problem.H = 0.5 * (H + H.transpose());
     lc.problem.g = Eigen::VectorXd::Zero(lc.nv);
-    // Rows (the order solve_local follows).
+    // Rows (the order solve_local follows), as shared rows (qp.hpp): the moves' part of each
+    // distinct linear form once (a soft row's two sides and a region's scheduled-band and
+    // headroom rows share theirs), the slacks' ±1 and the slew and sign rows as entries.
     const int nrw = Om - s.rocof_window_steps + 1;
     const int m = nr * (2 * Om + 2 * nrw + 2 * Om + Om) + nl * 2 * Om + nd + (lc.nv - nd);
-    Eigen::MatrixXd& A = lc.problem.A;
-    A = Eigen::MatrixXd::Zero(m, lc.nv);
+    lc.problem.A.resize(0, 0);
+    qp::SharedRows& R = lc.problem.shared;
+    R.base.resize(nr * (Om + nrw + Om) + nl * Om, nd);
+    R.base_of.clear();
+    R.start.assign(1, 0);
+    R.col.clear();
+    R.value.clear();
+    R.base_of.reserve(static_cast<std::size_t>(m));
     const double rs = f0 / (s.rocof_window_steps * s.dt_s);
-    int row = 0;
+    int base = 0;
+    auto row = [&](int b, int col, double value) {  // one row of A: base b, one entry or none
+      R.base_of.push_back(b);
+      if (col >= 0) {
+        R.col.push_back(col);
+        R.value.push_back(value);
+      }
+      R.start.push_back(static_cast<int>(R.col.size()));
+    };
+    auto soft_pair = [&](const Eigen::RowVectorXd& form, int slack) {
+      R.base.row(base) = form;
+      row(base, slack, -1.0);
+      row(base, slack, 1.0);
+      ++base;
+    };
     for (int a = 0; a < nr; ++a) {
       const int ef = nd + a, er = nd + nr + a, eu = nd + 2 * nr + a;
-      for (int k = 1; k <= Om; ++k) {
-        const auto sf = lc.Sf.row(a * (Om + 1) + k);
-        A.row(row).head(nd) = f0 * sf;
-        A(row++, ef) = -1.0;
-        A.row(row).head(nd) = f0 * sf;
-        A(row++, ef) = 1.0;
-      }
-      for (int k = 0; k < nrw; ++k) {
-        const Eigen::RowVectorXd sr =
-            rs * (lc.Sf.row(a * (Om + 1) + k + s.rocof_window_steps) - lc.Sf.row(a * (Om + 1) + k));
-        A.row(row).head(nd) = sr;
-        A(row++, er) = -1.0;
-        A.row(row).head(nd) = sr;
-        A(row++, er) = 1.0;
-      }
+      for (int k = 1; k <= Om; ++k) soft_pair(f0 * lc.Sf.row(a * (Om + 1) + k), ef);
+      for (int k = 0; k < nrw; ++k)
+        soft_pair(rs * (lc.Sf.row(a * (Om + 1) + k + s.rocof_window_steps) - lc.Sf.row(a * (Om + 1) + k)), er);
       for (int k = 0; k < Om; ++k) {
-        const auto sm = lc.Sm.row(a * Om + k);
-        A.row(row).head(nd) = sm;
-        A(row++, eu) = -1.0;
-        A.row(row).head(nd) = sm;
-        A(row++, eu) = 1.0;
-        A.row(row++).head(nd) = sm;  // headroom
+        soft_pair(lc.Sm.row(a * Om + k), eu);
+        row(base - 1, -1, 0.0);  // headroom: the same μ, no slack
       }
     }
     for (int a = 0; a < nl; ++a) {
       const int et = nd + 3 * nr + a;
-      for (int k = 1; k <= Om; ++k) {
-        const auto st = lc.St.row(a * Om + k - 1);
-        A.row(row).head(nd) = st;
-        A(row++, et) = -1.0;
-        A.row(row).head(nd) = st;
-        A(row++, et) = 1.0;
-      }
+      for (int k = 1; k <= Om; ++k) soft_pair(lc.St.row(a * Om + k - 1), et);
     }
-    for (int t = 0; t < nd; ++t) A(row++, t) = 1.0;          // slew
-    for (int j = nd; j < lc.nv; ++j) A(row++, j) = 1.0;      // ε >= 0
+    for (int t = 0; t < nd; ++t) row(-1, t, 1.0);          // slew
+    for (int j = nd; j < lc.nv; ++j) row(-1, j, 1.0);      // ε >= 0
+    if (static_cast<int>(R.base_of.size()) != m || base != R.base.rows())
+      throw std::logic_error("distributed MPC: the local QP's rows do not add up");
     lc.problem.lower = Eigen::VectorXd::Constant(m, -kInf);
     lc.problem.upper = Eigen::VectorXd::Constant(m, kInf);
     lc.problem.structure_id = static_cast<std::uint64_t>(i) + 1;

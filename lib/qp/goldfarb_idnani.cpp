@@ -31,7 +31,7 @@ class GoldfarbIdnani final : public QpSolver {
   QpResult solve(const QpProblem& p, const QpSettings& s, const ActiveSet* warm) override {
     const auto t0 = std::chrono::steady_clock::now();
     const bool reuse = p.structure_id != 0 && p.structure_id == cached_id_ &&
-                       cached_n_ == p.g.size() && cached_m_ == p.A.rows();
+                       cached_n_ == p.g.size() && cached_m_ == p.num_rows();
     if (reuse)
       p.ValidateVectors();
     else
@@ -93,24 +93,25 @@ class GoldfarbIdnani final : public QpSolver {
     J0_ = llt_.matrixU().solve(Eigen::MatrixXd::Identity(n, n));
     hot_rows_.clear();
     hot_id_ = 0;
-    row_norms_ = p.A.rowwise().norm();
+    row_norms_ = row_norms(p);
     // Trailing columns with few non-zeros (the MPC's slacks: one per row of theirs) are kept as
-    // a list, and the scan's A x uses the dense leading block only.
-    const Eigen::Index m = p.A.rows();
+    // a list, and the scan's A x uses the dense leading block only (shared rows: their own
+    // structure, qp.hpp).
+    const Eigen::Index m = p.num_rows();
     dense_cols_ = n;
     sparse_.clear();
-    while (dense_cols_ > 0) {
+    while (!p.has_shared_rows() && dense_cols_ > 0) {
       const Eigen::Index c = dense_cols_ - 1;
       const Eigen::Index nonzeros = (p.A.col(c).array() != 0.0).count();
       if (nonzeros * 10 > m) break;
       --dense_cols_;
     }
-    for (Eigen::Index c = dense_cols_; c < n; ++c)
+    for (Eigen::Index c = dense_cols_; c < n && !p.has_shared_rows(); ++c)
       for (Eigen::Index i = 0; i < m; ++i)
         if (p.A(i, c) != 0.0) sparse_.push_back({i, c, p.A(i, c)});
     cached_id_ = p.structure_id;
     cached_n_ = n;
-    cached_m_ = p.A.rows();
+    cached_m_ = m;
     return true;
   }
 
@@ -134,7 +135,7 @@ class GoldfarbIdnani final : public QpSolver {
   // multiplier are left in: the caller drops them one at a time (a dual feasible start), which
   // keeps the rest of the set. Returns false (and leaves a cold start) when no set is installed.
   bool hot_start(const QpProblem& p, const ActiveSet& warm) {
-    const Eigen::Index n = p.g.size(), m = p.A.rows();
+    const Eigen::Index n = p.g.size(), m = p.num_rows();
     std::vector<Constraint> rows;
     for (std::size_t k = 0; k < warm.rows.size() && k < warm.sides.size(); ++k) {
       const int row = warm.rows[k];
@@ -157,7 +158,7 @@ class GoldfarbIdnani final : public QpSolver {
     } else {
       for (const Constraint& c : rows) {
         if (is_active_[static_cast<std::size_t>(c.row)]) continue;
-        np_ = static_cast<double>(c.side) * p.A.row(c.row).transpose();
+        set_row(p, c, np_);
         d_.noalias() = J_.transpose() * np_;
         const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
         // Skip a row dependent on those already in (its trailing part vanishes).
@@ -176,7 +177,7 @@ class GoldfarbIdnani final : public QpSolver {
     for (Eigen::Index j = 0; j < q; ++j) {
       const Constraint& c = active_[static_cast<std::size_t>(j)];
       const double b = c.side > 0 ? p.lower(c.row) : -p.upper(c.row);
-      r(j) = b - c.side * p.A.row(c.row).dot(x_);
+      r(j) = b - c.side * row_dot(p, c.row, x_);
     }
     const auto Rq = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
     const Eigen::VectorXd w = Rq.transpose().solve(r);  // R⁻ᵀ r
@@ -196,7 +197,7 @@ class GoldfarbIdnani final : public QpSolver {
   }
 
   void run(const QpProblem& p, const QpSettings& st, const ActiveSet* warm, QpResult& res) {
-    const Eigen::Index n = p.g.size(), m = p.A.rows();
+    const Eigen::Index n = p.g.size(), m = p.num_rows();
     J_ = J0_;
     R_.setZero(n, n);
     x_ = -llt_.solve(p.g);
@@ -248,7 +249,7 @@ class GoldfarbIdnani final : public QpSolver {
       z.noalias() = p.H * x;
       z += p.g;
       for (std::size_t k = 0; k < active_.size(); ++k)
-        z -= (active_[k].side * u[k]) * p.A.row(active_[k].row).transpose();
+        add_row(p, active_[k].row, -(active_[k].side * u[k]), z);
       return n > 0 ? z.cwiseAbs().maxCoeff() : 0.0;
     };
     auto refine = [&](auto&& drop_row) {
@@ -264,7 +265,7 @@ class GoldfarbIdnani final : public QpSolver {
         Eigen::VectorXd w(q), v(q);
         for (Eigen::Index k = 0; k < q; ++k) {
           const Constraint& c = active_[static_cast<std::size_t>(k)];
-          w(k) = rhs(c) - c.side * p.A.row(c.row).dot(x_);
+          w(k) = rhs(c) - c.side * row_dot(p, c.row, x_);
         }
         if (q > 0) {
           const auto Rq = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
@@ -317,7 +318,9 @@ class GoldfarbIdnani final : public QpSolver {
     double primal = 0.0;  // the final scan's largest violation
     while (true) {
       // Step 1: the most violated constraint.
-      if (m > 0) {
+      if (m > 0 && p.has_shared_rows()) {
+        multiply_rows(p, x_, ax_, bx_);
+      } else if (m > 0) {
         ax_.noalias() = p.A.leftCols(dense_cols_) * x_.head(dense_cols_);
         for (const SparseEntry& e : sparse_) ax_(e.row) += e.value * x_(e.col);
       }
@@ -344,7 +347,7 @@ class GoldfarbIdnani final : public QpSolver {
         if (refinements-- > 0 && refine(drop)) continue;
         break;
       }
-      np_ = static_cast<double>(pick.side) * p.A.row(pick.row).transpose();
+      set_row(p, pick, np_);
       const double b_pick = rhs(pick);
       double u_new = 0.0;
       // Step 2: steps towards satisfying the picked constraint.
@@ -408,6 +411,16 @@ class GoldfarbIdnani final : public QpSolver {
     residuals_known_ = true;
   }
 
+  // n = side × (constraint's row of A).
+  static void set_row(const QpProblem& p, const Constraint& c, Eigen::VectorXd& n) {
+    if (!p.has_shared_rows()) {
+      n = static_cast<double>(c.side) * p.A.row(c.row).transpose();
+      return;
+    }
+    n.setZero(p.g.size());
+    add_row(p, c.row, static_cast<double>(c.side), n);
+  }
+
   // Factorisation cache (valid while cached_id_ matches a problem's structure_id).
   std::uint64_t cached_id_ = 0;
   Eigen::Index cached_n_ = -1, cached_m_ = -1;
@@ -422,7 +435,7 @@ class GoldfarbIdnani final : public QpSolver {
   std::vector<SparseEntry> sparse_;  ///< the non-zeros of the trailing ones
   // Workspace (reused between solves: no allocation once sized).
   Eigen::MatrixXd J_, R_;
-  Eigen::VectorXd x_, d_, z_, np_, r_, ax_;
+  Eigen::VectorXd x_, d_, z_, np_, r_, ax_, bx_;
   std::vector<Constraint> active_;
   bool residuals_known_ = false;
   // The last hot start's active set and factorisation (reused when the set repeats).

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/errors.hpp"
 #include "qp/ipopt_qp.hpp"
 
 namespace ffr::qp {
@@ -133,6 +134,8 @@ class IpoptQp final : public QpSolver {
   QpResult solve(const QpProblem& p, const QpSettings& s, const ActiveSet*) override {
     const auto t0 = std::chrono::steady_clock::now();
     p.Validate();
+    if (p.has_shared_rows())
+      throw InputError("QP: the ipopt backend takes A dense, not as shared rows (qp.hpp)");
     const std::lock_guard<std::mutex> lock(g_mutex);
     Ipopt::SmartPtr<QpTnlp> nlp = new QpTnlp(p, Eigen::VectorXd());
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();

@@ -17,12 +17,33 @@
 
 namespace ffr::qp {
 
+/// A's rows given by their distinct dense parts and a list of further entries, for problems
+/// whose rows repeat one linear form (the distributed MPC's local QPs: the two sides of a soft
+/// row differ only in their slack's sign, and a region's scheduled-band and headroom rows share
+/// their moves' part). Row i of A is [base.row(base_of[i]), 0] (nothing when base_of[i] < 0)
+/// plus the entries start[i] .. start[i+1]−1 of (col, value).
+struct SharedRows {
+  Eigen::MatrixXd base;       ///< b x k: the distinct parts, in A's leading k columns
+  std::vector<int> base_of;   ///< m: the base row of each row of A, or −1
+  std::vector<int> start;     ///< m + 1: where each row's entries begin in col and value
+  std::vector<int> col;       ///< the entries' columns (any of A's n)
+  std::vector<double> value;  ///< the entries' values
+};
+
 struct QpProblem {
   Eigen::MatrixXd H;      ///< n x n, symmetric (positive definite: see above)
   Eigen::VectorXd g;      ///< n
-  Eigen::MatrixXd A;      ///< m x n
+  Eigen::MatrixXd A;      ///< m x n (0 x 0 when `shared` holds the rows)
+  /// The rows, instead of A, when base_of is not empty (the active-set backend only; the
+  /// others refuse it). Stored so, a local QP of the distributed MPC takes a quarter of A's
+  /// memory and its row scans a half of the time.
+  SharedRows shared;
   Eigen::VectorXd lower;  ///< m, may be -inf
   Eigen::VectorXd upper;  ///< m, may be +inf
+  bool has_shared_rows() const { return !shared.base_of.empty(); }
+  Eigen::Index num_rows() const {
+    return has_shared_rows() ? static_cast<Eigen::Index>(shared.base_of.size()) : A.rows();
+  }
   /// Non-zero: the caller promises that H and A are the same as in every earlier solve with
   /// this id, so a solver may reuse its factorisation of H and its checks of H and A (the MPC
   /// runner's sequence of QPs changes only g, lower and upper). Zero: nothing is reused.
@@ -87,6 +108,15 @@ void register_solver(const std::string& name, SolverMaker make);
 /// The backend `name`. Throws InputError naming it and the backends this program has if it is
 /// not built in.
 std::unique_ptr<QpSolver> make_solver(const std::string& name);
+
+/// Row i of A (dense A or shared rows alike): its product with x, `out += a × row`, and A x.
+double row_dot(const QpProblem& problem, Eigen::Index i, const Eigen::VectorXd& x);
+void add_row(const QpProblem& problem, Eigen::Index i, double a, Eigen::VectorXd& out);
+/// out = A x (`work`: scratch for the shared rows' distinct products).
+void multiply_rows(const QpProblem& problem, const Eigen::VectorXd& x, Eigen::VectorXd& out,
+                   Eigen::VectorXd& work);
+/// ‖row i‖ for every row.
+Eigen::VectorXd row_norms(const QpProblem& problem);
 
 /// Residuals of (x, y) for the problem: primal (max violation) and dual (stationarity).
 void qp_residuals(const QpProblem& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,

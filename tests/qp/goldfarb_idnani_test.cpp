@@ -191,3 +191,116 @@ TEST_CASE("QP: a result is solved only within the stated dual tolerance, relativ
                                  Catch::Contains("above the tolerance 1e-06"));
   CHECK(forged.dual_residual_relative > kDualResidualTolerance);
 }
+
+namespace {
+
+// A QP whose rows repeat linear forms as the distributed MPC's local QPs do: k leading columns
+// ("moves") and n − k trailing ones ("slacks"); per base form two rows differing only in a ±1 on
+// one trailing column, and every third form also a row of its own (the headroom row); then
+// rows with one entry (the slew box, the slacks' signs). Returned with the same rows as dense A.
+std::pair<QpProblem, QpProblem> shared_rows_problem(std::mt19937& rng, int k, int slacks, int forms) {
+  std::normal_distribution<double> N01(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const int n = k + slacks;
+  QpProblem s;
+  Eigen::MatrixXd M(k, k);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) M(i, j) = N01(rng);
+  s.H = Eigen::MatrixXd::Identity(n, n);
+  s.H.topLeftCorner(k, k) = M * M.transpose() + 0.1 * Eigen::MatrixXd::Identity(k, k);
+  s.g.resize(n);
+  for (int i = 0; i < k; ++i) s.g(i) = 5.0 * N01(rng);
+  for (int i = k; i < n; ++i) s.g(i) = 10.0 + U(rng);  // slacks cost more than they save
+  SharedRows& R = s.shared;
+  R.base.resize(forms, k);
+  for (int b = 0; b < forms; ++b)
+    for (int j = 0; j < k; ++j) R.base(b, j) = N01(rng);
+  R.start.assign(1, 0);
+  std::vector<double> lo, hi;
+  auto row = [&](int b, int col, double v, double l, double u) {
+    R.base_of.push_back(b);
+    if (col >= 0) {
+      R.col.push_back(col);
+      R.value.push_back(v);
+    }
+    R.start.push_back(static_cast<int>(R.col.size()));
+    lo.push_back(l);
+    hi.push_back(u);
+  };
+  for (int b = 0; b < forms; ++b) {
+    const int e = k + b % slacks;
+    const double band = 0.2 + U(rng);
+    row(b, e, -1.0, -kInf, band);  // form − ε <= band
+    row(b, e, 1.0, -band, kInf);   // form + ε >= −band
+    if (b % 3 == 0) row(b, -1, 0.0, -2.0 * band, 2.0 * band);
+  }
+  for (int t = 0; t < k; ++t) row(-1, t, 1.0, -0.5, 0.5);
+  for (int j = k; j < n; ++j) row(-1, j, 1.0, 0.0, kInf);
+  s.lower = Eigen::Map<Eigen::VectorXd>(lo.data(), static_cast<Eigen::Index>(lo.size()));
+  s.upper = Eigen::Map<Eigen::VectorXd>(hi.data(), static_cast<Eigen::Index>(hi.size()));
+  QpProblem d = s;
+  d.shared = SharedRows{};
+  d.A = Eigen::MatrixXd::Zero(s.num_rows(), n);
+  for (Eigen::Index i = 0; i < s.num_rows(); ++i) {
+    Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
+    add_row(s, i, 1.0, r);
+    d.A.row(i) = r.transpose();
+  }
+  return {s, d};
+}
+
+}  // namespace
+
+TEST_CASE("QP: shared rows give the answers of the same rows stored dense", "[qp]") {
+  // Oracle: the same problem with A dense (formed row by row, each row checked against its
+  // definition), solved by the same backend: the same active set and iterations, and x and y
+  // equal up to the rounding of the rows' products taken in another order (1e-10 of the
+  // problem's scale, far below the 1e-9 feasibility tolerance); and the KKT conditions on the
+  // dense problem.
+  std::mt19937 rng(11);
+  auto shared_solver = make_goldfarb_idnani_solver(), dense_solver = make_goldfarb_idnani_solver();
+  for (int trial = 0; trial < 40; ++trial) {
+    const int k = 4 + trial % 9, slacks = 1 + trial % 4, forms = 3 * k + trial % 5;
+    auto [s, d] = shared_rows_problem(rng, k, slacks, forms);
+    s.structure_id = d.structure_id = static_cast<std::uint64_t>(trial) + 1;
+    CAPTURE(trial, k, slacks, forms);
+    // The dense rows are the definition: base part, entries.
+    const int i0 = 0;  // a soft row: base 0 in the leading columns, −1 on its slack
+    CHECK((d.A.row(i0).head(k) - s.shared.base.row(0)).cwiseAbs().maxCoeff() == 0.0);
+    CHECK(d.A(i0, k) == -1.0);
+    const QpResult rs = shared_solver->solve(s, {}), rd = dense_solver->solve(d, {});
+    REQUIRE(rs.status == QpStatus::kSolved);
+    REQUIRE(rd.status == QpStatus::kSolved);
+    const double scale = std::max(1.0, rd.y.cwiseAbs().maxCoeff());
+    CHECK(rs.iterations == rd.iterations);
+    CHECK((rs.x - rd.x).cwiseAbs().maxCoeff() <= 1e-10 * std::max(1.0, rd.x.cwiseAbs().maxCoeff()));
+    CHECK((rs.y - rd.y).cwiseAbs().maxCoeff() <= 1e-10 * scale);
+    check_kkt(d, rs, 1e-8);
+    // Warm-started from the answer: the same answer (the hot start's rows from the shared form).
+    const QpResult ws = shared_solver->solve(s, {}, &rs.active);
+    REQUIRE(ws.status == QpStatus::kSolved);
+    CHECK((ws.x - rs.x).cwiseAbs().maxCoeff() <= 1e-10 * std::max(1.0, rs.x.cwiseAbs().maxCoeff()));
+    double primal = 0.0, dual = 0.0;
+    qp_residuals(s, rs.x, rs.y, primal, dual);
+    double primal_d = 0.0, dual_d = 0.0;
+    qp_residuals(d, rs.x, rs.y, primal_d, dual_d);
+    CHECK(std::abs(primal - primal_d) <= 1e-12 * scale);
+    CHECK(std::abs(dual - dual_d) <= 1e-12 * scale);
+  }
+}
+
+TEST_CASE("QP: inconsistent shared rows are refused, and Ipopt takes A dense only", "[qp][ipopt]") {
+  std::mt19937 rng(12);
+  auto [s, d] = shared_rows_problem(rng, 4, 2, 6);
+  QpProblem bad = s;
+  bad.shared.base_of[1] = 99;  // beyond the base's 6 rows
+  REQUIRE_THROWS_WITH(make_goldfarb_idnani_solver()->solve(bad, {}), Catch::Contains("shared rows are inconsistent"));
+  bad = s;
+  bad.shared.col[0] = 6;  // n = 6 columns: 0..5
+  REQUIRE_THROWS_WITH(make_goldfarb_idnani_solver()->solve(bad, {}), Catch::Contains("shared rows are inconsistent"));
+  bad = s;
+  bad.A = Eigen::MatrixXd::Zero(s.num_rows(), 6);  // both forms at once
+  REQUIRE_THROWS_WITH(make_goldfarb_idnani_solver()->solve(bad, {}), Catch::Contains("shared rows are inconsistent"));
+  REQUIRE_THROWS_WITH(make_ipopt_qp_solver()->solve(s, {}), Catch::Contains("takes A dense"));
+  CHECK(make_ipopt_qp_solver()->solve(d, {}).status == QpStatus::kSolved);
+}
