@@ -1,6 +1,8 @@
 #include "closedloop/propagation.hpp"
 
+#include <Eigen/Sparse>
 #include <cmath>
+#include <limits>
 
 #include "io/errors.hpp"
 #include "lti/dense.hpp"
@@ -13,21 +15,71 @@ ZohPropagator::ZohPropagator(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Bd
   B_ << Bd, Bu;
 }
 
+// A large grid's loop is sparse (its regions meet through few tie-lines), and over one sample
+// (0.01 s) the exponential's entries decay fast with the distance between regions: at N = 100
+// (1361 states) 2.6 % of Φ's entries are above its round-off. A product with the dense Φ at every
+// sample reads all of it (15 MB at N = 100, 6000 samples in a 60 s run); by its non-zeros it
+// reads those only.
+struct ZohPropagator::SparseStep {
+  Eigen::SparseMatrix<double, Eigen::RowMajor> Phi, Psi;  // Psi = [Ψ_d Ψ_u]
+};
+
+namespace {
+
+// The entries at or below eps × the matrix's largest magnitude set to zero: the exponential is
+// computed to that accuracy, so they carry nothing (a product M x changes by at most
+// eps max|M| ‖x‖₁); returns the number of non-zeros left.
+Eigen::Index drop_roundoff(Eigen::MatrixXd& m) {
+  const double floor = std::numeric_limits<double>::epsilon() * m.cwiseAbs().maxCoeff();
+  m = (m.array().abs() <= floor).select(0.0, m);
+  return (m.array() != 0.0).count();
+}
+
+// Sparse when at most a third of the entries are non-zero and the matrix is not tiny.
+bool worth_sparse(Eigen::Index nonzeros, Eigen::Index size) {
+  return size >= 4096 && 3 * nonzeros <= size;
+}
+
+}  // namespace
+
 void ZohPropagator::step(double tau, const Eigen::VectorXd& dp, const Eigen::VectorXd& u,
                          Eigen::VectorXd& x) {
   const Entry& e = entry(tau);
-  tmp_.noalias() = e.Phi * x;
-  tmp_.noalias() += e.Psi_d * dp;
-  tmp_.noalias() += e.Psi_u * u;
+  if (e.sparse) {
+    forcing_.resize(dp.size() + u.size());
+    forcing_ << dp, u;
+    tmp_.noalias() = e.sparse->Phi * x;
+    tmp_.noalias() += e.sparse->Psi * forcing_;
+  } else {
+    tmp_.noalias() = e.Phi * x;
+    tmp_.noalias() += e.Psi_d * dp;
+    tmp_.noalias() += e.Psi_u * u;
+  }
   x.swap(tmp_);
+}
+
+Eigen::Index ZohPropagator::stored_nonzeros(double tau, bool* sparse) {
+  const Entry& e = entry(tau);
+  if (sparse) *sparse = e.sparse != nullptr;
+  if (e.sparse) return e.sparse->Phi.nonZeros() + e.sparse->Psi.nonZeros();
+  return (e.Phi.array() != 0.0).count() + (e.Psi_d.array() != 0.0).count() +
+         (e.Psi_u.array() != 0.0).count();
 }
 
 const ZohPropagator::Entry& ZohPropagator::entry(double tau) {
   for (const auto& e : cache_)
     if (std::abs(e.tau - tau) <= 1e-12 * tau) return e;
   lti::ZeroOrderHold d = lti::zero_order_hold(A_, B_, tau);
-  cache_.push_back(
-      {tau, std::move(d.Phi), d.Gamma.leftCols(nd_), d.Gamma.rightCols(B_.cols() - nd_)});
+  const Eigen::Index nz_phi = drop_roundoff(d.Phi), nz_gamma = drop_roundoff(d.Gamma);
+  if (worth_sparse(nz_phi + nz_gamma, d.Phi.size() + d.Gamma.size())) {
+    auto sp = std::make_shared<SparseStep>();
+    sp->Phi = d.Phi.sparseView(0.0, 0.0);
+    sp->Psi = d.Gamma.sparseView(0.0, 0.0);
+    cache_.push_back({tau, {}, {}, {}, std::move(sp)});
+  } else {
+    cache_.push_back({tau, std::move(d.Phi), d.Gamma.leftCols(nd_),
+                      d.Gamma.rightCols(B_.cols() - nd_), nullptr});
+  }
   return cache_.back();
 }
 

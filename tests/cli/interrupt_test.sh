@@ -53,7 +53,7 @@ for sc in "INT 130" "TERM 143"; do
 done
 
 # 2. study run: a complete previous run of the study survives an interrupted re-run.
-sed 's|"count": [0-9]*|"count": 4|; s|"shard_size": [0-9]*|"shard_size": 1|' \
+sed 's|"count": [0-9]*|"count": 16|; s|"shard_size": [0-9]*|"shard_size": 1|' \
   "$work/configs/studies/monte-carlo.json" > "$work/configs/studies/mc-interrupt.json"
 study=$work/configs/studies/mc-interrupt.json
 dir=$out/study

@@ -14,6 +14,7 @@
 
 #include "closedloop/closed_loop.hpp"
 #include "closedloop/loop_system.hpp"
+#include "closedloop/propagation.hpp"
 #include "closedloop/run_output.hpp"
 #include "io/atomic_write.hpp"
 #include "io/json_reader.hpp"
@@ -805,4 +806,54 @@ TEST_CASE("the hand-over controller must continue the first one's loop, or the r
                       Catch::StartsWith(k.dir + "/controller-other-observer.json: /observer/gain: "
                                                 "differs from the observer of " + k.dir +
                                                 "/controller.json; expected the same observer"));
+}
+
+TEST_CASE("the zero-order hold of a large sparse loop keeps its non-zeros and the exact steps",
+          "[closedloop][propagation]") {
+  // Oracle: the augmented exponential expm([[A, B]; [0, 0]] τ) (Eigen's MatrixFunctions, Van
+  // Loan), applied densely. A: 150 damped oscillators in a chain, each coupled to its
+  // neighbours (like regions on tie-lines), so that Φ(0.01) decays along the chain and most of
+  // its entries are below round-off. The propagator drops those (at most eps max|Φ| ‖x‖₁ per
+  // step, 7e-14 relative here) and steps by the rest: over 200 steps the states agree to 1e-11
+  // relative (the drops accumulated linearly, the loop being stable, with a margin of 5).
+  const int blocks = 150, n = 2 * blocks;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), Bd = Eigen::MatrixXd::Zero(n, 3),
+                  Bu = Eigen::MatrixXd::Zero(n, 3);
+  for (int b = 0; b < blocks; ++b) {
+    const int i = 2 * b;
+    A(i, i + 1) = 1.0;
+    A(i + 1, i) = -(20.0 + b % 7);
+    A(i + 1, i + 1) = -(2.0 + 0.1 * (b % 5));
+    if (b > 0) A(i + 1, i - 2) = 3.0;
+    if (b + 1 < blocks) A(i + 1, i + 2) = 3.0;
+  }
+  for (int c = 0; c < 3; ++c) {
+    Bd(2 * (50 * c) + 1, c) = 1.0;
+    Bu(2 * (50 * c + 7) + 1, c) = 0.5;
+  }
+  const double tau = 0.01;
+  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + 6, n + 6);
+  aug.topLeftCorner(n, n) = A * tau;
+  aug.block(0, n, n, 3) = Bd * tau;
+  aug.block(0, n + 3, n, 3) = Bu * tau;
+  const Eigen::MatrixXd E = aug.exp();
+  closedloop::ZohPropagator zoh(A, Bd, Bu);
+  bool sparse = false;
+  const Eigen::Index kept = zoh.stored_nonzeros(tau, &sparse);
+  CAPTURE(kept);
+  REQUIRE(sparse);
+  CHECK(3 * kept <= n * (n + 6));
+  Eigen::VectorXd x(n), dp(3), u(3);
+  for (int i = 0; i < n; ++i) x(i) = std::sin(0.37 * i);
+  dp << -0.02, 0.01, 0.0;
+  u << 0.003, -0.001, 0.002;
+  Eigen::VectorXd ref = x, f(6);
+  f << dp, u;
+  double worst = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    zoh.step(tau, dp, u, x);
+    ref = (E.topLeftCorner(n, n) * ref + E.block(0, n, n, 6) * f).eval();
+    worst = std::max(worst, (x - ref).cwiseAbs().maxCoeff() / std::max(1.0, ref.cwiseAbs().maxCoeff()));
+  }
+  CHECK(worst <= 1e-11);
 }
