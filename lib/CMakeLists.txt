@@ -29,7 +29,7 @@ ffr_library(ffr_io SOURCES io/errors.cpp io/json_reader.cpp io/json_matrix.cpp i
   io/memory.cpp
   DEPS nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::CRYPTO)
 # The dense kernels (matrix exponential, zero-order hold, eigenvalues), compiled once.
-ffr_library(ffr_dense SOURCES lti/dense.cpp DEPS ffr_io Eigen3::Eigen)
+ffr_library(ffr_dense SOURCES lti/dense.cpp lti/sparse_expm.cpp DEPS ffr_io Eigen3::Eigen)
 ffr_library(ffr_model SOURCES model/turbine_model.cpp model/steam_reheat.cpp model/gas_rowen.cpp
   model/hydro.cpp model/grid.cpp model/grid_loader.cpp model/model_builder.cpp model/model_io.cpp
   DEPS ffr_io)

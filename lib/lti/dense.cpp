@@ -12,7 +12,9 @@
 
 namespace ffr::lti {
 
-Eigen::MatrixXd expm(const Eigen::MatrixXd& M) { return M.exp(); }
+Eigen::MatrixXd expm(const Eigen::MatrixXd& M) {
+  return expm_takes_sparse(M) ? sparse_expm(M) : Eigen::MatrixXd(M.exp());
+}
 
 Eigen::MatrixXcd expm(const Eigen::MatrixXcd& M) { return M.exp(); }
 
@@ -122,7 +124,7 @@ ZeroOrderHold zero_order_hold(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + m, n + m);
   aug.topLeftCorner(n, n) = A * tau;
   aug.topRightCorner(n, m) = B * tau;
-  const Eigen::MatrixXd E = aug.exp();
+  const Eigen::MatrixXd E = expm(aug);
   return {E.topLeftCorner(n, n), E.topRightCorner(n, m)};
 }
 

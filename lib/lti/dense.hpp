@@ -1,7 +1,8 @@
 #pragma once
 /// @file dense.hpp
-/// The dense kernels every stage shares: the matrix exponential, the zero-order hold, the
-/// singular values and the eigenvalues of a general real matrix. They are compiled once, in
+/// The dense kernels every stage shares: the matrix exponential (in sparse arithmetic for a
+/// large sparse matrix, lti/sparse_expm.cpp), the zero-order hold, the singular values and the
+/// eigenvalues of a general real matrix. They are compiled once, in
 /// lti/dense.cpp (Eigen's MatrixFunctions, JacobiSVD and EigenSolver are heavy templates: one
 /// instantiation instead of one per file that needs them), and belong to the runtime libraries
 /// (Eigen only).
@@ -9,9 +10,17 @@
 
 namespace ffr::lti {
 
-/// e^M by scaling and squaring with a Padé approximant (Higham 2005; Eigen's MatrixFunctions).
+/// e^M by scaling and squaring with a Padé approximant (Higham 2005; Eigen's MatrixFunctions),
+/// or, for a large matrix that is mostly zero (expm_takes_sparse), by sparse_expm.
 /// @param M  square
 Eigen::MatrixXd expm(const Eigen::MatrixXd& M);
+/// Matrices of at least this order with at most 5 % of their entries non-zero take sparse_expm.
+inline constexpr Eigen::Index kSparseExpmMinSize = 256;
+bool expm_takes_sparse(const Eigen::MatrixXd& M);
+/// e^M by scaling and squaring with a Taylor polynomial in sparse arithmetic, entries at or
+/// below 1e-3 eps × the largest dropped after each product (lti/sparse_expm.cpp): the loop of a
+/// large grid, whose exponential over one interval is itself mostly zero.
+Eigen::MatrixXd sparse_expm(const Eigen::MatrixXd& M);
 /// The same for a complex matrix (the primary design's complex-step derivatives).
 Eigen::MatrixXcd expm(const Eigen::MatrixXcd& M);
 /// The same for a matrix expression (evaluated first).

@@ -2,6 +2,7 @@
 // frequency sweeps, and known cancellations.
 #include <catch2/catch.hpp>
 #include <random>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "io/errors.hpp"
 #include "lti/balanced_truncation.hpp"
@@ -241,4 +242,37 @@ TEST_CASE("expm_frechet: the real Frechet derivative equals the complex step and
       CHECK((L - L_block).cwiseAbs().maxCoeff() <= kTol * scale);
     }
   }
+}
+
+TEST_CASE("the sparse exponential of a large sparse matrix is the dense Padé exponential",
+          "[lti][expm]") {
+  // Oracle: Eigen's dense scaling-and-squaring Padé exponential (MatrixFunctions), on a chain of
+  // 150 damped oscillators coupled to their neighbours (the shape of a ring grid's loop) with
+  // inputs (a Van Loan augmented matrix), scaled as one 0.01 s interval (‖M‖₁ below 1/2: no
+  // squaring) and as 2 s (‖M‖₁ about 60: seven squarings). Agreement to 1e-13 of the largest
+  // entry: both are accurate to a few ulps of it, times the squarings' amplification of the
+  // scaled exponential's error (at most about 2^s ‖e^M‖ / max|e^M|, below 500 here).
+  const int blocks = 150, n = 2 * blocks + 3;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (int b = 0; b < blocks; ++b) {
+    const int i = 2 * b;
+    A(i, i + 1) = 1.0;
+    A(i + 1, i) = -(20.0 + b % 7);
+    A(i + 1, i + 1) = -(2.0 + 0.1 * (b % 5));
+    if (b > 0) A(i + 1, i - 2) = 3.0;
+    if (b + 1 < blocks) A(i + 1, i + 2) = 3.0;
+  }
+  for (int c = 0; c < 3; ++c) A(2 * (50 * c) + 1, 2 * blocks + c) = 1.0;  // inputs held
+  for (double tau : {0.01, 2.0}) {
+    CAPTURE(tau);
+    const Eigen::MatrixXd M = A * tau;
+    REQUIRE(ffr::lti::expm_takes_sparse(M));
+    const Eigen::MatrixXd dense = M.exp(), sparse = ffr::lti::sparse_expm(M);
+    CHECK((sparse - dense).cwiseAbs().maxCoeff() <= 1e-13 * dense.cwiseAbs().maxCoeff());
+    CHECK((ffr::lti::expm(M) - sparse).cwiseAbs().maxCoeff() == 0.0);  // expm takes it
+  }
+  // Small or dense matrices keep the Padé approximant.
+  CHECK_FALSE(ffr::lti::expm_takes_sparse(Eigen::MatrixXd::Identity(200, 200)));
+  CHECK_FALSE(ffr::lti::expm_takes_sparse(Eigen::MatrixXd::Ones(300, 300)));
+  CHECK(ffr::lti::expm_takes_sparse(Eigen::MatrixXd::Identity(256, 256)));
 }
