@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <stdexcept>
 #include <thread>
 
@@ -241,7 +242,25 @@ struct DistributedSolver::Impl {
     Om = d.horizon_steps;
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     local.resize(static_cast<std::size_t>(N));
-    for (int i = 0; i < N; ++i) build(i);
+    // Each region's local QP in the worker threads too (build(i) writes only local[i]).
+    const int T = std::min(threads, N);
+    if (T <= 1) {
+      for (int i = 0; i < N; ++i) build(i);
+    } else {
+      std::vector<std::thread> pool;
+      std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
+      for (int t = 0; t < T; ++t)
+        pool.emplace_back([&, t] {
+          try {
+            for (int i = t; i < N; i += T) build(i);
+          } catch (...) {
+            errors[static_cast<std::size_t>(t)] = std::current_exception();
+          }
+        });
+      for (auto& worker : pool) worker.join();
+      for (const auto& error : errors)
+        if (error) std::rethrow_exception(error);
+    }
   }
 
   double sched_bound(int j) const {
@@ -571,12 +590,21 @@ struct DistributedSolver::Impl {
       if (T <= 1) {
         for (int i = 0; i < N; ++i) solve_local(i, D, tr);
       } else {
+        // An exception in a worker (a local QP refused) is rethrown here, not left to end the
+        // process.
         std::vector<std::thread> pool;
+        std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
         for (int t = 0; t < T; ++t)
           pool.emplace_back([&, t] {
-            for (int i = t; i < N; i += T) solve_local(i, D, tr);
+            try {
+              for (int i = t; i < N; i += T) solve_local(i, D, tr);
+            } catch (...) {
+              errors[static_cast<std::size_t>(t)] = std::current_exception();
+            }
           });
         for (auto& th : pool) th.join();
+        for (const auto& error : errors)
+          if (error) std::rethrow_exception(error);
       }
       // The direction Σ_i (x_i − x) (slacks are re-minimised below: they follow the moves).
       Eigen::MatrixXd dir = Eigen::MatrixXd::Zero(N, Om);
