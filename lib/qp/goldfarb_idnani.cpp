@@ -129,6 +129,25 @@ class GoldfarbIdnani final : public QpSolver {
     R_.col(q).head(q + 1) = d.head(q + 1);
   }
 
+  // Removes active constraint k, restoring R upper triangular by rotations applied to J.
+  void remove_from_factorisation(std::size_t k) {
+    const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+    for (Eigen::Index j = static_cast<Eigen::Index>(k); j + 1 < q; ++j) R_.col(j) = R_.col(j + 1);
+    R_.col(q - 1).setZero();
+    for (Eigen::Index j = static_cast<Eigen::Index>(k); j + 1 < q; ++j) {
+      double c, s;
+      givens(R_(j, j), R_(j + 1, j), c, s);
+      for (Eigen::Index col = j; col < q - 1; ++col) {
+        const double a = R_(j, col), b = R_(j + 1, col);
+        R_(j, col) = c * a + s * b;
+        R_(j + 1, col) = -s * a + c * b;
+      }
+      rotate_columns(J_, j, j + 1, c, s);
+    }
+    is_active_[static_cast<std::size_t>(active_[k].row)] = 0;
+    active_.erase(active_.begin() + static_cast<std::ptrdiff_t>(k));
+  }
+
   // Hot start from the warm active set: the equality-constrained optimum on those rows,
   //   u = (RᵀR)⁻¹ (b − Nᵀ x0),  x = x0 + J₁ R u;
   // the factorisation of the same set as in the last hot start is reused. Rows with a negative
@@ -151,11 +170,31 @@ class GoldfarbIdnani final : public QpSolver {
                                  [](const Constraint& a, const Constraint& b) {
                                    return a.row == b.row && a.side == b.side;
                                  });
-    if (same && hot_id_ == cached_id_ && cached_id_ != 0) {
+    const bool related = hot_id_ == cached_id_ && cached_id_ != 0 && !hot_rows_.empty();
+    if (same && related) {
       J_ = hot_J_;
       R_ = hot_R_;
       active_ = hot_rows_;
     } else {
+      // From the last hot start's factorisation when there is one (and it has not been updated
+      // kHotRefresh times since it was built from J0): its rows not in the new set dropped, the
+      // new ones added; otherwise from the unconstrained start.
+      if (related && hot_updates_ < kHotRefresh) {
+        J_ = hot_J_;
+        R_ = hot_R_;
+        active_ = hot_rows_;
+        for (const Constraint& c : active_) is_active_[static_cast<std::size_t>(c.row)] = 1;
+        for (std::size_t k = active_.size(); k-- > 0;) {
+          const Constraint& c = active_[k];
+          const bool keep = std::any_of(rows.begin(), rows.end(), [&](const Constraint& r) {
+            return r.row == c.row && r.side == c.side;
+          });
+          if (!keep) remove_from_factorisation(k);
+        }
+        ++hot_updates_;
+      } else {
+        hot_updates_ = 0;
+      }
       for (const Constraint& c : rows) {
         if (is_active_[static_cast<std::size_t>(c.row)]) continue;
         set_row(p, c, np_);
@@ -213,23 +252,9 @@ class GoldfarbIdnani final : public QpSolver {
       return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
     };
     const bool hot = warm && hot_start(p, *warm);
-    // Removes active constraint k, restoring R upper triangular by rotations applied to J.
+    // Removes active constraint k and its multiplier.
     auto drop = [&](std::size_t k) {
-      const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
-      for (Eigen::Index j = static_cast<Eigen::Index>(k); j + 1 < q; ++j) R_.col(j) = R_.col(j + 1);
-      R_.col(q - 1).setZero();
-      for (Eigen::Index j = static_cast<Eigen::Index>(k); j + 1 < q; ++j) {
-        double c, s;
-        givens(R_(j, j), R_(j + 1, j), c, s);
-        for (Eigen::Index col = j; col < q - 1; ++col) {
-          const double a = R_(j, col), b = R_(j + 1, col);
-          R_(j, col) = c * a + s * b;
-          R_(j + 1, col) = -s * a + c * b;
-        }
-        rotate_columns(J_, j, j + 1, c, s);
-      }
-      is_active_[static_cast<std::size_t>(active_[k].row)] = 0;
-      active_.erase(active_.begin() + static_cast<std::ptrdiff_t>(k));
+      remove_from_factorisation(k);
       u_.erase(u_.begin() + static_cast<std::ptrdiff_t>(k));
     };
     // Iterative refinement of the active set's KKT point. Rows whose slacks cost eta per unit
@@ -442,6 +467,10 @@ class GoldfarbIdnani final : public QpSolver {
   std::vector<Constraint> hot_rows_;
   Eigen::MatrixXd hot_J_, hot_R_;
   std::uint64_t hot_id_ = 0;
+  // Hot starts updated from the last one's factorisation since it was built from J0 (every
+  // kHotRefresh-th is built afresh, so that rounding in J and R does not accumulate).
+  static constexpr int kHotRefresh = 20;
+  int hot_updates_ = 0;
   std::vector<double> u_;
   std::vector<char> is_active_;
 };
