@@ -1,6 +1,7 @@
 #include "mpc/controller_design.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -226,7 +227,18 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
     c.observer_B_ibr = ao.B;
     c.observer_C = Eigen::MatrixXd::Zero(ao.num_outputs, ao.num_z);
     c.observer_gain = ao.K;
-    c.observer_error_eigenvalues = lti::eigenvalues(ao.F);
+    // F = blockdiag(F_i) (in z's order): its eigenvalues are the areas', area by area.
+    c.observer_error_eigenvalues.resize(ao.F.rows());
+    {
+      Eigen::Index at = 0;
+      for (const observer::AreaObserver& a : ao.areas) {
+        const Eigen::VectorXcd ev = lti::eigenvalues(a.F);
+        c.observer_error_eigenvalues.segment(at, ev.size()) = ev;
+        at += ev.size();
+      }
+      if (at != ao.F.rows())
+        throw std::logic_error("design-controller: the areas' observer blocks do not fill F");
+    }
     c.observer_state_index = ao.z_state_index;
     c.tie_state_index = ao.tie_state_index;
     c.tie_output_index = ao.tie_output_index;
@@ -268,9 +280,11 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
       return M.size() ? lti::eigenvalues(M).cwiseAbs().maxCoeff() : 0.0;
     };
     constexpr double kStable = 1.0 + 1e-9;
-    const double rho_exact = spectral_radius(exact.Phi);
-    const double rho_tustin = spectral_radius(tustin.Phi);
-    if (s.embedding == PrimaryEmbedding::kTustin && rho_exact <= kStable &&
+    // (Two dense eigenvalue problems of the whole loop: only for the Tustin embedding.)
+    const bool tustin_used = s.embedding == PrimaryEmbedding::kTustin;
+    const double rho_exact = tustin_used ? spectral_radius(exact.Phi) : 0.0;
+    const double rho_tustin = tustin_used ? spectral_radius(tustin.Phi) : 0.0;
+    if (tustin_used && rho_exact <= kStable &&
         (!(rho_tustin <= kStable) || !std::isfinite(c.prediction_error_tustin_hz))) {
       throw NumericalError(
           "design-controller: the tustin prediction is unstable at dt_s = " +

@@ -1,5 +1,6 @@
 #include "mpc/prediction.hpp"
 
+#include <Eigen/Sparse>
 #include <limits>
 
 
@@ -137,13 +138,31 @@ double prediction_error_hz(const reduce::ReducedArtifact& red, const primary::Pr
   Z.bottomRows(N) = magnitude_pu * Eigen::MatrixXd::Identity(N, N);
   Eigen::MatrixXd Xi = Eigen::MatrixXd::Zero(pm.Phi.rows(), N);
   const Eigen::MatrixXd forcing = pm.Gamma_d * magnitude_pu;  // column i: the step in region i
+  // A large grid's exponentials are mostly zero: the products by their non-zeros (the same
+  // sums, in another order).
+  auto mostly_zero = [](const Eigen::MatrixXd& M) {
+    return M.size() >= 4096 && 3 * (M.array() != 0.0).count() <= M.size();
+  };
+  using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  const bool sparse_step = mostly_zero(step), sparse_phi = mostly_zero(pm.Phi);
+  const Sparse step_s = sparse_step ? Sparse(step.sparseView(0.0, 0.0)) : Sparse();
+  const Sparse phi_s = sparse_phi ? Sparse(pm.Phi.sparseView(0.0, 0.0)) : Sparse();
+  Eigen::MatrixXd next;
   double worst = 0.0;
   for (int k = 0; k <= steps; ++k) {
     const Eigen::MatrixXd f_true = c.C_f * Z.topRows(n);
     const Eigen::MatrixXd f_pred = pm.C_f * Xi;
     worst = std::max(worst, red.f0_hz * (f_true - f_pred).cwiseAbs().maxCoeff());
-    Xi = (pm.Phi * Xi + forcing).eval();
-    Z = (step * Z).eval();
+    if (sparse_phi)
+      next = phi_s * Xi;
+    else
+      next.noalias() = pm.Phi * Xi;
+    Xi = next + forcing;
+    if (sparse_step)
+      next = step_s * Z;
+    else
+      next.noalias() = step * Z;
+    Z.swap(next);
   }
   return worst;
 }
