@@ -116,24 +116,18 @@ def verdicts(rows):
         out.append(at(100, "pipeline wall", pipeline_wall_s, TARGET_N100_WALL_S, "s"))
         out.append(at(100, "peak memory", peak_mib, TARGET_PEAK_MIB, "MiB"))
         out.append(at(400, "pipeline wall", pipeline_wall_s, TARGET_N400_WALL_S, "s"))
-        f = flatness(rows, topo)
-        name = (f"{topo}: per-region cost flat from N = {FLAT_FROM_N} "
-                f"(max/min of wall/N < {FLAT_MAX_RATIO:g})")
-        if f is None:
-            out.append((name, "not measured", "fewer than two complete rows with N >= "
-                        f"{FLAT_FROM_N}"))
-        else:
-            out.append((name, "met" if f[0] < FLAT_MAX_RATIO else "NOT met",
-                        f"max/min = {f[0]:.2f} (min at N = {f[1]}, max at N = {f[2]})"))
-        f = flatness(rows, topo, artifact_kb_per_region)
-        name = (f"{topo}: artifacts' size per region flat from N = {FLAT_FROM_N} "
-                f"(max/min < {FLAT_MAX_RATIO:g})")
-        if f is None:
-            out.append((name, "not measured", "fewer than two complete rows with N >= "
-                        f"{FLAT_FROM_N}"))
-        else:
-            out.append((name, "met" if f[0] < FLAT_MAX_RATIO else "NOT met",
-                        f"max/min = {f[0]:.2f} (min at N = {f[1]}, max at N = {f[2]})"))
+        def flat(name, per_region=None):
+            f = flatness(rows, topo, per_region)
+            if f is None:
+                return (name, "not measured", "fewer than two complete rows with N >= "
+                        f"{FLAT_FROM_N}")
+            return (name, "met" if f[0] < FLAT_MAX_RATIO else "NOT met",
+                    f"max/min = {f[0]:.2f} (min at N = {f[1]}, max at N = {f[2]})")
+
+        out.append(flat(f"{topo}: per-region cost flat from N = {FLAT_FROM_N} "
+                        f"(max/min of wall/N < {FLAT_MAX_RATIO:g})"))
+        out.append(flat(f"{topo}: artifacts' size per region flat from N = {FLAT_FROM_N} "
+                        f"(max/min < {FLAT_MAX_RATIO:g})", artifact_kb_per_region))
     return out
 
 

@@ -1,5 +1,6 @@
 #pragma once
 // Helpers shared by the tests: paths of the committed configs and small grids built in code.
+#include <Eigen/Core>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -41,6 +42,22 @@ void write_artifact(const std::string& path, const io::Json& json, Artifact& art
   io::write_file_atomic(path, text);
   artifact.file = path;
   artifact.hash = io::sha256_hex(text);
+}
+
+/// A chain of `blocks` damped oscillators, each coupled to its neighbours (the shape of a ring
+/// grid's loop, sparse): the 2 blocks x 2 blocks state matrix, states (position, velocity) per
+/// block. For the sparse exponential and the sparse zero-order hold.
+inline Eigen::MatrixXd oscillator_chain(int blocks) {
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * blocks, 2 * blocks);
+  for (int b = 0; b < blocks; ++b) {
+    const int i = 2 * b;
+    A(i, i + 1) = 1.0;
+    A(i + 1, i) = -(20.0 + b % 7);
+    A(i + 1, i + 1) = -(2.0 + 0.1 * (b % 5));
+    if (b > 0) A(i + 1, i - 2) = 3.0;
+    if (b + 1 < blocks) A(i + 1, i + 2) = 3.0;
+  }
+  return A;
 }
 
 }  // namespace ffr::test

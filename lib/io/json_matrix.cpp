@@ -101,16 +101,23 @@ Eigen::MatrixXd matrix_from_bytes(const JsonView& where, const char* p, long lon
 
 // The shape and encoding of a matrix stored as bytes ({"rows", "cols", "encoding", and `data_key`}),
 // checked against the expected shape (-1: any): returns {rows, cols}.
-std::pair<long long, long long> bytes_matrix_shape(const JsonView& view, Eigen::Index rows,
-                                                   Eigen::Index cols, const char* encoding,
-                                                   const char* data_key) {
-  view.expect_object({"rows", "cols", "encoding", data_key});
+// "rows" and "cols" of a matrix object, checked against the expected shape (-1: any).
+std::pair<long long, long long> object_matrix_shape(const JsonView& view, Eigen::Index rows,
+                                                    Eigen::Index cols) {
   const long long r = view.integer_or("rows", -1, 0, 100000000);
   const long long c = view.integer_or("cols", -1, 0, 100000000);
   if (r < 0) view.at("rows", "a row count").fail("a row count");
   if (c < 0) view.at("cols", "a column count").fail("a column count");
   if (rows >= 0 && r != rows) view.at("rows", "").fail(std::to_string(rows) + " rows");
   if (cols >= 0 && c != cols) view.at("cols", "").fail(std::to_string(cols) + " columns");
+  return {r, c};
+}
+
+std::pair<long long, long long> bytes_matrix_shape(const JsonView& view, Eigen::Index rows,
+                                                   Eigen::Index cols, const char* encoding,
+                                                   const char* data_key) {
+  view.expect_object({"rows", "cols", "encoding", data_key});
+  const auto [r, c] = object_matrix_shape(view, rows, cols);
   if (view.string("encoding", encoding) != encoding)
     view.at("encoding", "").fail(std::string("\"") + encoding + "\"");
   return {r, c};
@@ -134,12 +141,7 @@ Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen:
 // (row, col) at most once, the values finite (an explicit zero is allowed).
 Eigen::MatrixXd coo_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols) {
   view.expect_object({"rows", "cols", "encoding", "row", "col", "value"});
-  const long long r = view.integer_or("rows", -1, 0, 100000000);
-  const long long c = view.integer_or("cols", -1, 0, 100000000);
-  if (r < 0) view.at("rows", "a row count").fail("a row count");
-  if (c < 0) view.at("cols", "a column count").fail("a column count");
-  if (rows >= 0 && r != rows) view.at("rows", "").fail(std::to_string(rows) + " rows");
-  if (cols >= 0 && c != cols) view.at("cols", "").fail(std::to_string(cols) + " columns");
+  const auto [r, c] = object_matrix_shape(view, rows, cols);
   const JsonView ri = view.at("row", "an array of row indices");
   const JsonView ci = view.at("col", "an array of column indices");
   const JsonView vi = view.at("value", "an array of numbers");

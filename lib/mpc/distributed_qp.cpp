@@ -1,6 +1,7 @@
 #include "mpc/distributed_qp.hpp"
 
 #include <Eigen/Dense>
+#include <Eigen/Sparse>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -23,6 +24,30 @@ double max_abs_row(const std::vector<Eigen::MatrixXd>& y, Eigen::Index row, Eige
   double m = 0.0;
   for (const Eigen::MatrixXd& Y : y) m = std::max(m, std::abs(Y(row, col)));
   return m;
+}
+
+// fn(i) for i = 0..n−1 on up to `threads` threads (i on thread i mod T); an exception in a
+// worker (a local QP refused) is rethrown here, not left to end the process.
+template <class Fn>
+void parallel_for(int n, int threads, Fn&& fn) {
+  const int T = std::min(threads, n);
+  if (T <= 1) {
+    for (int i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
+  for (int t = 0; t < T; ++t)
+    pool.emplace_back([&, t] {
+      try {
+        for (int i = t; i < n; i += T) fn(i);
+      } catch (...) {
+        errors[static_cast<std::size_t>(t)] = std::current_exception();
+      }
+    });
+  for (auto& worker : pool) worker.join();
+  for (const auto& error : errors)
+    if (error) std::rethrow_exception(error);
 }
 
 }  // namespace
@@ -58,12 +83,24 @@ DistributedQp make_distributed_qp(const PredictionModel& pm, const MpcSettings& 
   // σ(n) = Σ_{m<n} Φ^m Γ_u: the state's response at step n to unit steps of every u_i at 0.
   std::vector<Eigen::MatrixXd> yf, yn, yt;
   Eigen::MatrixXd sigma = Eigen::MatrixXd::Zero(pm.Phi.rows(), N), next;
+  // A large grid's Φ is mostly zero (its round-off dropped, prediction.cpp): by its non-zeros.
+  const bool sparse = pm.Phi.size() >= 4096 && 3 * (pm.Phi.array() != 0.0).count() <= pm.Phi.size();
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> phi_s =
+      sparse ? Eigen::SparseMatrix<double, Eigen::RowMajor>(pm.Phi.sparseView(0.0, 0.0))
+             : Eigen::SparseMatrix<double, Eigen::RowMajor>();
+  // The outputs pick a few states each.
+  using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  const RowSparse cf = pm.C_f.sparseView(0.0, 0.0), cnu = pm.C_nu.sparseView(0.0, 0.0),
+                  ct = pm.C_t.sparseView(0.0, 0.0);
   for (int n = 0; n <= Om; ++n) {
-    yf.push_back(pm.C_f * sigma);
-    yn.push_back(pm.C_nu * sigma);
-    yt.push_back(pm.C_t * sigma);
+    yf.push_back(cf * sigma);
+    yn.push_back(cnu * sigma);
+    yt.push_back(ct * sigma);
     if (n < Om) {
-      next.noalias() = pm.Phi * sigma;
+      if (sparse)
+        next = phi_s * sigma;
+      else
+        next.noalias() = pm.Phi * sigma;
       sigma = next + pm.Gamma_u;
     }
   }
@@ -243,24 +280,7 @@ struct DistributedSolver::Impl {
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     local.resize(static_cast<std::size_t>(N));
     // Each region's local QP in the worker threads too (build(i) writes only local[i]).
-    const int T = std::min(threads, N);
-    if (T <= 1) {
-      for (int i = 0; i < N; ++i) build(i);
-    } else {
-      std::vector<std::thread> pool;
-      std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
-      for (int t = 0; t < T; ++t)
-        pool.emplace_back([&, t] {
-          try {
-            for (int i = t; i < N; i += T) build(i);
-          } catch (...) {
-            errors[static_cast<std::size_t>(t)] = std::current_exception();
-          }
-        });
-      for (auto& worker : pool) worker.join();
-      for (const auto& error : errors)
-        if (error) std::rethrow_exception(error);
-    }
+    parallel_for(N, threads, [this](int i) { build(i); });
   }
 
   double sched_bound(int j) const {
@@ -586,26 +606,7 @@ struct DistributedSolver::Impl {
     std::string failure;
     for (int it = 0; it < max_it; ++it) {
       // Every region's local QP at the iterate, in parallel (each writes only its own Local).
-      const int T = std::min(threads, N);
-      if (T <= 1) {
-        for (int i = 0; i < N; ++i) solve_local(i, D, tr);
-      } else {
-        // An exception in a worker (a local QP refused) is rethrown here, not left to end the
-        // process.
-        std::vector<std::thread> pool;
-        std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
-        for (int t = 0; t < T; ++t)
-          pool.emplace_back([&, t] {
-            try {
-              for (int i = t; i < N; i += T) solve_local(i, D, tr);
-            } catch (...) {
-              errors[static_cast<std::size_t>(t)] = std::current_exception();
-            }
-          });
-        for (auto& th : pool) th.join();
-        for (const auto& error : errors)
-          if (error) std::rethrow_exception(error);
-      }
+      parallel_for(N, threads, [&](int i) { solve_local(i, D, tr); });
       // The direction Σ_i (x_i − x) (slacks are re-minimised below: they follow the moves).
       Eigen::MatrixXd dir = Eigen::MatrixXd::Zero(N, Om);
       for (int i = 0; i < N; ++i) {

@@ -147,11 +147,13 @@ double prediction_error_hz(const reduce::ReducedArtifact& red, const primary::Pr
   const bool sparse_step = mostly_zero(step), sparse_phi = mostly_zero(pm.Phi);
   const Sparse step_s = sparse_step ? Sparse(step.sparseView(0.0, 0.0)) : Sparse();
   const Sparse phi_s = sparse_phi ? Sparse(pm.Phi.sparseView(0.0, 0.0)) : Sparse();
-  Eigen::MatrixXd next;
+  // The outputs pick a few states each.
+  const Sparse cf_true = c.C_f.sparseView(0.0, 0.0), cf_pred = pm.C_f.sparseView(0.0, 0.0);
+  Eigen::MatrixXd next, f_true, f_pred;
   double worst = 0.0;
   for (int k = 0; k <= steps; ++k) {
-    const Eigen::MatrixXd f_true = c.C_f * Z.topRows(n);
-    const Eigen::MatrixXd f_pred = pm.C_f * Xi;
+    f_true = cf_true * Z.topRows(n);
+    f_pred = cf_pred * Xi;
     worst = std::max(worst, red.f0_hz * (f_true - f_pred).cwiseAbs().maxCoeff());
     if (sparse_phi)
       next = phi_s * Xi;

@@ -817,16 +817,8 @@ TEST_CASE("the zero-order hold of a large sparse loop keeps its non-zeros and th
   // step, 7e-14 relative here) and steps by the rest: over 200 steps the states agree to 1e-11
   // relative (the drops accumulated linearly, the loop being stable, with a margin of 5).
   const int blocks = 150, n = 2 * blocks;
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), Bd = Eigen::MatrixXd::Zero(n, 3),
-                  Bu = Eigen::MatrixXd::Zero(n, 3);
-  for (int b = 0; b < blocks; ++b) {
-    const int i = 2 * b;
-    A(i, i + 1) = 1.0;
-    A(i + 1, i) = -(20.0 + b % 7);
-    A(i + 1, i + 1) = -(2.0 + 0.1 * (b % 5));
-    if (b > 0) A(i + 1, i - 2) = 3.0;
-    if (b + 1 < blocks) A(i + 1, i + 2) = 3.0;
-  }
+  const Eigen::MatrixXd A = test::oscillator_chain(blocks);
+  Eigen::MatrixXd Bd = Eigen::MatrixXd::Zero(n, 3), Bu = Eigen::MatrixXd::Zero(n, 3);
   for (int c = 0; c < 3; ++c) {
     Bd(2 * (50 * c) + 1, c) = 1.0;
     Bu(2 * (50 * c + 7) + 1, c) = 0.5;

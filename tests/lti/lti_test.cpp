@@ -254,14 +254,7 @@ TEST_CASE("the sparse exponential of a large sparse matrix is the dense Padé ex
   // scaled exponential's error (at most about 2^s ‖e^M‖ / max|e^M|, below 500 here).
   const int blocks = 150, n = 2 * blocks + 3;
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
-  for (int b = 0; b < blocks; ++b) {
-    const int i = 2 * b;
-    A(i, i + 1) = 1.0;
-    A(i + 1, i) = -(20.0 + b % 7);
-    A(i + 1, i + 1) = -(2.0 + 0.1 * (b % 5));
-    if (b > 0) A(i + 1, i - 2) = 3.0;
-    if (b + 1 < blocks) A(i + 1, i + 2) = 3.0;
-  }
+  A.topLeftCorner(2 * blocks, 2 * blocks) = ffr::test::oscillator_chain(blocks);
   for (int c = 0; c < 3; ++c) A(2 * (50 * c) + 1, 2 * blocks + c) = 1.0;  // inputs held
   for (double tau : {0.01, 2.0}) {
     CAPTURE(tau);
