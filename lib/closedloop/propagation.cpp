@@ -29,7 +29,8 @@ namespace {
 // The entries at or below eps × the matrix's largest magnitude set to zero: the exponential is
 // computed to that accuracy, so they carry nothing (a product M x changes by at most
 // eps max|M| ‖x‖₁); returns the number of non-zeros left.
-Eigen::Index drop_roundoff(Eigen::MatrixXd& m) {
+Eigen::Index drop_roundoff(Eigen::Ref<Eigen::MatrixXd> m) {
+  if (m.size() == 0) return 0;
   const double floor = std::numeric_limits<double>::epsilon() * m.cwiseAbs().maxCoeff();
   m = (m.array().abs() <= floor).select(0.0, m);
   return (m.array() != 0.0).count();
@@ -70,7 +71,10 @@ const ZohPropagator::Entry& ZohPropagator::entry(double tau) {
   for (const auto& e : cache_)
     if (std::abs(e.tau - tau) <= 1e-12 * tau) return e;
   lti::ZeroOrderHold d = lti::zero_order_hold(A_, B_, tau);
-  const Eigen::Index nz_phi = drop_roundoff(d.Phi), nz_gamma = drop_roundoff(d.Gamma);
+  // Ψ_d and Ψ_u each against their own largest entry (their inputs' scales differ).
+  const Eigen::Index nz_phi = drop_roundoff(d.Phi),
+                     nz_gamma = drop_roundoff(d.Gamma.leftCols(nd_)) +
+                                drop_roundoff(d.Gamma.rightCols(B_.cols() - nd_));
   if (worth_sparse(nz_phi + nz_gamma, d.Phi.size() + d.Gamma.size())) {
     auto sp = std::make_shared<SparseStep>();
     sp->Phi = d.Phi.sparseView(0.0, 0.0);

@@ -142,6 +142,13 @@ Eigen::MatrixXd packed_from_json(const JsonView& view, Eigen::Index rows, Eigen:
 Eigen::MatrixXd coo_from_json(const JsonView& view, Eigen::Index rows, Eigen::Index cols) {
   view.expect_object({"rows", "cols", "encoding", "row", "col", "value"});
   const auto [r, c] = object_matrix_shape(view, rows, cols);
+  // Read into a dense matrix: its size is bounded before it is allocated (a short file could
+  // otherwise ask for any amount of memory; the dense forms are bounded by their own text).
+  if (static_cast<double>(r) * static_cast<double>(c) > static_cast<double>(kMaxCooEntries))
+    view.fail_message("is " + std::to_string(r) + " x " + std::to_string(c) +
+                      "; expected at most " + format_number(static_cast<double>(kMaxCooEntries)) +
+                      " entries (" + format_number(8.0 * static_cast<double>(kMaxCooEntries) / 1e9) +
+                      " GB dense)");
   const JsonView ri = view.at("row", "an array of row indices");
   const JsonView ci = view.at("col", "an array of column indices");
   const JsonView vi = view.at("value", "an array of numbers");

@@ -24,6 +24,9 @@ Json matrix_to_coo_json(const Eigen::MatrixXd& m);
 /// Matrices of at least this many entries and at most a third of them nonzero are written as
 /// "coo" by matrix_to_compact_json (below it the arrays of rows are small anyway).
 inline constexpr long long kCompactMinEntries = 4096;
+/// The largest "coo" matrix a reader accepts, rows x cols (it is read into a dense matrix:
+/// 0.8 GB; a 10000-state model's A is 1e8 entries).
+inline constexpr long long kMaxCooEntries = 100000000;
 /// Whether matrix_to_compact_json writes m as "coo".
 bool stores_as_coo(const Eigen::MatrixXd& m);
 /// "coo" when m is large and sparse (above), else `packed` ? the packed form : arrays of rows.

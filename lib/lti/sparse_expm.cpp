@@ -6,7 +6,8 @@
 //
 // X = M / 2^s with ‖X‖₁ <= 1/2; T = Σ_{k<=18} X^k / k!, whose truncation error is below
 // 0.5^19 / 19! = 1.6e-23 (relative to ‖T‖ >= e^{-1/2}), far below round-off; then s squarings.
-// After each product the entries at or below 1e-3 eps × the largest are dropped: a thousandth of
+// After each product the entries at or below 1e-3 eps × the largest (in the Taylor sum: 1e-3 eps,
+// at most 2e-3 eps of its largest entry, which is at least 1/2) are dropped: a small fraction of
 // the round-off of the largest entry, so the result differs from the exact one by a few ulps of
 // its largest entry, as the dense approximant's does (the tests compare them).
 #include <Eigen/Sparse>
@@ -40,7 +41,7 @@ Sparse pruned(Sparse m, double floor) {
 
 bool expm_takes_sparse(const Eigen::MatrixXd& M) {
   const Eigen::Index n = M.rows();
-  return n >= kSparseExpmMinSize && 20 * (M.array() != 0.0).count() <= M.size();
+  return n >= kSparseExpmMinSize && M.allFinite() && 20 * (M.array() != 0.0).count() <= M.size();
 }
 
 Eigen::MatrixXd sparse_expm(const Eigen::MatrixXd& M) {
@@ -51,7 +52,7 @@ Eigen::MatrixXd sparse_expm(const Eigen::MatrixXd& M) {
   Sparse I(n, n);
   I.setIdentity();
   Sparse T = I, P = I;
-  // max|T| >= 1 - 1/2 (the diagonal): the floor is at most 1e-3 eps of T's largest entry.
+  // max|T| >= 1/2 (its diagonal): the floor is at most 2e-3 eps of T's largest entry.
   for (int k = 1; k <= kTaylorDegree; ++k) {
     P = pruned(Sparse(P * X) / static_cast<double>(k), kPruneRelative);
     if (P.nonZeros() == 0) break;

@@ -227,17 +227,20 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
     c.observer_B_ibr = ao.B;
     c.observer_C = Eigen::MatrixXd::Zero(ao.num_outputs, ao.num_z);
     c.observer_gain = ao.K;
-    // F = blockdiag(F_i) (in z's order): its eigenvalues are the areas', area by area.
-    c.observer_error_eigenvalues.resize(ao.F.rows());
+    // F is blockdiag(F_i) up to a symmetric permutation of z (each ΔP̂_i sits after all the
+    // x̂): its eigenvalues are the areas', area by area.
     {
+      Eigen::Index total = 0;
+      for (const observer::AreaObserver& a : ao.areas) total += a.F.rows();
+      if (total != ao.F.rows())
+        throw std::logic_error("design-controller: the areas' observer blocks do not fill F");
+      c.observer_error_eigenvalues.resize(total);
       Eigen::Index at = 0;
       for (const observer::AreaObserver& a : ao.areas) {
         const Eigen::VectorXcd ev = lti::eigenvalues(a.F);
         c.observer_error_eigenvalues.segment(at, ev.size()) = ev;
         at += ev.size();
       }
-      if (at != ao.F.rows())
-        throw std::logic_error("design-controller: the areas' observer blocks do not fill F");
     }
     c.observer_state_index = ao.z_state_index;
     c.tie_state_index = ao.tie_state_index;

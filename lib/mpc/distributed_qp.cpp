@@ -37,14 +37,19 @@ void parallel_for(int n, int threads, Fn&& fn) {
   }
   std::vector<std::thread> pool;
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
-  for (int t = 0; t < T; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        for (int i = t; i < n; i += T) fn(i);
-      } catch (...) {
-        errors[static_cast<std::size_t>(t)] = std::current_exception();
-      }
-    });
+  try {
+    for (int t = 0; t < T; ++t)
+      pool.emplace_back([&, t] {
+        try {
+          for (int i = t; i < n; i += T) fn(i);
+        } catch (...) {
+          errors[static_cast<std::size_t>(t)] = std::current_exception();
+        }
+      });
+  } catch (...) {  // a thread that could not start: the started ones finish first
+    for (auto& worker : pool) worker.join();
+    throw;
+  }
   for (auto& worker : pool) worker.join();
   for (const auto& error : errors)
     if (error) std::rethrow_exception(error);

@@ -32,7 +32,8 @@ void zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dt, Eigen::M
 // information, and dropping them changes a product M x by at most eps max|M| ‖x‖₁. The entries
 // of a zero-order hold decay with the distance between regions, so what remains grows
 // linearly with the number of regions (the artifact stores it by its nonzero entries).
-void drop_roundoff(Eigen::MatrixXd& m) {
+void drop_roundoff(Eigen::Ref<Eigen::MatrixXd> m) {
+  if (m.size() == 0) return;
   const double floor = std::numeric_limits<double>::epsilon() * m.cwiseAbs().maxCoeff();
   m = (m.array().abs() <= floor).select(0.0, m);
 }
@@ -85,7 +86,8 @@ PredictionModel make_prediction_model(const reduce::ReducedArtifact& red, const 
   Eigen::MatrixXd Ad, Gd;
   zoh(red.A, B, dt, Ad, Gd);
   drop_roundoff(Ad);
-  drop_roundoff(Gd);
+  drop_roundoff(Gd.leftCols(N));  // each input's block against its own largest entry
+  drop_roundoff(Gd.rightCols(N));
   const Eigen::MatrixXd Bu = Gd.leftCols(N), Bdp = Gd.rightCols(N);
   const Eigen::Index n = r + 2 * N;
   pm.Phi = Eigen::MatrixXd::Zero(n, n);

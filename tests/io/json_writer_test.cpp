@@ -237,3 +237,16 @@ TEST_CASE("a malformed sparse matrix is refused, naming the element", "[io][matr
                       Catch::Contains("extra"));
   CHECK_NOTHROW(read(head + R"("row": [], "col": [], "value": []})"));  // all zero: valid
 }
+
+TEST_CASE("a sparse matrix larger than the readers' limit is refused before it is allocated",
+          "[io][matrix]") {
+  // Oracle: the limit kMaxCooEntries (rows x cols) and the message naming the matrix.
+  const Json j = Json::parse(R"({"rows": 100000000, "cols": 100000000, "encoding": "coo",
+                                 "row": [], "col": [], "value": []})");
+  REQUIRE_THROWS_WITH(matrix_from_json(JsonView(j, "big.json", "/A")),
+                      Catch::Contains("big.json: /A") && Catch::Contains("is 100000000 x 100000000") &&
+                          Catch::Contains("GB dense"));
+  const Json ok = Json::parse(R"({"rows": 10000, "cols": 10000, "encoding": "coo",
+                                  "row": [9999], "col": [9999], "value": [2.5]})");
+  CHECK(matrix_from_json(JsonView(ok, "ok.json", "/A"))(9999, 9999) == 2.5);
+}
