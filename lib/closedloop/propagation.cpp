@@ -24,24 +24,6 @@ struct ZohPropagator::SparseStep {
   Eigen::SparseMatrix<double, Eigen::RowMajor> Phi, Psi;  // Psi = [Ψ_d Ψ_u]
 };
 
-namespace {
-
-// The entries at or below eps × the matrix's largest magnitude set to zero: the exponential is
-// computed to that accuracy, so they carry nothing (a product M x changes by at most
-// eps max|M| ‖x‖₁); returns the number of non-zeros left.
-Eigen::Index drop_roundoff(Eigen::Ref<Eigen::MatrixXd> m) {
-  if (m.size() == 0) return 0;
-  const double floor = std::numeric_limits<double>::epsilon() * m.cwiseAbs().maxCoeff();
-  m = (m.array().abs() <= floor).select(0.0, m);
-  return (m.array() != 0.0).count();
-}
-
-// Sparse when at most a third of the entries are non-zero and the matrix is not tiny.
-bool worth_sparse(Eigen::Index nonzeros, Eigen::Index size) {
-  return size >= 4096 && 3 * nonzeros <= size;
-}
-
-}  // namespace
 
 void ZohPropagator::step(double tau, const Eigen::VectorXd& dp, const Eigen::VectorXd& u,
                          Eigen::VectorXd& x) {
@@ -72,10 +54,10 @@ const ZohPropagator::Entry& ZohPropagator::entry(double tau) {
     if (std::abs(e.tau - tau) <= 1e-12 * tau) return e;
   lti::ZeroOrderHold d = lti::zero_order_hold(A_, B_, tau);
   // Ψ_d and Ψ_u each against their own largest entry (their inputs' scales differ).
-  const Eigen::Index nz_phi = drop_roundoff(d.Phi),
-                     nz_gamma = drop_roundoff(d.Gamma.leftCols(nd_)) +
-                                drop_roundoff(d.Gamma.rightCols(B_.cols() - nd_));
-  if (worth_sparse(nz_phi + nz_gamma, d.Phi.size() + d.Gamma.size())) {
+  const Eigen::Index nz_phi = lti::drop_roundoff(d.Phi),
+                     nz_gamma = lti::drop_roundoff(d.Gamma.leftCols(nd_)) +
+                                lti::drop_roundoff(d.Gamma.rightCols(B_.cols() - nd_));
+  if (lti::mostly_zero(nz_phi + nz_gamma, d.Phi.size() + d.Gamma.size())) {
     auto sp = std::make_shared<SparseStep>();
     sp->Phi = d.Phi.sparseView(0.0, 0.0);
     sp->Psi = d.Gamma.sparseView(0.0, 0.0);

@@ -1,5 +1,7 @@
 #include "lti/dense.hpp"
 
+#include <limits>
+
 #include <algorithm>
 #include <cmath>
 
@@ -17,6 +19,17 @@ Eigen::MatrixXd expm(const Eigen::MatrixXd& M) {
 }
 
 Eigen::MatrixXcd expm(const Eigen::MatrixXcd& M) { return M.exp(); }
+
+Eigen::Index drop_roundoff(Eigen::Ref<Eigen::MatrixXd> m) {
+  if (m.size() == 0) return 0;
+  const double floor = std::numeric_limits<double>::epsilon() * m.cwiseAbs().maxCoeff();
+  m = (m.array().abs() <= floor).select(0.0, m);
+  return (m.array() != 0.0).count();
+}
+
+bool mostly_zero(const Eigen::MatrixXd& m) {
+  return mostly_zero(static_cast<Eigen::Index>((m.array() != 0.0).count()), m.size());
+}
 
 namespace {
 

@@ -38,6 +38,17 @@ typename Derived::PlainObject expm(const Eigen::MatrixBase<Derived>& M) {
 /// @param E  the direction, A's size
 Eigen::MatrixXd expm_frechet(const Eigen::MatrixXd& A, const Eigen::MatrixXd& E);
 
+/// Sets to zero the entries at or below m's round-off, eps × its largest magnitude (an
+/// exponential is computed to that accuracy, so they carry nothing; a product m x changes by at
+/// most eps max|m| ‖x‖₁); returns the non-zeros left. The entries of a large grid's zero-order
+/// hold decay with the distance between regions, so what remains grows linearly with N.
+Eigen::Index drop_roundoff(Eigen::Ref<Eigen::MatrixXd> m);
+/// At least 4096 entries and at most a third of them non-zero: worth a sparse product.
+bool mostly_zero(const Eigen::MatrixXd& m);
+inline bool mostly_zero(Eigen::Index nonzeros, Eigen::Index size) {
+  return size >= 4096 && 3 * nonzeros <= size;
+}
+
 /// The exact discretisation of x' = A x + B w with w held constant over tau:
 ///   x(t + tau) = Phi x(t) + Gamma w,   Phi = e^{A tau},   Gamma = ∫_0^tau e^{A s} ds B,
 /// both read off one exponential of the augmented matrix [[A tau, B tau], [0, 0]] (Van Loan

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "io/errors.hpp"
+#include "lti/dense.hpp"
 
 namespace ffr::mpc {
 namespace {
@@ -89,7 +90,7 @@ DistributedQp make_distributed_qp(const PredictionModel& pm, const MpcSettings& 
   std::vector<Eigen::MatrixXd> yf, yn, yt;
   Eigen::MatrixXd sigma = Eigen::MatrixXd::Zero(pm.Phi.rows(), N), next;
   // A large grid's Φ is mostly zero (its round-off dropped, prediction.cpp): by its non-zeros.
-  const bool sparse = pm.Phi.size() >= 4096 && 3 * (pm.Phi.array() != 0.0).count() <= pm.Phi.size();
+  const bool sparse = lti::mostly_zero(pm.Phi);
   const Eigen::SparseMatrix<double, Eigen::RowMajor> phi_s =
       sparse ? Eigen::SparseMatrix<double, Eigen::RowMajor>(pm.Phi.sparseView(0.0, 0.0))
              : Eigen::SparseMatrix<double, Eigen::RowMajor>();

@@ -27,17 +27,6 @@ void zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dt, Eigen::M
   Gamma = std::move(d.Gamma);
 }
 
-// Sets to zero the entries at or below the matrix's round-off, eps × its largest magnitude: the
-// exponential's computed entries carry absolute errors of that order, so they hold no
-// information, and dropping them changes a product M x by at most eps max|M| ‖x‖₁. The entries
-// of a zero-order hold decay with the distance between regions, so what remains grows
-// linearly with the number of regions (the artifact stores it by its nonzero entries).
-void drop_roundoff(Eigen::Ref<Eigen::MatrixXd> m) {
-  if (m.size() == 0) return;
-  const double floor = std::numeric_limits<double>::epsilon() * m.cwiseAbs().maxCoeff();
-  m = (m.array().abs() <= floor).select(0.0, m);
-}
-
 }  // namespace
 
 ContinuousLoop continuous_loop(const reduce::ReducedArtifact& red, const primary::PrimaryArtifact& prim) {
@@ -75,9 +64,9 @@ PredictionModel make_prediction_model(const reduce::ReducedArtifact& red, const 
     pm.C_f = c.C_f;
     pm.C_t = c.C_t;
     pm.C_nu = c.C_nu;
-    drop_roundoff(pm.Phi);
-    drop_roundoff(pm.Gamma_u);
-    drop_roundoff(pm.Gamma_d);
+    lti::drop_roundoff(pm.Phi);
+    lti::drop_roundoff(pm.Gamma_u);
+    lti::drop_roundoff(pm.Gamma_d);
     return pm;
   }
   // Tustin: reduced model by ZOH with input μ = u + ν and ΔP; each F_i bilinear.
@@ -85,9 +74,9 @@ PredictionModel make_prediction_model(const reduce::ReducedArtifact& red, const 
   B << red.B_ibr, red.B_disturbance;
   Eigen::MatrixXd Ad, Gd;
   zoh(red.A, B, dt, Ad, Gd);
-  drop_roundoff(Ad);
-  drop_roundoff(Gd.leftCols(N));  // each input's block against its own largest entry
-  drop_roundoff(Gd.rightCols(N));
+  lti::drop_roundoff(Ad);
+  lti::drop_roundoff(Gd.leftCols(N));  // each input's block against its own largest entry
+  lti::drop_roundoff(Gd.rightCols(N));
   const Eigen::MatrixXd Bu = Gd.leftCols(N), Bdp = Gd.rightCols(N);
   const Eigen::Index n = r + 2 * N;
   pm.Phi = Eigen::MatrixXd::Zero(n, n);
@@ -142,11 +131,8 @@ double prediction_error_hz(const reduce::ReducedArtifact& red, const primary::Pr
   const Eigen::MatrixXd forcing = pm.Gamma_d * magnitude_pu;  // column i: the step in region i
   // A large grid's exponentials are mostly zero: the products by their non-zeros (the same
   // sums, in another order).
-  auto mostly_zero = [](const Eigen::MatrixXd& M) {
-    return M.size() >= 4096 && 3 * (M.array() != 0.0).count() <= M.size();
-  };
   using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  const bool sparse_step = mostly_zero(step), sparse_phi = mostly_zero(pm.Phi);
+  const bool sparse_step = lti::mostly_zero(step), sparse_phi = lti::mostly_zero(pm.Phi);
   const Sparse step_s = sparse_step ? Sparse(step.sparseView(0.0, 0.0)) : Sparse();
   const Sparse phi_s = sparse_phi ? Sparse(pm.Phi.sparseView(0.0, 0.0)) : Sparse();
   // The outputs pick a few states each.
