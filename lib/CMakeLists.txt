@@ -41,6 +41,7 @@ ffr_library(ffr_sim SOURCES sim/cvode_integrator.cpp sim/scenario.cpp sim/open_l
 # the primary filter block F_i(s) they describe.
 ffr_library(ffr_artifacts SOURCES primary/primary_controller.cpp primary/primary_artifact.cpp
   reduce/reduced_artifact.cpp mpc/mpc_settings.cpp mpc/condensed_qp.cpp mpc/controller.cpp
+  mpc/distributed_polish.cpp
   mpc/distributed_qp.cpp
   DEPS ffr_model ffr_qp Threads::Threads)
 # The active-set QP solver the runner calls (Eigen only) and the backend registry.

@@ -169,7 +169,7 @@ std::string mpc_log_csv(const RunInputs& in, const RunResult& r) {
     out += ",eps_terminal";
   const bool distributed = in.controller && in.controller->is_distributed();
   out += ",active,primal_residual,dual_residual,solve_time_s";
-  out += distributed ? ",coordination_iterations,area_solve_time_s\n" : "\n";
+  out += distributed ? ",coordination_iterations,area_solve_time_s,polished\n" : "\n";
   // A failed solve (applied = 0) has no objective, slacks or residuals it can vouch for: the
   // fields it cannot fill are empty, never "nan".
   auto field = [&out](bool applied, double v) {
@@ -198,6 +198,7 @@ std::string mpc_log_csv(const RunInputs& in, const RunResult& r) {
     if (distributed) {
       out += "," + std::to_string(s.coordination_iterations) + ",";
       append_number(out, s.area_solve_time_s);
+      out += s.polished ? ",1" : ",0";
     }
     out += "\n";
   }
@@ -249,7 +250,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
   if (in.controller && !r.solves.empty()) {
     // Solver health: the iteration cap, how close the solves came to it, and (distributed) the
     // coordination and the largest per-area compute at one SCADA instant.
-    int it_max = 0, at_cap = 0, co_max = 0;
+    int it_max = 0, at_cap = 0, co_max = 0, polished = 0;
     double co_sum = 0.0, area_max = 0.0;
     for (const SolveRecord& sr : r.solves) {
       it_max = std::max(it_max, sr.iterations);
@@ -257,6 +258,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
       co_max = std::max(co_max, sr.coordination_iterations);
       co_sum += sr.coordination_iterations;
       area_max = std::max(area_max, sr.area_solve_time_s);
+      polished += sr.polished ? 1 : 0;
     }
     j["qp_iteration_cap"] = in.controller->qp_settings.max_iterations;
     j["qp_iterations_max"] = it_max;
@@ -267,6 +269,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
       j["coordination_iterations_mean"] = co_sum / static_cast<double>(r.solves.size());
       j["coordination_iteration_cap"] = in.controller->settings.coordination.max_iterations;
       j["area_solve_time_max_s"] = area_max;
+      j["polished_solves"] = polished;
     }
   }
   if (c.present && c.deadband.present) {  // Remark 3 hand-over

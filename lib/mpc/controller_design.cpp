@@ -131,7 +131,9 @@ void design_distributed(const reduce::ReducedArtifact& red, const MpcConfig& cfg
   DistributedSolver solver(c.distributed, c.prediction, s, red.ibr_share, red.f0_hz, cfg.qp);
   const DistributedResult r = solver.solve(d.test_parameter, 0);  // the runtime's budget
   TestSolve t;
-  t.backend = "distributed (" + std::to_string(r.coordination_iterations) + " coordination iterations)";
+  t.backend = "distributed (" + std::to_string(r.coordination_iterations) + " coordination iterations" +
+              (r.polished ? "; polished in " + std::to_string(r.polish_rounds) + " rounds"
+               : r.polish_tried ? "; polish not kept: " + r.polish_note : std::string()) + ")";
   t.result.status = r.status;
   t.result.iterations = r.qp_iterations_max;
   t.result.objective = r.objective;

@@ -11,6 +11,7 @@
 
 #include "io/errors.hpp"
 #include "lti/dense.hpp"
+#include "mpc/distributed_polish.hpp"
 
 namespace ffr::mpc {
 namespace {
@@ -276,6 +277,7 @@ struct DistributedSolver::Impl {
   };
   std::vector<Local> local;
   Eigen::MatrixXd last_moves;  ///< N x Ω of the last solved instant (empty: none)
+  std::unique_ptr<ActiveSetPolish> polisher;  ///< built at the first polish
 
   Impl(const DistributedQp& dq, const PredictionModel& model, const MpcSettings& settings,
        const std::vector<double>& lam, double f0_hz, const qp::QpSettings& q, int th)
@@ -548,6 +550,41 @@ struct DistributedSolver::Impl {
     lc.time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
+  // The coordinator's polish (distributed_polish.hpp) from the iterations' best answer; kept
+  // when it meets the hard rows and does not raise J by more than the local QPs' noise floor
+  // (the iterations' J carries their rows' tolerance).
+  void polish(const Trajectories& free, Eigen::MatrixXd& D, Trajectories& tr, Eigen::VectorXd& e,
+              double& J, double noise_floor, DistributedResult& r) {
+    r.polish_tried = true;
+    if (!polisher) {
+      Eigen::VectorXd sb(N);
+      for (int j = 0; j < N; ++j) sb(j) = sched_bound(j);
+      polisher = std::make_unique<ActiveSetPolish>(d, s, sb, f0, 10.0 * qs.feasibility_tolerance);
+    }
+    const PolishResult p = polisher->polish(free.F, free.M, free.T, D, s.coordination.polish_rounds);
+    r.polish_rounds = p.rounds;
+    if (!p.solved) {
+      r.polish_note = p.why;
+      return;
+    }
+    Trajectories tp;
+    trajectories(free, p.moves, tp);
+    const Eigen::VectorXd ep = min_slacks(tp);
+    const double Jp = objective(free, tp, p.moves, ep);
+    const double hard_tol = 10.0 * qs.feasibility_tolerance;
+    if (!(headroom_violation(tp) <= hard_tol) ||
+        !(p.moves.cwiseAbs().maxCoeff() <= s.slew_pu_per_step + hard_tol) || !(Jp <= J + noise_floor)) {
+      r.polish_note = "its answer broke a hard row or raised J from " + format_number(J) + " to " +
+                      format_number(Jp);
+      return;
+    }
+    r.polished = true;
+    D = p.moves;
+    tr = std::move(tp);
+    e = ep;
+    J = Jp;
+  }
+
   DistributedResult solve(const Eigen::VectorXd& p, int shift, int max_it, const Eigen::MatrixXd* start,
                           bool evaluate_only = false) {
     const auto t_begin = std::chrono::steady_clock::now();
@@ -610,6 +647,7 @@ struct DistributedSolver::Impl {
     Eigen::VectorXd best_e = e;
     int failures = 0;
     std::string failure;
+    bool stopped_early = false;  // converged or stalled, not at the cap
     for (int it = 0; it < max_it; ++it) {
       // Every region's local QP at the iterate, in parallel (each writes only its own Local).
       parallel_for(N, threads, [&](int i) { solve_local(i, D, tr); });
@@ -675,7 +713,10 @@ struct DistributedSolver::Impl {
       // moves J by up to eta × tolerance (the noise floor): a step that raises J by less is
       // taken (the iterates go on converging under the noise) but never returned unless it is
       // the best; one that raises J by more is not taken and ends the iterations.
-      if (!(decrease > -noise_floor)) break;
+      if (!(decrease > -noise_floor)) {
+        stopped_early = true;
+        break;
+      }
       D = std::move(Dn);
       tr = std::move(trn);
       e = en;
@@ -689,16 +730,19 @@ struct DistributedSolver::Impl {
         best_tr = tr;
         best_e = e;
       }
-      // Converged: the moves stand still, or J fell by less than the tolerance.
-      if (step <= s.coordination.tolerance * std::max(1.0, D.cwiseAbs().maxCoeff())) break;
-      if (decrease >= 0.0 && decrease <= resolution) break;
-      // Wandering under the noise floor: no new best by more than the tolerance for a while.
-      if (stale >= kStaleIterations) break;
+      // Converged: the moves stand still, or J fell by less than the tolerance; or wandering
+      // under the noise floor: no new best by more than the tolerance for a while.
+      if (step <= s.coordination.tolerance * std::max(1.0, D.cwiseAbs().maxCoeff()) ||
+          (decrease >= 0.0 && decrease <= resolution) || stale >= kStaleIterations) {
+        stopped_early = true;
+        break;
+      }
     }
     D = std::move(best_D);
     tr = std::move(best_tr);
     e = std::move(best_e);
     J = best_J;
+    if (s.coordination.polish && stopped_early && !failures) polish(free, D, tr, e, J, noise_floor, r);
     for (const Local& lc : local) r.area_solve_time_max_s = std::max(r.area_solve_time_max_s, lc.time_s);
     r.moves = D;
     r.slacks = e;

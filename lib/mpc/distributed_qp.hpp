@@ -82,6 +82,11 @@ struct DistributedResult {
   double primal_residual = 0.0;  ///< the largest headroom violation (0 when met), pu
   double dual_residual = 0.0;    ///< the largest of the last iteration's local dual residuals
   std::vector<double> objective_by_iteration;  ///< J at iterates 0..coordination_iterations
+  /// The coordinator's polish (coordination.polish): tried when the iterations stopped before
+  /// their cap; `polished` when its answer met the KKT conditions and was kept.
+  bool polish_tried = false, polished = false;
+  int polish_rounds = 0;
+  std::string polish_note;  ///< why a tried polish was not kept
 };
 
 /// The runtime: each region's local QP (matrices frozen at construction), a solver per region

@@ -139,7 +139,8 @@ void read_mpc_config(const JsonView& root, const std::vector<std::string>& regio
           ? Architecture::kDistributed
           : Architecture::kCentralised;
   if (auto co = root.find("coordination")) {
-    co->expect_object({"max_iterations", "tolerance", "coupling_tolerance", "neighbourhood_hops"});
+    co->expect_object({"max_iterations", "tolerance", "coupling_tolerance", "neighbourhood_hops",
+                       "polish", "polish_rounds"});
     CoordinationSettings& k = s.coordination;
     k.max_iterations = static_cast<int>(co->integer_or("max_iterations", k.max_iterations, 1, 100000));
     k.tolerance = co->number_or("tolerance", k.tolerance, Range::closed(0.0, 1.0), "");
@@ -147,6 +148,8 @@ void read_mpc_config(const JsonView& root, const std::vector<std::string>& regio
         co->number_or("coupling_tolerance", k.coupling_tolerance, Range::closed(0.0, 0.1), "");
     k.neighbourhood_hops =
         static_cast<int>(co->integer_or("neighbourhood_hops", k.neighbourhood_hops, 0, 100));
+    k.polish = co->boolean_or("polish", k.polish);
+    k.polish_rounds = static_cast<int>(co->integer_or("polish_rounds", k.polish_rounds, 1, 1000));
   }
   if (s.architecture == Architecture::kDistributed && s.terminal == TerminalKind::kLqr)
     root.at("terminal", "").fail(
@@ -245,7 +248,9 @@ io::Json mpc_config_to_json(const MpcConfig& c, const std::vector<std::string>& 
     j["coordination"] = {{"max_iterations", s.coordination.max_iterations},
                          {"tolerance", s.coordination.tolerance},
                          {"coupling_tolerance", s.coordination.coupling_tolerance},
-                         {"neighbourhood_hops", s.coordination.neighbourhood_hops}};
+                         {"neighbourhood_hops", s.coordination.neighbourhood_hops},
+                         {"polish", s.coordination.polish},
+                         {"polish_rounds", s.coordination.polish_rounds}};
   }
   return j;
 }

@@ -51,6 +51,13 @@ struct CoordinationSettings {
   /// Region i's local QP optimises the moves of the regions within this many tie-lines of i
   /// (0: its own moves only), and applies all of them through the convex combination.
   int neighbourhood_hops = 1;
+  /// When the iterations stop before max_iterations (converged, or stalled where coupled soft
+  /// rows bind), the coordinator solves the whole problem's KKT system on the answer's active
+  /// set and corrects that set until the KKT conditions hold: the exact optimum
+  /// (distributed_polish.hpp). Kept only when it meets every row and does not raise J.
+  bool polish = true;
+  /// The most KKT systems one polish solves before it gives up (the iterations' answer stands).
+  int polish_rounds = 25;
 };
 
 struct MpcSettings {

@@ -193,21 +193,21 @@ double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
   return J + s.slack_quadratic_weight * eps2;
 }
 
-// Where the moves are held to kMovesPu. Where soft rows that several regions' moves reach bind
-// at the optimum (at or beyond their bounds: coupled constraints, their slacks shared by the
-// local QPs), the cooperative scheme can stop at a point no single neighbourhood improves
-// (docs/controller.md); there the objective is checked, and that the centralised optimum is a
-// fixed point of the scheme. "Inactive": every soft row at least kInsideBand of its bound
-// inside it at the centralised optimum (a row at its bound binds whether or not its slack is
-// zero).
-enum class Moves { kEveryInstant, kWhereSoftRowsInactive };
-constexpr double kInsideBand = 1e-3;
+// Where soft rows that several regions' moves reach bind (coupled constraints: their slacks
+// are shared by the local QPs), the iterations alone can stop at a point no single
+// neighbourhood improves; the coordinator's polish (coordination.polish) then solves the
+// whole problem's KKT system on the answer's active set (docs/controller.md). Counted: the
+// instants where the iterations' own answer (the polish off) is more than kMovesPu from the
+// centralised optimum, and where a polish was kept.
+struct Agreement {
+  int unpolished_off = 0, polished = 0;
+};
 
 // The centralised run, then at each of its SCADA instants the distributed scheme from the same
 // parameter, iterated to convergence.
 void check_agreement(const Plant& p, const std::string& mpc_file, const std::string& scen,
                      const std::vector<std::pair<std::string, std::string>>& regions,
-                     Moves check_moves) {
+                     Agreement* agreement = nullptr) {
   const mpc::Controller central = design(p, mpc_file, false);
   const mpc::Controller dist = design(p, mpc_file, true);
   const closedloop::RunResult run = closedloop::run(scenario(p, scen, regions, central));
@@ -216,6 +216,11 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
   const int N = central.num_regions(), Om = central.settings.horizon_steps;
   mpc::DistributedSolver solver(dist.distributed, dist.prediction, dist.settings, dist.ibr_share,
                                 dist.f0_hz, dist.qp_settings, 1);
+  mpc::MpcSettings no_polish = dist.settings;
+  no_polish.coordination.polish = false;
+  mpc::DistributedSolver iterations_only(dist.distributed, dist.prediction, no_polish, dist.ibr_share,
+                                         dist.f0_hz, dist.qp_settings, 1);
+  Agreement counts;
   mpc::DistributedSolver from_optimum(dist.distributed, dist.prediction, dist.settings,
                                       dist.ibr_share, dist.f0_hz, dist.qp_settings, 1);
   double worst_obj = 0.0, worst_moves = 0.0, worst_fixed = 0.0;
@@ -231,8 +236,8 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     for (int j = 1; j < Om; ++j) moves.col(j) = rec.plan.col(j) - rec.plan.col(j - 1);
     // Both evaluated the same way (simulated, the slacks exact): the QPs' own objectives carry
     // their slacks' solver tolerance (1e-9 of rows whose slack costs 1e6 per unit).
-    double headroom = 0.0, excess = 0.0;
-    const double j_central = simulated_objective(central, rec.parameter, moves, nullptr, &excess);
+    double headroom = 0.0;
+    const double j_central = simulated_objective(central, rec.parameter, moves);
     const double j_dist = simulated_objective(central, rec.parameter, r.moves, &headroom);
     // Agreement to 1e-6 relative, above a floor: a local QP meets its rows only to
     // feasibility_tolerance, and one frequency row off by that much moves its slack's cost by
@@ -241,11 +246,14 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     const double obj = std::max(0.0, std::abs(j_dist - j_central) - floor) / std::max(1.0, std::abs(j_central));
     const double mv = (r.moves - moves).cwiseAbs().maxCoeff();
     CHECK(obj <= kObjectiveRelative);
-    if (check_moves == Moves::kEveryInstant || excess <= -kInsideBand) {
-      CHECK(mv <= kMovesPu);
-      worst_moves = std::max(worst_moves, mv);
-      ++checked_moves;
-    }
+    CHECK(mv <= kMovesPu);
+    worst_moves = std::max(worst_moves, mv);
+    ++checked_moves;
+    counts.polished += r.polished ? 1 : 0;
+    const mpc::DistributedResult r0 = iterations_only.solve(rec.parameter, central.settings.applied_steps);
+    REQUIRE(r0.status == qp::QpStatus::kSolved);
+    CHECK_FALSE(r0.polish_tried);
+    if ((r0.moves - moves).cwiseAbs().maxCoeff() > kMovesPu) ++counts.unpolished_off;
     // The centralised optimum is a fixed point: started there, the scheme stays there.
     from_optimum.reset();
     const mpc::DistributedResult fixed = from_optimum.solve(rec.parameter, 0, 0, &moves);
@@ -266,38 +274,46 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     // answer is the best iterate.
     for (std::size_t k = 1; k < r.objective_by_iteration.size(); ++k)
       CHECK(r.objective_by_iteration[k] <= r.objective_by_iteration[k - 1] + floor);
-    for (double jk : r.objective_by_iteration) CHECK(r.objective <= jk);
+    // A polished answer is the exact optimum: the iterates, whose rows the local QPs meet only
+    // to their tolerance, can lie below it by up to the floor.
+    for (double jk : r.objective_by_iteration) CHECK(r.objective <= jk + (r.polished ? floor : 0.0));
   }
   INFO("worst objective " << worst_obj << ", worst move " << worst_moves << " pu at "
                           << checked_moves << " instants, from the optimum " << worst_fixed
                           << " pu, iterations " << most_iterations);
   CHECK(worst_obj <= kObjectiveRelative);
   CHECK(checked_moves > 0);
+  if (agreement) *agreement = counts;
 }
 
 }  // namespace
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of KSA s4",
           "[mpc][distributed]") {
-  check_agreement(ksa_plant(), "configs/mpc/ksa-2030.json", "configs/scenarios/s4-central.json", {}, Moves::kEveryInstant);
+  check_agreement(ksa_plant(), "configs/mpc/ksa-2030.json", "configs/scenarios/s4-central.json", {});
 }
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of KSA s7",
           "[mpc][distributed]") {
   check_agreement(ksa_plant(), "configs/mpc/ksa-2030-wide-band.json",
-                  "configs/scenarios/s7-multi-area.json", {}, Moves::kEveryInstant);
+                  "configs/scenarios/s7-multi-area.json", {});
 }
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of ring-8 s4",
           "[mpc][distributed]") {
   check_agreement(ring_plant(), "configs/mpc/generic.json", "configs/scenarios/s4-central.json",
-                  {{"Central", "R1"}, {"Western", "R4"}}, Moves::kEveryInstant);
+                  {{"Central", "R1"}, {"Western", "R4"}});
 }
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of ring-8 s7",
           "[mpc][distributed]") {
+  // The case the polish is for: the iterations alone stop short here (6 of 15 instants were
+  // 2e-5 to 3.6e-3 pu from the optimum when this test was written).
+  Agreement a;
   check_agreement(ring_plant(), "configs/mpc/generic.json", "configs/scenarios/s7-multi-area.json",
-                  {{"Western", "R3"}, {"Eastern", "R6"}}, Moves::kWhereSoftRowsInactive);
+                  {{"Western", "R3"}, {"Eastern", "R6"}}, &a);
+  CHECK(a.unpolished_off > 0);
+  CHECK(a.polished > 0);
 }
 
 TEST_CASE("the centralised QP's answers on ring-8 s7 are the exact optima of their active sets",
