@@ -133,7 +133,8 @@ void design_distributed(const reduce::ReducedArtifact& red, const MpcConfig& cfg
   TestSolve t;
   t.backend = "distributed (" + std::to_string(r.coordination_iterations) + " coordination iterations" +
               (r.polished ? "; polished in " + std::to_string(r.polish_rounds) + " rounds"
-               : r.polish_tried ? "; polish not kept: " + r.polish_note : std::string()) + ")";
+               : r.polish_tried ? "; polish not kept: " + r.polish_note
+               : !r.polish_note.empty() ? "; polish " + r.polish_note : std::string()) + ")";
   t.result.status = r.status;
   t.result.iterations = r.qp_iterations_max;
   t.result.objective = r.objective;

@@ -4,7 +4,6 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -18,13 +17,10 @@ namespace polish_detail {
 using SpMat = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 using Triplet = Eigen::Triplet<double>;
 
-// A row is "active" at the iterations' answer when it is within this fraction of its bound
-// (soft rows: of the bound plus their group's slack) of it; the loop corrects the guess.
-constexpr double kActiveRelative = 1e-6;
-// Memory limits of the polish (it gives up, and the iterations' answer stands, beyond them):
-// entries of the objective's Hessian P (its factor is of the same order for the reach's band),
-// and of the working set's dense columns (rows x variables, twice: E and P⁻¹E).
-constexpr double kMaxHessianEntries = 2e7;
+// A row is "active" at the iterations' answer when it is within kPolishActiveRelative of its
+// bound (soft rows: of the bound plus their group's slack); the loop corrects the guess.
+constexpr double kActiveRelative = kPolishActiveRelative;
+// The working set's dense columns P⁻¹e (rows x variables) are held up to this many entries.
 constexpr double kMaxWorkingEntries = 2e7;
 
 // The kinds of rows, in the order of the local QPs' (docs/controller.md).
@@ -45,7 +41,8 @@ struct ActiveSetPolish::Impl {
   double f0, feas, rs;
   int N, L, Om, nrw, nx, nz;
   SpMat gf, gm, gt;  // (N (Ω+1)) x nx, (N Ω) x nx, (L (Ω+1)) x nx
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> llt;
+  Eigen::LLT<Eigen::MatrixXd> llt;  // P's factor (dense: the reach makes P mostly full)
+  Eigen::VectorXd solve_p(const Eigen::VectorXd& v) const { return llt.solve(v); }
   Eigen::VectorXd qf;  // per row of gf: the frequency weight (0 at k = 0)
   std::string unavailable;  // why the polish cannot run (empty: it can)
 
@@ -59,28 +56,10 @@ struct ActiveSetPolish::Impl {
     rs = f0 / (s.rocof_window_steps * s.dt_s);
     nx = N * Om;
     nz = nx + 3 * N + L;
-    // P's size before anything is formed: regions i and i' share entries when their moves reach a
-    // common region (Ω² entries per such pair).
-    {
-      std::vector<std::vector<char>> reaches(static_cast<std::size_t>(N), std::vector<char>(static_cast<std::size_t>(N), 0));
-      for (int i = 0; i < N; ++i)
-        for (int j : d.blocks[static_cast<std::size_t>(i)].regions) reaches[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = 1;
-      double pairs = 0.0;
-      for (int i = 0; i < N; ++i)
-        for (int i2 = 0; i2 < N; ++i2) {
-          const auto& a = reaches[static_cast<std::size_t>(i)];
-          const auto& b = reaches[static_cast<std::size_t>(i2)];
-          for (int j = 0; j < N; ++j)
-            if (a[static_cast<std::size_t>(j)] && b[static_cast<std::size_t>(j)]) {
-              pairs += 1.0;
-              break;
-            }
-        }
-      if (pairs * Om * Om > kMaxHessianEntries) {
-        unavailable = "the whole problem's Hessian would have " + format_number(pairs * Om * Om) +
-                      " entries, above the polish's limit of " + format_number(kMaxHessianEntries);
-        return;
-      }
+    if (nz > kMaxPolishVariables) {
+      unavailable = "the whole problem has " + std::to_string(nz) + " variables, above the polish's limit of " +
+                    std::to_string(kMaxPolishVariables);
+      return;
     }
     std::vector<Triplet> tf, tm, tt;
     for (int i = 0; i < N; ++i) {
@@ -113,17 +92,11 @@ struct ActiveSetPolish::Impl {
       qf.segment(j * (Om + 1) + 1, Om).setConstant(s.q_diag[static_cast<std::size_t>(j)]);
     // P = 2 G_fᵀ Q G_f + 2 R on the moves, 2 w on the slacks.
     const Eigen::SparseMatrix<double> gfc = gf;
-    Eigen::SparseMatrix<double> pxx = 2.0 * (gfc.transpose() * qf.asDiagonal() * gfc);
-    std::vector<Triplet> tp;
-    tp.reserve(static_cast<std::size_t>(pxx.nonZeros() + nz));
-    for (int c = 0; c < pxx.outerSize(); ++c)
-      for (Eigen::SparseMatrix<double>::InnerIterator it(pxx, c); it; ++it)
-        tp.emplace_back(static_cast<int>(it.row()), static_cast<int>(it.col()), it.value());
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(nz, nz);
+    P.topLeftCorner(nx, nx) = Eigen::MatrixXd(2.0 * (gfc.transpose() * qf.asDiagonal() * gfc));
     for (int i = 0; i < N; ++i)
-      for (int t = 0; t < Om; ++t) tp.emplace_back(i * Om + t, i * Om + t, 2.0 * s.r_diag[static_cast<std::size_t>(i)]);
-    for (int g = nx; g < nz; ++g) tp.emplace_back(g, g, 2.0 * s.slack_quadratic_weight);
-    Eigen::SparseMatrix<double> P(nz, nz);
-    P.setFromTriplets(tp.begin(), tp.end());
+      for (int t = 0; t < Om; ++t) P(i * Om + t, i * Om + t) += 2.0 * s.r_diag[static_cast<std::size_t>(i)];
+    for (int g = nx; g < nz; ++g) P(g, g) = 2.0 * s.slack_quadratic_weight;
     llt.compute(P);
     if (llt.info() != Eigen::Success) unavailable = "the whole problem's Hessian could not be factorised";
   }
@@ -277,7 +250,7 @@ struct ActiveSetPolish::Impl {
       q.segment(nx + 2 * N, L).setConstant(s.eta_tie);
       q.segment(nx + 2 * N + L, N).setConstant(s.eta_scheduled);
     }
-    const Eigen::VectorXd z0 = -llt.solve(q);
+    const Eigen::VectorXd z0 = -solve_p(q);
     // The primal active-set method (Nocedal and Wright, Numerical Optimization, algorithm
     // 16.3): from the feasible answer, a step towards the optimum of the working set's rows
     // held as equalities, cut at the first row it would break (which joins the set); at that
@@ -301,7 +274,7 @@ struct ActiveSetPolish::Impl {
       row_form(r, ff, fm, ft, erow.back(), hrow.back());
       dense.setZero();
       for (const auto& [idx, val] : erow.back()) dense(idx) += val;
-      ycol.push_back(llt.solve(dense));
+      ycol.push_back(solve_p(dense));
       const Eigen::Index m = static_cast<Eigen::Index>(erow.size());
       S.conservativeResize(m, m);
       for (Eigen::Index c = 0; c < m; ++c) {
@@ -424,8 +397,6 @@ PolishResult ActiveSetPolish::polish(const Eigen::MatrixXd& free_f, const Eigen:
   return impl_->polish(free_f, free_m, free_t, moves, max_rounds);
 }
 
-long long ActiveSetPolish::factor_nonzeros() const {
-  return impl_->unavailable.empty() ? static_cast<long long>(impl_->llt.matrixL().nestedExpression().nonZeros()) : 0;
-}
+
 
 }  // namespace ffr::mpc

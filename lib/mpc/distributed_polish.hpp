@@ -13,7 +13,9 @@
 /// variables z = [vec(D) (region-major: region i's moves at i Ω .. i Ω + Ω − 1); ε_f (N);
 /// ε_r (N); ε_t (L); ε_u (N)]: ½ zᵀ P z + qᵀ z with P = 2 Σ_j q_j S_jᵀ S_j + 2 R ⊕ 2 w I
 /// (constant: factorised once), every row e·z <= h. The trajectories are the free response
-/// plus the sparse maps G_f, G_m, G_t (built from the blocks) times vec(D).
+/// plus the sparse maps G_f, G_m, G_t (built from the blocks) times vec(D). P is held and
+/// factorised dense (the reach makes it mostly full): the polish is for grids whose whole
+/// problem has at most coordination.polish_max_variables variables.
 #include <Eigen/Core>
 #include <memory>
 #include <string>
@@ -21,6 +23,10 @@
 #include "mpc/distributed_qp.hpp"
 
 namespace ffr::mpc {
+
+/// A row is taken as active (at its bound) within this fraction of the bound; the polish runs
+/// only where such a row couples regions (distributed_qp.cpp).
+constexpr double kPolishActiveRelative = 1e-6;
 
 struct PolishResult {
   bool solved = false;      ///< an answer meeting the KKT conditions was found
@@ -44,8 +50,6 @@ class ActiveSetPolish {
   PolishResult polish(const Eigen::MatrixXd& free_f, const Eigen::MatrixXd& free_m,
                       const Eigen::MatrixXd& free_t, const Eigen::MatrixXd& moves,
                       int max_rounds);
-  /// Entries of P's factor (what the polish keeps in memory besides the maps).
-  long long factor_nonzeros() const;
 
  private:
   struct Impl;

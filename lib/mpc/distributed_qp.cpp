@@ -432,9 +432,10 @@ struct DistributedSolver::Impl {
     }
   }
 
-  // The smallest slacks for the trajectories: ε = max(0, the worst violation over the horizon).
-  Eigen::VectorXd min_slacks(const Trajectories& tr) const {
-    Eigen::VectorXd e = Eigen::VectorXd::Zero(3 * N + L);
+  // Each soft group's worst value over the horizon minus its bound (ε_f (N), ε_r (N), ε_t (L),
+  // ε_u (N), as the slacks), in the group's unit.
+  Eigen::VectorXd worst_excess(const Trajectories& tr) const {
+    Eigen::VectorXd e(3 * N + L);
     const int nrw = Om - s.rocof_window_steps + 1;
     const double rs = f0 / (s.rocof_window_steps * s.dt_s);
     for (int j = 0; j < N; ++j) {
@@ -443,16 +444,35 @@ struct DistributedSolver::Impl {
       for (int k = 0; k < nrw; ++k)
         wr = std::max(wr, std::abs(rs * (tr.F(j, k + s.rocof_window_steps) - tr.F(j, k))));
       for (int k = 0; k < Om; ++k) wu = std::max(wu, std::abs(tr.M(j, k)));
-      e(j) = std::max(0.0, wf - s.frequency_band_hz);
-      e(N + j) = std::max(0.0, wr - s.rocof_limit_hz_per_s);
-      e(2 * N + L + j) = std::max(0.0, wu - sched_bound(j));
+      e(j) = wf - s.frequency_band_hz;
+      e(N + j) = wr - s.rocof_limit_hz_per_s;
+      e(2 * N + L + j) = wu - sched_bound(j);
     }
     for (int l = 0; l < L; ++l) {
       double wt = 0.0;
       for (int k = 1; k <= Om; ++k) wt = std::max(wt, std::abs(tr.T(l, k)));
-      e(2 * N + l) = std::max(0.0, wt - s.tie_limit_pu);
+      e(2 * N + l) = wt - s.tie_limit_pu;
     }
     return e;
+  }
+
+  // The smallest slacks for the trajectories: ε = max(0, the worst violation over the horizon).
+  Eigen::VectorXd min_slacks(const Trajectories& tr) const { return worst_excess(tr).cwiseMax(0.0); }
+
+  // Whether a row that several regions' moves reach binds: a soft group at or past its bound,
+  // or a headroom row at its limit (within the polish's tolerance for "active"). Where none
+  // does, the problem is smooth near the answer and the iterations converge to the optimum.
+  bool coupled_rows_bind(const Trajectories& tr) const {
+    const Eigen::VectorXd w = worst_excess(tr);
+    auto bound = [&](Eigen::Index g) {
+      if (g < N) return s.frequency_band_hz;
+      if (g < 2 * N) return s.rocof_limit_hz_per_s;
+      if (g < 2 * N + L) return s.tie_limit_pu;
+      return sched_bound(static_cast<int>(g - 2 * N - L));
+    };
+    for (Eigen::Index g = 0; g < w.size(); ++g)
+      if (w(g) >= -kPolishActiveRelative * bound(g)) return true;
+    return headroom_violation(tr) >= -kPolishActiveRelative;
   }
 
   // The largest headroom violation of the trajectories (pu; <= 0 when met).
@@ -742,7 +762,15 @@ struct DistributedSolver::Impl {
     tr = std::move(best_tr);
     e = std::move(best_e);
     J = best_J;
-    if (s.coordination.polish && stopped_early && !failures) polish(free, D, tr, e, J, noise_floor, r);
+    if (s.coordination.polish && stopped_early && !failures && coupled_rows_bind(tr)) {
+      const int variables = N * Om + 3 * N + L;
+      if (variables <= s.coordination.polish_max_variables)
+        polish(free, D, tr, e, J, noise_floor, r);
+      else
+        r.polish_note = "not run: the whole problem has " + std::to_string(variables) +
+                        " variables, above coordination.polish_max_variables (" +
+                        std::to_string(s.coordination.polish_max_variables) + ")";
+    }
     for (const Local& lc : local) r.area_solve_time_max_s = std::max(r.area_solve_time_max_s, lc.time_s);
     r.moves = D;
     r.slacks = e;

@@ -140,7 +140,7 @@ void read_mpc_config(const JsonView& root, const std::vector<std::string>& regio
           : Architecture::kCentralised;
   if (auto co = root.find("coordination")) {
     co->expect_object({"max_iterations", "tolerance", "coupling_tolerance", "neighbourhood_hops",
-                       "polish", "polish_rounds"});
+                       "polish", "polish_rounds", "polish_max_variables"});
     CoordinationSettings& k = s.coordination;
     k.max_iterations = static_cast<int>(co->integer_or("max_iterations", k.max_iterations, 1, 100000));
     k.tolerance = co->number_or("tolerance", k.tolerance, Range::closed(0.0, 1.0), "");
@@ -150,6 +150,8 @@ void read_mpc_config(const JsonView& root, const std::vector<std::string>& regio
         static_cast<int>(co->integer_or("neighbourhood_hops", k.neighbourhood_hops, 0, 100));
     k.polish = co->boolean_or("polish", k.polish);
     k.polish_rounds = static_cast<int>(co->integer_or("polish_rounds", k.polish_rounds, 1, 1000));
+    k.polish_max_variables =
+        static_cast<int>(co->integer_or("polish_max_variables", k.polish_max_variables, 1, kMaxPolishVariables));
   }
   if (s.architecture == Architecture::kDistributed && s.terminal == TerminalKind::kLqr)
     root.at("terminal", "").fail(
@@ -250,7 +252,8 @@ io::Json mpc_config_to_json(const MpcConfig& c, const std::vector<std::string>& 
                          {"coupling_tolerance", s.coordination.coupling_tolerance},
                          {"neighbourhood_hops", s.coordination.neighbourhood_hops},
                          {"polish", s.coordination.polish},
-                         {"polish_rounds", s.coordination.polish_rounds}};
+                         {"polish_rounds", s.coordination.polish_rounds},
+                         {"polish_max_variables", s.coordination.polish_max_variables}};
   }
   return j;
 }

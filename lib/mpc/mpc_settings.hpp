@@ -39,6 +39,11 @@ enum class Architecture {
   kDistributed,  ///< one QP per region, coordinated by cooperative Jacobi iterations
 };
 
+/// The most variables (moves and slacks) coordination.polish_max_variables may allow: the
+/// polish holds and factorises the whole problem's Hessian dense (5000: 200 MB and about 4e10
+/// flops for the factor).
+constexpr int kMaxPolishVariables = 5000;
+
 /// The cooperative coordination of the distributed MPC ("coordination" in ffr.mpc/1).
 struct CoordinationSettings {
   int max_iterations = 10;  ///< Jacobi iterations per SCADA instant (at least 1)
@@ -56,8 +61,13 @@ struct CoordinationSettings {
   /// set and corrects that set until the KKT conditions hold: the exact optimum
   /// (distributed_polish.hpp). Kept only when it meets every row and does not raise J.
   bool polish = true;
-  /// The most KKT systems one polish solves before it gives up (the iterations' answer stands).
+  /// The most working-set changes one polish makes before it gives up (the iterations' answer
+  /// stands).
   int polish_rounds = 25;
+  /// The polish runs only when the whole problem (N Ω moves, 3N + L slacks) has at most this
+  /// many variables: its Hessian is dense, and its cost grows as the cube (about 3.4 s at
+  /// N = 100, Ω = 30, 3400 variables, against a 2-6 s SCADA period).
+  int polish_max_variables = 1000;
 };
 
 struct MpcSettings {

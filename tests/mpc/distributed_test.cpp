@@ -398,3 +398,32 @@ TEST_CASE("distributed MPC with 1 and 3 coordination iterations keeps KSA s4 fea
     CHECK(late <= before + 1e-6);  // 1e-6 Hz: the settled tail's round-off
   }
 }
+
+TEST_CASE("the polish runs only where coupled rows bind and the problem is within polish_max_variables",
+          "[mpc][distributed]") {
+  // Ring-8 s7's first instant: several regions' frequency rows bind (the case the polish is
+  // for). With the limit below the problem's 8 x 30 + 3 x 8 + 8 = 272 variables the polish is
+  // not run and the answer says why; with the default it runs and is kept.
+  const Plant& p = ring_plant();
+  const mpc::Controller central = design(p, "configs/mpc/generic.json", false);
+  const closedloop::RunResult run = closedloop::run(scenario(
+      p, "configs/scenarios/s7-multi-area.json", {{"Western", "R3"}, {"Eastern", "R6"}}, central));
+  REQUIRE(!run.solves.empty());
+  const mpc::Controller dist = design(p, "configs/mpc/generic.json", true);
+  const int variables = 8 * dist.settings.horizon_steps + 3 * 8 + 8;
+  REQUIRE(variables <= dist.settings.coordination.polish_max_variables);
+  mpc::DistributedSolver with(dist.distributed, dist.prediction, dist.settings, dist.ibr_share,
+                              dist.f0_hz, dist.qp_settings, 1);
+  const mpc::DistributedResult a = with.solve(run.solves.front().parameter, 0);
+  CHECK(a.polish_tried);
+  CHECK(a.polished);
+  mpc::MpcSettings small = dist.settings;
+  small.coordination.polish_max_variables = variables - 1;
+  mpc::DistributedSolver without(dist.distributed, dist.prediction, small, dist.ibr_share, dist.f0_hz,
+                                 dist.qp_settings, 1);
+  const mpc::DistributedResult b = without.solve(run.solves.front().parameter, 0);
+  CHECK_FALSE(b.polish_tried);
+  CHECK_FALSE(b.polished);
+  CHECK(b.polish_note.find("polish_max_variables") != std::string::npos);
+  CHECK(b.polish_note.find(std::to_string(variables)) != std::string::npos);
+}
