@@ -1,7 +1,5 @@
 #include "mpc/distributed_polish.hpp"
 
-#include "io/errors.hpp"
-
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <algorithm>
@@ -9,6 +7,8 @@
 #include <cstdint>
 #include <unordered_set>
 #include <vector>
+
+#include "io/errors.hpp"
 
 namespace ffr::mpc {
 // Not in an anonymous namespace: Impl's lambdas capture these (the class is ffr::mpc's own).
@@ -24,7 +24,7 @@ constexpr double kActiveRelative = kPolishActiveRelative;
 constexpr double kMaxWorkingEntries = 2e7;
 
 // The kinds of rows, in the order of the local QPs' (docs/controller.md).
-enum Kind : int { kFreq = 0, kRocof, kSched, kTie, kHeadroom, kSlew, kSlackSign, kKinds };
+enum Kind : int { kFreq = 0, kRocof, kSched, kTie, kHeadroom, kSlew, kSlackSign };
 
 struct Row {
   int kind, a, k, side;  // a: region, line or slack index; side +1: upper, −1: lower
