@@ -117,6 +117,7 @@ SolveRecord MpcRuntime::solve_distributed(double now, const Eigen::VectorXd& u, 
   rec.solve_time_s = r.wall_time_s;
   rec.message = r.message;
   rec.coordination_iterations = r.coordination_iterations;
+  rec.polish_tried = r.polish_tried;
   rec.polished = r.polished;
   rec.area_solve_time_s = r.area_solve_time_max_s;
   if (r.status != qp::QpStatus::kSolved) {

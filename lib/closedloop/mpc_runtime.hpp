@@ -38,7 +38,7 @@ struct SolveRecord {
   /// The distributed MPC's coordination (0 with the centralised one): iterations, and the
   /// largest time one region spent in its local solves at this instant.
   int coordination_iterations = 0;
-  bool polished = false;  ///< distributed: the coordinator's polish was kept
+  bool polish_tried = false, polished = false;  ///< distributed: the coordinator's polish ran, was kept
   double area_solve_time_s = 0.0;
 };
 

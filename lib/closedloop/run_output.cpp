@@ -250,7 +250,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
   if (in.controller && !r.solves.empty()) {
     // Solver health: the iteration cap, how close the solves came to it, and (distributed) the
     // coordination and the largest per-area compute at one SCADA instant.
-    int it_max = 0, at_cap = 0, co_max = 0, polished = 0;
+    int it_max = 0, at_cap = 0, co_max = 0, polished = 0, not_kept = 0;
     double co_sum = 0.0, area_max = 0.0;
     for (const SolveRecord& sr : r.solves) {
       it_max = std::max(it_max, sr.iterations);
@@ -259,6 +259,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
       co_sum += sr.coordination_iterations;
       area_max = std::max(area_max, sr.area_solve_time_s);
       polished += sr.polished ? 1 : 0;
+      not_kept += sr.polish_tried && !sr.polished ? 1 : 0;
     }
     j["qp_iteration_cap"] = in.controller->qp_settings.max_iterations;
     j["qp_iterations_max"] = it_max;
@@ -270,6 +271,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
       j["coordination_iteration_cap"] = in.controller->settings.coordination.max_iterations;
       j["area_solve_time_max_s"] = area_max;
       j["polished_solves"] = polished;
+      j["polishes_not_kept"] = not_kept;
     }
   }
   if (c.present && c.deadband.present) {  // Remark 3 hand-over

@@ -17,9 +17,6 @@ namespace polish_detail {
 using SpMat = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 using Triplet = Eigen::Triplet<double>;
 
-// A row is "active" at the iterations' answer when it is within kPolishActiveRelative of its
-// bound (soft rows: of the bound plus their group's slack); the loop corrects the guess.
-constexpr double kActiveRelative = kPolishActiveRelative;
 // The working set's dense columns P⁻¹e (rows x variables) are held up to this many entries.
 constexpr double kMaxWorkingEntries = 2e7;
 
@@ -229,12 +226,13 @@ struct ActiveSetPolish::Impl {
       if (g >= 0) worst[static_cast<std::size_t>(g)] = std::max(worst[static_cast<std::size_t>(g)], excess);
     });
     for (int g = nx; g < nz; ++g) z(g) = std::max(0.0, worst[static_cast<std::size_t>(g)]);
-    // The first active set: the rows within kActiveRelative of their bounds.
+    // The first working set: the rows at their bounds (to the feasibility tolerance) at the
+    // iterations' answer, so that the answer lies on it and every step keeps the working set's
+    // rows where they are; rows nearly at their bounds join through the ratio test.
     std::vector<Row> active;
     std::unordered_set<std::int64_t> in;
     scan(z, F, M, T, [&](const Row& r, double excess) {
-      const double scale = std::max(bound_of(r), 1.0 / (1 << 20));
-      if (excess >= -kActiveRelative * (r.kind == kSlackSign ? 1.0 : scale)) {
+      if (excess >= -feas) {
         active.push_back(r);
         in.insert(key(r));
       }
@@ -251,11 +249,16 @@ struct ActiveSetPolish::Impl {
       q.segment(nx + 2 * N + L, N).setConstant(s.eta_scheduled);
     }
     const Eigen::VectorXd z0 = -solve_p(q);
+    if (!z0.allFinite()) {
+      out.why = "the unconstrained optimum is not finite";
+      return out;
+    }
     // The primal active-set method (Nocedal and Wright, Numerical Optimization, algorithm
     // 16.3): from the feasible answer, a step towards the optimum of the working set's rows
     // held as equalities, cut at the first row it would break (which joins the set); at that
     // optimum, the row with the most negative multiplier leaves, or, with none, the KKT
-    // conditions hold. Every point is feasible and J never rises.
+    // conditions hold. Every point meets every row to the tolerance, and J does not rise
+    // beyond what moving the first working set's rows the tolerance onto their bounds costs.
     // The working set's rows (e sparse, h), their columns P⁻¹e and S = E P⁻¹ Eᵀ, kept up to
     // date as rows join and leave (S_ab = e_a · P⁻¹ e_b).
     std::vector<std::vector<std::pair<int, double>>> erow;
@@ -298,7 +301,10 @@ struct ActiveSetPolish::Impl {
       }
       S = std::move(T2);
     };
-    auto too_many = [&](std::size_t m) { return static_cast<double>(m) * nz > kMaxWorkingEntries; };
+    // More rows than variables cannot be independent (S would be singular).
+    auto too_many = [&](std::size_t m) {
+      return static_cast<double>(m) * nz > kMaxWorkingEntries || m > static_cast<std::size_t>(nz);
+    };
     if (too_many(active.size())) {
       out.why = "the working set has " + std::to_string(active.size()) + " rows, above the polish's limit of " +
                 format_number(kMaxWorkingEntries / nz);
@@ -326,11 +332,15 @@ struct ActiveSetPolish::Impl {
         double eq = 0.0;
         for (Eigen::Index c = 0; c < m; ++c)
           eq = std::max(eq, std::abs(dot(erow[static_cast<std::size_t>(c)], target) - hrow[static_cast<std::size_t>(c)]));
-        if (!target.allFinite() || !(eq <= feas)) {
+        if (!(eq <= feas)) {
           out.why = "the working set's rows are inconsistent (off by " + format_number(eq) + ")";
           out.active_rows = static_cast<int>(m);
           return out;
         }
+      }
+      if (!target.allFinite()) {
+        out.why = "the working set's optimum is not finite";
+        return out;
       }
       out.active_rows = static_cast<int>(m);
       // The step z → target, cut at the first row outside the set it would break.
@@ -343,8 +353,10 @@ struct ActiveSetPolish::Impl {
       Row blocking{};
       std::size_t n_row = 0;
       scan(target, Fn, Mn, Tn, [&](const Row& r, double x1) {
+        // A row blocks only when the target breaks it beyond the tolerance (a row just dropped,
+        // at its bound to round-off, would otherwise block at once and cycle).
         const double x0 = std::min(0.0, excess_now[n_row++]);
-        if (x1 <= 0.0 || in.count(key(r))) return;
+        if (x1 <= feas || in.count(key(r))) return;
         const double a = -x0 / (x1 - x0);
         if (a < alpha) {
           alpha = a;

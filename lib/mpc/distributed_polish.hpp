@@ -4,10 +4,11 @@
 /// "The polish"): where the cooperative iterations stop at a point no single neighbourhood can
 /// improve (coupled soft rows binding: their slacks are shared, and each local QP splits their
 /// multipliers its own way), the optimum is the solution of the KKT system of the whole
-/// problem's active set. Starting from the rows active at the iterations' answer, a
-/// primal-dual active-set loop solves that system, drops rows whose multipliers have the
-/// wrong sign and adds rows the answer breaks, until the answer meets every row with
-/// multipliers of the right signs: the KKT conditions of a convex QP, hence its optimum.
+/// problem's active set. Starting from the rows at their bounds at the iterations' answer,
+/// the primal active-set method solves that system, steps towards its solution as far as
+/// every row allows (a blocking row joins the working set) and, at the working set's optimum,
+/// drops the row with the most negative multiplier, until none is negative: the KKT
+/// conditions of a convex QP, hence its optimum.
 ///
 /// The problem is the one the local QPs share (the blocks' superposed step responses), in the
 /// variables z = [vec(D) (region-major: region i's moves at i Ω .. i Ω + Ω − 1); ε_f (N);

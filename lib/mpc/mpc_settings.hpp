@@ -40,8 +40,8 @@ enum class Architecture {
 };
 
 /// The most variables (moves and slacks) coordination.polish_max_variables may allow: the
-/// polish holds and factorises the whole problem's Hessian dense (5000: 200 MB and about 4e10
-/// flops for the factor).
+/// polish holds and factorises the whole problem's Hessian dense (at 5000 about 600 MB while
+/// it is formed, 3 copies of 8 nz² bytes, and about 4e10 flops for the factor).
 constexpr int kMaxPolishVariables = 5000;
 
 /// The cooperative coordination of the distributed MPC ("coordination" in ffr.mpc/1).
@@ -59,11 +59,12 @@ struct CoordinationSettings {
   /// When the iterations stop before max_iterations (converged, or stalled where coupled soft
   /// rows bind), the coordinator solves the whole problem's KKT system on the answer's active
   /// set and corrects that set until the KKT conditions hold: the exact optimum
-  /// (distributed_polish.hpp). Kept only when it meets every row and does not raise J.
+  /// (distributed_polish.hpp). Kept only when it meets every row and raises J by no more than
+  /// the local QPs' noise floor (η × their feasibility tolerance).
   bool polish = true;
   /// The most working-set changes one polish makes before it gives up (the iterations' answer
   /// stands).
-  int polish_rounds = 25;
+  int polish_rounds = 200;
   /// The polish runs only when the whole problem (N Ω moves, 3N + L slacks) has at most this
   /// many variables: its Hessian is dense, and its cost grows as the cube (about 3.4 s at
   /// N = 100, Ω = 30, 3400 variables, against a 2-6 s SCADA period).

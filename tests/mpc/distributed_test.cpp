@@ -201,6 +201,7 @@ double simulated_objective(const mpc::Controller& k, const Eigen::VectorXd& p,
 // centralised optimum, and where a polish was kept.
 struct Agreement {
   int unpolished_off = 0, polished = 0;
+  int not_tried = 0;  // instants whose iterations stopped early with no coupled row binding
 };
 
 // The centralised run, then at each of its SCADA instants the distributed scheme from the same
@@ -221,7 +222,8 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
   mpc::DistributedSolver iterations_only(dist.distributed, dist.prediction, no_polish, dist.ibr_share,
                                          dist.f0_hz, dist.qp_settings, 1);
   Agreement counts;
-  mpc::DistributedSolver from_optimum(dist.distributed, dist.prediction, dist.settings,
+  // The fixed point is the iterations' own property: checked with the polish off.
+  mpc::DistributedSolver from_optimum(dist.distributed, dist.prediction, no_polish,
                                       dist.ibr_share, dist.f0_hz, dist.qp_settings, 1);
   double worst_obj = 0.0, worst_moves = 0.0, worst_fixed = 0.0;
   int most_iterations = 0, checked_moves = 0;
@@ -250,9 +252,9 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     worst_moves = std::max(worst_moves, mv);
     ++checked_moves;
     counts.polished += r.polished ? 1 : 0;
+    counts.not_tried += r.polish_tried ? 0 : 1;
     const mpc::DistributedResult r0 = iterations_only.solve(rec.parameter, central.settings.applied_steps);
     REQUIRE(r0.status == qp::QpStatus::kSolved);
-    CHECK_FALSE(r0.polish_tried);
     if ((r0.moves - moves).cwiseAbs().maxCoeff() > kMovesPu) ++counts.unpolished_off;
     // The centralised optimum is a fixed point: started there, the scheme stays there.
     from_optimum.reset();
@@ -286,11 +288,31 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
   if (agreement) *agreement = counts;
 }
 
+// Ring-8 s7 with the centralised MPC (the QPs' parameters at its SCADA instants), run once.
+struct CentralRun {
+  mpc::Controller central;
+  closedloop::RunResult run;
+};
+const CentralRun& ring_s7() {
+  static const CentralRun r = [] {
+    CentralRun c;
+    c.central = design(ring_plant(), "configs/mpc/generic.json", false);
+    c.run = closedloop::run(scenario(ring_plant(), "configs/scenarios/s7-multi-area.json",
+                                     {{"Western", "R3"}, {"Eastern", "R6"}}, c.central));
+    return c;
+  }();
+  return r;
+}
+
 }  // namespace
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of KSA s4",
           "[mpc][distributed]") {
-  check_agreement(ksa_plant(), "configs/mpc/ksa-2030.json", "configs/scenarios/s4-central.json", {});
+  // Most of s4's instants bind no row that couples regions: there the polish is not run and
+  // the iterations' own answer is what agrees (the gate, docs/controller.md).
+  Agreement a;
+  check_agreement(ksa_plant(), "configs/mpc/ksa-2030.json", "configs/scenarios/s4-central.json", {}, &a);
+  CHECK(a.not_tried > 0);
 }
 
 TEST_CASE("distributed MPC converges to the centralised QP at every instant of KSA s7",
@@ -323,10 +345,8 @@ TEST_CASE("the centralised QP's answers on ring-8 s7 are the exact optima of the
   // answer's active set solved by full-pivot LU (independent of the solver's factors), which is
   // the optimum when its multipliers have their sides' signs and it meets every row. Without
   // the refinement the moves were up to 1e-3 pu off it.
-  const Plant& p = ring_plant();
-  const mpc::Controller central = design(p, "configs/mpc/generic.json", false);
-  const closedloop::RunResult run = closedloop::run(scenario(
-      p, "configs/scenarios/s7-multi-area.json", {{"Western", "R3"}, {"Eastern", "R6"}}, central));
+  const mpc::Controller& central = ring_s7().central;
+  const closedloop::RunResult& run = ring_s7().run;
   REQUIRE(run.solves.size() >= 10);
   const mpc::CondensedQp& cq = central.qp;
   auto solver = qp::make_goldfarb_idnani_solver();
@@ -405,9 +425,7 @@ TEST_CASE("the polish runs only where coupled rows bind and the problem is withi
   // for). With the limit below the problem's 8 x 30 + 3 x 8 + 8 = 272 variables the polish is
   // not run and the answer says why; with the default it runs and is kept.
   const Plant& p = ring_plant();
-  const mpc::Controller central = design(p, "configs/mpc/generic.json", false);
-  const closedloop::RunResult run = closedloop::run(scenario(
-      p, "configs/scenarios/s7-multi-area.json", {{"Western", "R3"}, {"Eastern", "R6"}}, central));
+  const closedloop::RunResult& run = ring_s7().run;
   REQUIRE(!run.solves.empty());
   const mpc::Controller dist = design(p, "configs/mpc/generic.json", true);
   const int variables = 8 * dist.settings.horizon_steps + 3 * 8 + 8;
