@@ -132,7 +132,8 @@ void design_distributed(const reduce::ReducedArtifact& red, const MpcConfig& cfg
   const DistributedResult r = solver.solve(d.test_parameter, 0);  // the runtime's budget
   TestSolve t;
   t.backend = "distributed (" + std::to_string(r.coordination_iterations) + " coordination iterations" +
-              (r.polished ? "; polished in " + std::to_string(r.polish_rounds) + " rounds"
+              (r.polished ? "; polished in " + std::to_string(r.polish_rounds) +
+                                  (r.polish_rounds == 1 ? " round" : " rounds")
                : r.polish_tried ? "; polish not kept: " + r.polish_note
                : !r.polish_note.empty() ? "; polish " + r.polish_note : std::string()) + ")";
   t.result.status = r.status;
