@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <unordered_set>
 #include <vector>
 
@@ -209,23 +210,18 @@ struct ActiveSetPolish::Impl {
   }
 
   PolishResult polish(const Eigen::MatrixXd& ff, const Eigen::MatrixXd& fm, const Eigen::MatrixXd& ft,
-                      const Eigen::MatrixXd& D, int max_rounds) {
+                      const Eigen::MatrixXd& D, const Eigen::VectorXd& slacks, int max_rounds) {
     PolishResult out;
     if (!unavailable.empty()) {
       out.why = unavailable;
       return out;
     }
     // z at the iterations' answer: the moves and their smallest slacks.
-    Eigen::VectorXd z = Eigen::VectorXd::Zero(nz);
+    Eigen::VectorXd z(nz);
     for (int i = 0; i < N; ++i) z.segment(i * Om, Om) = D.row(i).transpose();
+    z.tail(nz - nx) = slacks;
     Eigen::MatrixXd F, M, T;
     trajectories(z, ff, fm, ft, F, M, T);
-    std::vector<double> worst(static_cast<std::size_t>(nz), -qp::kInf);
-    scan(z, F, M, T, [&](const Row& r, double excess) {
-      const int g = slack_of(r);
-      if (g >= 0) worst[static_cast<std::size_t>(g)] = std::max(worst[static_cast<std::size_t>(g)], excess);
-    });
-    for (int g = nx; g < nz; ++g) z(g) = std::max(0.0, worst[static_cast<std::size_t>(g)]);
     // The first working set: the rows at their bounds (to the feasibility tolerance) at the
     // iterations' answer, so that the answer lies on it and every step keeps the working set's
     // rows where they are; rows nearly at their bounds join through the ratio test.
@@ -405,8 +401,10 @@ ActiveSetPolish::~ActiveSetPolish() = default;
 
 PolishResult ActiveSetPolish::polish(const Eigen::MatrixXd& free_f, const Eigen::MatrixXd& free_m,
                                      const Eigen::MatrixXd& free_t, const Eigen::MatrixXd& moves,
-                                     int max_rounds) {
-  return impl_->polish(free_f, free_m, free_t, moves, max_rounds);
+                                     const Eigen::VectorXd& slacks, int max_rounds) {
+  if (slacks.size() != 3 * impl_->N + impl_->L)
+    throw std::logic_error("polish: the slacks do not match the problem");
+  return impl_->polish(free_f, free_m, free_t, moves, slacks, max_rounds);
 }
 
 

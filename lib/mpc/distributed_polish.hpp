@@ -46,11 +46,11 @@ class ActiveSetPolish {
   ~ActiveSetPolish();
   ActiveSetPolish(const ActiveSetPolish&) = delete;
   ActiveSetPolish& operator=(const ActiveSetPolish&) = delete;
-  /// The optimum near `moves` (N x Ω), given the free response: F (N x Ω+1, pu), M (N x Ω),
-  /// T (L x Ω+1).
+  /// The optimum near `moves` (N x Ω) and their smallest slacks (ε_f, ε_r, ε_t, ε_u), given
+  /// the free response: F (N x Ω+1, pu), M (N x Ω), T (L x Ω+1).
   PolishResult polish(const Eigen::MatrixXd& free_f, const Eigen::MatrixXd& free_m,
                       const Eigen::MatrixXd& free_t, const Eigen::MatrixXd& moves,
-                      int max_rounds);
+                      const Eigen::VectorXd& slacks, int max_rounds);
 
  private:
   struct Impl;

@@ -278,6 +278,8 @@ struct DistributedSolver::Impl {
   std::vector<Local> local;
   Eigen::MatrixXd last_moves;  ///< N x Ω of the last solved instant (empty: none)
   std::unique_ptr<ActiveSetPolish> polisher;  ///< built at the first polish
+  double hard_tol = 0.0;  ///< hard rows (headroom, slew) are met to 10 × the QP's tolerance
+  Eigen::VectorXd group_bound;  ///< per soft group (ε_f, ε_r, ε_t, ε_u order): its bound
 
   Impl(const DistributedQp& dq, const PredictionModel& model, const MpcSettings& settings,
        const std::vector<double>& lam, double f0_hz, const qp::QpSettings& q, int th)
@@ -286,6 +288,14 @@ struct DistributedSolver::Impl {
     L = d.num_lines;
     Om = d.horizon_steps;
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    hard_tol = 10.0 * qs.feasibility_tolerance;
+    group_bound.resize(3 * N + L);
+    for (int j = 0; j < N; ++j) {
+      group_bound(j) = s.frequency_band_hz;
+      group_bound(N + j) = s.rocof_limit_hz_per_s;
+      group_bound(2 * N + L + j) = sched_bound(j);
+    }
+    group_bound.segment(2 * N, L).setConstant(s.tie_limit_pu);
     local.resize(static_cast<std::size_t>(N));
     // Each region's local QP in the worker threads too (build(i) writes only local[i]).
     parallel_for(N, threads, [this](int i) { build(i); });
@@ -444,16 +454,16 @@ struct DistributedSolver::Impl {
       for (int k = 0; k < nrw; ++k)
         wr = std::max(wr, std::abs(rs * (tr.F(j, k + s.rocof_window_steps) - tr.F(j, k))));
       for (int k = 0; k < Om; ++k) wu = std::max(wu, std::abs(tr.M(j, k)));
-      e(j) = wf - s.frequency_band_hz;
-      e(N + j) = wr - s.rocof_limit_hz_per_s;
-      e(2 * N + L + j) = wu - sched_bound(j);
+      e(j) = wf;
+      e(N + j) = wr;
+      e(2 * N + L + j) = wu;
     }
     for (int l = 0; l < L; ++l) {
       double wt = 0.0;
       for (int k = 1; k <= Om; ++k) wt = std::max(wt, std::abs(tr.T(l, k)));
-      e(2 * N + l) = wt - s.tie_limit_pu;
+      e(2 * N + l) = wt;
     }
-    return e;
+    return e - group_bound;
   }
 
   // The smallest slacks for the trajectories: ε = max(0, the worst violation over the horizon).
@@ -463,15 +473,7 @@ struct DistributedSolver::Impl {
   // or a headroom row at its limit (within the polish's tolerance for "active"). Where none
   // does, the problem is smooth near the answer and the iterations converge to the optimum.
   bool coupled_rows_bind(const Trajectories& tr) const {
-    const Eigen::VectorXd w = worst_excess(tr);
-    auto bound = [&](Eigen::Index g) {
-      if (g < N) return s.frequency_band_hz;
-      if (g < 2 * N) return s.rocof_limit_hz_per_s;
-      if (g < 2 * N + L) return s.tie_limit_pu;
-      return sched_bound(static_cast<int>(g - 2 * N - L));
-    };
-    for (Eigen::Index g = 0; g < w.size(); ++g)
-      if (w(g) >= -kPolishActiveRelative * bound(g)) return true;
+    if ((worst_excess(tr).array() >= -kPolishActiveRelative * group_bound.array()).any()) return true;
     return headroom_violation(tr) >= -kPolishActiveRelative;
   }
 
@@ -577,11 +579,9 @@ struct DistributedSolver::Impl {
               double& J, double noise_floor, DistributedResult& r) {
     r.polish_tried = true;
     if (!polisher) {
-      Eigen::VectorXd sb(N);
-      for (int j = 0; j < N; ++j) sb(j) = sched_bound(j);
-      polisher = std::make_unique<ActiveSetPolish>(d, s, sb, f0, 10.0 * qs.feasibility_tolerance);
+      polisher = std::make_unique<ActiveSetPolish>(d, s, group_bound.tail(N), f0, hard_tol);
     }
-    const PolishResult p = polisher->polish(free.F, free.M, free.T, D, s.coordination.polish_rounds);
+    const PolishResult p = polisher->polish(free.F, free.M, free.T, D, e, s.coordination.polish_rounds);
     r.polish_rounds = p.rounds;
     if (!p.solved) {
       r.polish_note = p.why;
@@ -591,7 +591,6 @@ struct DistributedSolver::Impl {
     trajectories(free, p.moves, tp);
     const Eigen::VectorXd ep = min_slacks(tp);
     const double Jp = objective(free, tp, p.moves, ep);
-    const double hard_tol = 10.0 * qs.feasibility_tolerance;
     if (!(headroom_violation(tp) <= hard_tol) ||
         !(p.moves.cwiseAbs().maxCoeff() <= s.slew_pu_per_step + hard_tol) || !(Jp <= J + noise_floor)) {
       r.polish_note = "its answer broke a hard row or raised J from " + format_number(J) + " to " +
@@ -630,7 +629,6 @@ struct DistributedSolver::Impl {
       }
     }
     DistributedResult r;
-    const double hard_tol = 10.0 * qs.feasibility_tolerance;
     // The first iterate: the given start, the last answer shifted, or zero moves.
     Eigen::MatrixXd D = Eigen::MatrixXd::Zero(N, Om);
     Trajectories tr;
