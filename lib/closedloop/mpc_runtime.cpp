@@ -119,6 +119,8 @@ SolveRecord MpcRuntime::solve_distributed(double now, const Eigen::VectorXd& u, 
   rec.coordination_iterations = r.coordination_iterations;
   rec.polish_tried = r.polish_tried;
   rec.polished = r.polished;
+  rec.local_solves = r.local_solves;
+  rec.local_primal_finishes = r.local_primal_finishes;
   rec.area_solve_time_s = r.area_solve_time_max_s;
   if (r.status != qp::QpStatus::kSolved) {
     rec.applied = false;

@@ -39,6 +39,7 @@ struct SolveRecord {
   /// largest time one region spent in its local solves at this instant.
   int coordination_iterations = 0;
   bool polish_tried = false, polished = false;  ///< distributed: the coordinator's polish ran, was kept
+  int local_solves = 0, local_primal_finishes = 0;  ///< distributed: mpc::DistributedResult's
   double area_solve_time_s = 0.0;
 };
 

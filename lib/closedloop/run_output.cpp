@@ -250,7 +250,7 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
   if (in.controller && !r.solves.empty()) {
     // Solver health: the iteration cap, how close the solves came to it, and (distributed) the
     // coordination and the largest per-area compute at one SCADA instant.
-    int it_max = 0, at_cap = 0, co_max = 0, polished = 0, not_kept = 0;
+    int it_max = 0, at_cap = 0, co_max = 0, polished = 0, not_kept = 0, local = 0, primal = 0;
     double co_sum = 0.0, area_max = 0.0;
     for (const SolveRecord& sr : r.solves) {
       it_max = std::max(it_max, sr.iterations);
@@ -260,6 +260,8 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
       area_max = std::max(area_max, sr.area_solve_time_s);
       polished += sr.polished ? 1 : 0;
       not_kept += sr.polish_tried && !sr.polished ? 1 : 0;
+      local += sr.local_solves;
+      primal += sr.local_primal_finishes;
     }
     j["qp_iteration_cap"] = in.controller->qp_settings.max_iterations;
     j["qp_iterations_max"] = it_max;
@@ -272,6 +274,8 @@ io::Json closed_loop_metrics_json(const RunInputs& in, const RunResult& r, const
       j["area_solve_time_max_s"] = area_max;
       j["polished_solves"] = polished;
       j["polishes_not_kept"] = not_kept;
+      j["local_qp_solves"] = local;
+      j["local_qp_primal_finishes"] = primal;
     }
   }
   if (c.present && c.deadband.present) {  // Remark 3 hand-over

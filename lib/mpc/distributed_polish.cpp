@@ -373,8 +373,11 @@ struct ActiveSetPolish::Impl {
         join(blocking);
         continue;
       }
-      // At the working set's optimum: the signs (λ >= 0, to round-off of the largest).
-      const double lam_tol = 1e-9 * std::max(1.0, m > 0 ? lambda.cwiseAbs().maxCoeff() : 0.0);
+      // At the working set's optimum: the signs (λ >= 0, to round-off of the largest). Not
+      // looser: the slacks' multipliers are eta's size (1e6), and a row kept with a multiplier
+      // of −1e-9 of that (−1e-3) holds a move up to λ / (2 r) = 5e-4 pu from the optimum
+      // (ring-8 s7 at t = 2 s once stopped there; the agreement test asks 1e-5 pu).
+      const double lam_tol = 1e-12 * std::max(1.0, m > 0 ? lambda.cwiseAbs().maxCoeff() : 0.0);
       Eigen::Index leaving = -1;
       for (Eigen::Index c = 0; c < m; ++c)
         if (lambda(c) < -lam_tol && (leaving < 0 || lambda(c) < lambda(leaving))) leaving = c;

@@ -22,6 +22,11 @@ using qp::kInf;
 // which the iterates are taken to wander under the local QPs' noise floor.
 constexpr int kStaleIterations = 20;
 
+// A local QP's dual active-set iterations from the warm set before the primal method from the
+// iterate takes over (solve_local). Most warm-started solves end within a few (median 9 on the
+// 16-region mesh); the rest are those that add and drop slew rows for hundreds.
+constexpr int kDualFirstIterations = 30;
+
 double max_abs_row(const std::vector<Eigen::MatrixXd>& y, Eigen::Index row, Eigen::Index col) {
   double m = 0.0;
   for (const Eigen::MatrixXd& Y : y) m = std::max(m, std::abs(Y(row, col)));
@@ -270,10 +275,12 @@ struct DistributedSolver::Impl {
     qp::QpProblem problem;
     std::unique_ptr<qp::QpSolver> solver;
     qp::ActiveSet warm;
+    Eigen::VectorXd ax, work;  ///< scratch of start_point
     // Per iteration:
     qp::QpResult result;
     double time_s = 0.0;
     int cold_restarts = 0;  ///< warm-started answers that missed the tolerances, solved again
+    int primal_solves = 0;  ///< this instant's solves finished by the primal method
   };
   std::vector<Local> local;
   Eigen::MatrixXd last_moves;  ///< N x Ω of the last solved instant (empty: none)
@@ -497,6 +504,25 @@ struct DistributedSolver::Impl {
     return J;
   }
 
+  // The local QP's point with moves v and the smallest slacks that meet the soft rows.
+  Eigen::VectorXd start_point(Local& lc, const Eigen::VectorXd& v) const {
+    const qp::QpProblem& P = lc.problem;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(lc.nv);
+    x.head(lc.nd) = v;
+    qp::multiply_rows(P, x, lc.ax, lc.work);
+    const qp::SharedRows& R = P.shared;
+    for (std::size_t i = 0; i + 1 < R.start.size(); ++i)
+      for (int k = R.start[i]; k < R.start[i + 1]; ++k) {
+        const int c = R.col[static_cast<std::size_t>(k)];
+        const double a = R.value[static_cast<std::size_t>(k)];
+        if (c < lc.nd || a == 0.0) continue;
+        const Eigen::Index r = static_cast<Eigen::Index>(i);
+        const double need = a < 0.0 ? (lc.ax(r) - P.upper(r)) / -a : (P.lower(r) - lc.ax(r)) / a;
+        if (std::isfinite(need)) x(c) = std::max(x(c), need);
+      }
+    return x;
+  }
+
   // Region i's local QP at the iterate (D, tr): its linear term and bounds, then the solve.
   void solve_local(int i, const Eigen::MatrixXd& D, const Trajectories& tr) {
     Local& lc = local[static_cast<std::size_t>(i)];
@@ -557,10 +583,27 @@ struct DistributedSolver::Impl {
       P.lower(row) = 0.0;
       P.upper(row++) = kInf;
     }
-    // The solver ends on a scan of every row (primal feasible to the tolerance) and checks its
+    // First the dual method from the warm set (the last answer's active rows), which ends in a
+    // few iterations where the active set changes little; where it has not ended within
+    // kDualFirstIterations, the primal method from the iterate (which meets every row: its
+    // moves meet the hard rows, and its slacks are made the smallest that meet the soft ones).
+    // The dual method from a start far from the answer adds and drops the same slew rows many
+    // times over (the mesh: up to 8705 iterations at N = 25; docs/controller.md, "The local
+    // QPs' solver"); the primal method needs about as many as the active set changes by. The
+    // solver ends on a scan of every row (primal feasible to the tolerance) and checks its
     // stationarity (a miss is numerical_error); a warm-started answer that misses is solved
     // again from the unconstrained start.
-    lc.result = lc.solver->solve(P, qs, &lc.warm);
+    qp::QpSettings first_try = qs;
+    first_try.max_iterations = std::min(qs.max_iterations, kDualFirstIterations);
+    lc.result = lc.solver->solve(P, first_try, &lc.warm);
+    if (lc.result.status == qp::QpStatus::kMaxIterations && qs.max_iterations > kDualFirstIterations) {
+      const int spent = lc.result.iterations;
+      qp::QpSettings rest = qs;
+      rest.max_iterations = qs.max_iterations - spent;
+      lc.result = lc.solver->solve_from(P, rest, start_point(lc, Dv), &lc.warm);
+      lc.result.iterations += spent;
+      ++lc.primal_solves;
+    }
     if (lc.result.status == qp::QpStatus::kNumericalError && !lc.warm.rows.empty()) {
       ++lc.cold_restarts;
       lc.result = lc.solver->solve(P, qs, nullptr);
@@ -652,7 +695,10 @@ struct DistributedSolver::Impl {
       r.objective = J;
       return r;
     }
-    for (Local& lc : local) lc.time_s = 0.0;
+    for (Local& lc : local) {
+      lc.time_s = 0.0;
+      lc.primal_solves = 0;
+    }
     const double alpha = 1.0 / std::max(1, d.num_colours);
     const Trajectories zero{Eigen::MatrixXd::Zero(N, Om + 1), Eigen::MatrixXd::Zero(N, Om),
                             Eigen::MatrixXd::Zero(L, Om + 1)};
@@ -675,6 +721,7 @@ struct DistributedSolver::Impl {
         const Local& lc = local[static_cast<std::size_t>(i)];
         r.qp_iterations_max = std::max(r.qp_iterations_max, lc.result.iterations);
         r.qp_iterations_total += lc.result.iterations;
+        ++r.local_solves;
         if (lc.result.status != qp::QpStatus::kSolved || !lc.result.x.allFinite()) {
           if (failures++ == 0)
             failure = "region " + std::to_string(i) + "'s local QP ended " +
@@ -769,7 +816,10 @@ struct DistributedSolver::Impl {
                         " variables, above coordination.polish_max_variables (" +
                         std::to_string(s.coordination.polish_max_variables) + ")";
     }
-    for (const Local& lc : local) r.area_solve_time_max_s = std::max(r.area_solve_time_max_s, lc.time_s);
+    for (const Local& lc : local) {
+      r.area_solve_time_max_s = std::max(r.area_solve_time_max_s, lc.time_s);
+      r.local_primal_finishes += lc.primal_solves;
+    }
     r.moves = D;
     r.slacks = e;
     r.objective = J;

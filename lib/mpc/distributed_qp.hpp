@@ -76,6 +76,9 @@ struct DistributedResult {
   int coordination_iterations = 0;
   int qp_iterations_max = 0;       ///< the most iterations of one local QP solve
   int qp_iterations_total = 0;
+  /// The local QP solves of this instant, and those the primal method finished (the dual
+  /// method from the warm set had not ended in its first iterations: solve_local).
+  int local_solves = 0, local_primal_finishes = 0;
   double area_solve_time_max_s = 0.0;  ///< a region's local solves summed over the iterations
   double wall_time_s = 0.0;
   bool start_feasible = true;  ///< the first iterate met the hard rows

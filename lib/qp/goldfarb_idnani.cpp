@@ -30,28 +30,58 @@ class GoldfarbIdnani final : public QpSolver {
 
   QpResult solve(const QpProblem& p, const QpSettings& s, const ActiveSet* warm) override {
     const auto t0 = std::chrono::steady_clock::now();
+    QpResult res;
+    if (!prepare(p, res, t0)) return res;
+    run(p, s, warm, res);
+    finish(p, s, res, t0);
+    return res;
+  }
+
+  QpResult solve_from(const QpProblem& p, const QpSettings& s, const Eigen::VectorXd& x0,
+                      const ActiveSet* warm) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    QpResult res;
+    if (!prepare(p, res, t0)) return res;
+    const int primal_iterations = primal(p, s, x0, warm, res);
+    if (primal_iterations < 0) {
+      // Not feasible, or the primal method stopped: the dual method from the warm set.
+      const int spent = -primal_iterations - 1;
+      QpSettings rest = s;
+      rest.max_iterations = std::max(1, s.max_iterations - spent);
+      run(p, rest, warm, res);
+      res.iterations += spent;
+    }
+    finish(p, s, res, t0);
+    return res;
+  }
+
+ private:
+  // Validates the problem (its vectors only when H and A are the cached ones) and factorises H
+  // unless cached; false (res says why) when H is not positive definite.
+  bool prepare(const QpProblem& p, QpResult& res, std::chrono::steady_clock::time_point t0) {
     const bool reuse = p.structure_id != 0 && p.structure_id == cached_id_ &&
                        cached_n_ == p.g.size() && cached_m_ == p.num_rows();
     if (reuse)
       p.ValidateVectors();
     else
       p.Validate();
-    QpResult res;
+    residuals_known_ = false;
     if (!reuse && !factorise(p, res)) {
       res.solve_time_s = seconds_since(t0);
-      return res;
+      return false;
     }
-    residuals_known_ = false;
-    run(p, s, warm, res);
+    return true;
+  }
+
+  void finish(const QpProblem& p, const QpSettings& s, QpResult& res,
+              std::chrono::steady_clock::time_point t0) {
     if (!residuals_known_ && res.x.size() == p.g.size())
       qp_residuals(p, res.x, res.y, res.primal_residual, res.dual_residual);
     // The final scan makes every row feasible to the tolerance; the dual residual is checked.
     check_solution(p, s, res, /*check_primal=*/false);
     res.solve_time_s = seconds_since(t0);
-    return res;
   }
 
- private:
   static double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
@@ -434,6 +464,160 @@ class GoldfarbIdnani final : public QpSolver {
     res.primal_residual = std::max(0.0, primal);
     res.dual_residual = kkt_residual(x_, u_, z_);
     residuals_known_ = true;
+  }
+
+  // The primal active-set method (Nocedal and Wright, Numerical Optimization, 2nd ed., alg. 16.3)
+  // from a point x0 feasible to the tolerance, on the same factorisation as the dual method:
+  // with Jᵀ N_W = [R; 0] for the working set W, the step to the minimiser on W's rows is
+  // p = −J₂ J₂ᵀ ∇f (J₂ᵀ H J₂ = I), and at that minimiser ∇f = N_W u with u = R⁻¹ J₁ᵀ ∇f. The
+  // working set starts with the rows at their bounds at x0 (the warm set's first), a step
+  // blocked by a row adds it (Harris's two-pass ratio test: the rows may cross their bounds by
+  // the tolerance, and of those that would, the one the step meets most steeply is taken), and
+  // at a minimiser the most negative multiplier is dropped. From a start near the answer
+  // (the distributed MPC's last local answer) it needs about as many iterations as the active
+  // set changes by; the dual method from the unconstrained minimiser may add and drop the same
+  // bound many times (the local QPs' slew rows: docs/controller.md). Returns the iterations
+  // (res solved) or −(iterations + 1) when x0 is not feasible, the limit is reached or a step
+  // fails (res untouched: the caller falls back on the dual method).
+  int primal(const QpProblem& p, const QpSettings& st, const Eigen::VectorXd& x0,
+             const ActiveSet* warm, QpResult& res) {
+    const Eigen::Index n = p.g.size(), m = p.num_rows();
+    if (x0.size() != n || !x0.allFinite()) return -1;
+    auto tolerance = [&](Eigen::Index row, double b) {
+      return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
+    };
+    x_ = x0;
+    multiply_rows(p, x_, ax_, bx_);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const double a = ax_(i);
+      if (a < p.lower(i) - tolerance(i, p.lower(i)) || a > p.upper(i) + tolerance(i, p.upper(i)))
+        return -1;
+    }
+    J_ = J0_;
+    R_.setZero(n, n);
+    d_.resize(n);
+    z_.resize(n);
+    np_.resize(n);
+    active_.clear();
+    u_.clear();
+    is_active_.assign(static_cast<std::size_t>(m), 0);
+    // Adds c to the working set unless its row is (numerically) dependent on those in it.
+    auto try_add = [&](const Constraint& c) {
+      if (is_active_[static_cast<std::size_t>(c.row)] || static_cast<Eigen::Index>(active_.size()) >= n)
+        return false;
+      set_row(p, c, np_);
+      d_.noalias() = J_.transpose() * np_;
+      const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+      if (d_.tail(n - q).norm() <= 1e-10 * std::max(1.0, np_.norm())) return false;
+      add_to_factorisation(d_, n);
+      active_.push_back(c);
+      is_active_[static_cast<std::size_t>(c.row)] = 1;
+      return true;
+    };
+    auto at_bound = [&](Eigen::Index i, int side) {
+      const double b = side > 0 ? p.lower(i) : -p.upper(i);
+      return std::isfinite(b) && side * ax_(i) - b <= tolerance(i, b);
+    };
+    if (warm)
+      for (std::size_t k = 0; k < warm->rows.size() && k < warm->sides.size(); ++k) {
+        const int row = warm->rows[k], side = warm->sides[k] >= 0 ? 1 : -1;
+        if (row >= 0 && row < m && at_bound(row, side)) try_add({row, side});
+      }
+    for (Eigen::Index i = 0; i < m; ++i)
+      for (int side = 1; side >= -1; side -= 2)
+        if (!is_active_[static_cast<std::size_t>(i)] && at_bound(i, side))
+          try_add({static_cast<int>(i), side});
+    Eigen::VectorXd grad(n), step(n), ap(m);
+    const double g_scale = std::max(1.0, n > 0 ? p.g.cwiseAbs().maxCoeff() : 0.0);
+    bool at_minimiser = false;
+    int iterations = 0;
+    while (true) {
+      if (iterations >= st.max_iterations) return -(iterations + 1);
+      const Eigen::Index q = static_cast<Eigen::Index>(active_.size());
+      grad.noalias() = p.H * x_;
+      grad += p.g;
+      if (!at_minimiser && q < n) {
+        d_.tail(n - q).noalias() = J_.rightCols(n - q).transpose() * grad;
+        step.noalias() = -(J_.rightCols(n - q) * d_.tail(n - q));
+        at_minimiser = !(step.cwiseAbs().maxCoeff() > 1e-15 * std::max(1.0, x_.cwiseAbs().maxCoeff()));
+      } else {
+        at_minimiser = true;
+      }
+      if (at_minimiser) {
+        // The multipliers; the most negative (beyond round-off of the gradient's scale) goes.
+        Eigen::VectorXd u = J_.leftCols(q).transpose() * grad;
+        if (q > 0) R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(u);
+        if (!u.allFinite()) return -(iterations + 1);
+        Eigen::Index most = -1;
+        for (Eigen::Index k = 0; k < q; ++k)
+          if (u(k) < -1e-12 * g_scale && (most < 0 || u(k) < u(most))) most = k;
+        if (most < 0) {
+          u_.assign(u.data(), u.data() + q);
+          break;
+        }
+        ++iterations;
+        remove_from_factorisation(static_cast<std::size_t>(most));
+        at_minimiser = false;
+        continue;
+      }
+      ++iterations;
+      multiply_rows(p, step, ap, bx_);
+      // Pass 1: the longest step that keeps every row within its tolerance.
+      double reach = 1.0;
+      for (Eigen::Index i = 0; i < m; ++i) {
+        if (is_active_[static_cast<std::size_t>(i)]) continue;
+        for (int side = 1; side >= -1; side -= 2) {
+          const double b = side > 0 ? p.lower(i) : -p.upper(i);
+          const double rate = side * ap(i);
+          if (!std::isfinite(b) || !(rate < 0.0)) continue;
+          reach = std::min(reach, (side * ax_(i) - b + tolerance(i, b)) / -rate);
+        }
+      }
+      // Pass 2: of the rows that step would reach their bounds, the steepest (per unit norm).
+      Constraint block{-1, 0};
+      double alpha = 1.0, steepest = 0.0;
+      for (Eigen::Index i = 0; i < m; ++i) {
+        if (is_active_[static_cast<std::size_t>(i)]) continue;
+        for (int side = 1; side >= -1; side -= 2) {
+          const double b = side > 0 ? p.lower(i) : -p.upper(i);
+          const double rate = side * ap(i);
+          if (!std::isfinite(b) || !(rate < 0.0)) continue;
+          const double to_bound = std::max(0.0, side * ax_(i) - b) / -rate;
+          const double slope = -rate / std::max(1.0, row_norms_(i));
+          if (to_bound <= reach && slope > steepest) {
+            steepest = slope;
+            block = {static_cast<int>(i), side};
+            alpha = to_bound;
+          }
+        }
+      }
+      if (block.row < 0) alpha = 1.0;
+      x_ += alpha * step;
+      ax_ += alpha * ap;
+      if (block.row < 0) {
+        at_minimiser = true;
+        continue;
+      }
+      if (!try_add(block)) return -(iterations + 1);
+    }
+    if (!x_.allFinite()) return -(iterations + 1);
+    res.status = QpStatus::kSolved;
+    res.x = x_;
+    res.iterations = iterations;
+    res.y = Eigen::VectorXd::Zero(m);
+    for (std::size_t k = 0; k < active_.size(); ++k) {
+      res.y(active_[k].row) += active_[k].side * u_[k];
+      res.active.rows.push_back(active_[k].row);
+      res.active.sides.push_back(active_[k].side);
+    }
+    res.objective = 0.5 * x_.dot(p.H * x_) + p.g.dot(x_);
+    multiply_rows(p, x_, ax_, bx_);
+    double primal = 0.0;
+    for (Eigen::Index i = 0; i < m; ++i) primal = std::max({primal, p.lower(i) - ax_(i), ax_(i) - p.upper(i)});
+    res.primal_residual = primal;
+    qp_residuals(p, res.x, res.y, primal, res.dual_residual);
+    residuals_known_ = true;
+    return iterations;
   }
 
   // n = side × (constraint's row of A).

@@ -94,6 +94,15 @@ class QpSolver {
   /// Solves; `warm` (may be null) lists rows expected active (tried first).
   virtual QpResult solve(const QpProblem& problem, const QpSettings& settings,
                          const ActiveSet* warm = nullptr) = 0;
+  /// Solves from x0, a point meeting every row to the feasibility tolerance, and `warm` (may
+  /// be null): the active-set backend runs its primal method from x0 (few iterations when x0
+  /// is near the answer), and where x0 is not feasible or that method stops, its dual method
+  /// from `warm` (the iterations of both counted). Other backends solve as solve() does.
+  virtual QpResult solve_from(const QpProblem& problem, const QpSettings& settings,
+                              const Eigen::VectorXd& x0, const ActiveSet* warm) {
+    (void)x0;
+    return solve(problem, settings, warm);
+  }
 };
 
 /// The Goldfarb-Idnani dual active-set solver (qp/goldfarb_idnani.cpp): the fast backend, in

@@ -248,6 +248,7 @@ void check_agreement(const Plant& p, const std::string& mpc_file, const std::str
     const double obj = std::max(0.0, std::abs(j_dist - j_central) - floor) / std::max(1.0, std::abs(j_central));
     const double mv = (r.moves - moves).cwiseAbs().maxCoeff();
     CHECK(obj <= kObjectiveRelative);
+    CAPTURE(r.coordination_iterations, r.polish_tried, r.polished, r.polish_rounds, r.polish_note);
     CHECK(mv <= kMovesPu);
     worst_moves = std::max(worst_moves, mv);
     ++checked_moves;

@@ -14,7 +14,7 @@ using namespace ffr::qp;
 namespace {
 
 
-QpProblem random_problem(std::mt19937& rng, int n, int m) {
+QpProblem random_problem(std::mt19937& rng, int n, int m, Eigen::VectorXd* feasible = nullptr) {
   std::normal_distribution<double> N01(0.0, 1.0);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   QpProblem p;
@@ -44,6 +44,7 @@ QpProblem random_problem(std::mt19937& rng, int n, int m) {
     else if (kind < 0.45)
       p.lower(i) = p.upper(i) = ax(i);
   }
+  if (feasible) *feasible = x0;
   return p;
 }
 
@@ -303,4 +304,61 @@ TEST_CASE("QP: inconsistent shared rows are refused, and Ipopt takes A dense onl
   REQUIRE_THROWS_WITH(make_goldfarb_idnani_solver()->solve(bad, {}), Catch::Contains("shared rows are inconsistent"));
   REQUIRE_THROWS_WITH(make_ipopt_qp_solver()->solve(s, {}), Catch::Contains("takes A dense"));
   CHECK(make_ipopt_qp_solver()->solve(d, {}).status == QpStatus::kSolved);
+}
+
+TEST_CASE("QP: the primal method from a feasible point reaches the dual method's answer", "[qp]") {
+  // Oracles: the KKT conditions (a certificate for a strictly convex QP) and the dual method's
+  // answer on the same problem (unique: H is positive definite).
+  std::mt19937 rng(21);
+  auto solver = make_goldfarb_idnani_solver();
+  int primal_steps = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const int n = 5 + trial % 20, m = 2 * n + trial % 7;
+    Eigen::VectorXd x0;
+    const QpProblem p = random_problem(rng, n, m, &x0);  // x0 meets every row, equalities too
+    CAPTURE(trial, n, m);
+    const QpResult dual = solver->solve(p, {});
+    REQUIRE(dual.status == QpStatus::kSolved);
+    const QpResult primal = solver->solve_from(p, {}, x0, nullptr);
+    // 1e-8 as for the dual method above: the factors' conditioning times ε, with margin.
+    check_kkt(p, primal, 1e-8);
+    CHECK(primal.objective == Approx(dual.objective).epsilon(1e-9));
+    CHECK((primal.x - dual.x).cwiseAbs().maxCoeff() <= 1e-7 * std::max(1.0, dual.x.cwiseAbs().maxCoeff()));
+    primal_steps += primal.iterations;
+    // From the answer itself the primal method has nothing to do but confirm the multipliers
+    // (a drop for each row at its bound with a zero multiplier); the dual method from no warm
+    // set would take dual.iterations again: fewer shows the primal method ran.
+    const QpResult again = solver->solve_from(p, {}, dual.x, nullptr);
+    REQUIRE(again.status == QpStatus::kSolved);
+    CHECK((again.x - dual.x).cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, dual.x.cwiseAbs().maxCoeff()));
+    if (dual.iterations >= 4) CHECK(again.iterations < dual.iterations);
+  }
+  CHECK(primal_steps > 0);
+}
+
+TEST_CASE("QP: the primal method on shared rows, and its fallback from a point that is not feasible",
+          "[qp]") {
+  std::mt19937 rng(22);
+  auto solver = make_goldfarb_idnani_solver();
+  for (int trial = 0; trial < 40; ++trial) {
+    const int k = 4 + trial % 9, slacks = 1 + trial % 4, forms = 3 * k + trial % 5;
+    auto [s, d] = shared_rows_problem(rng, k, slacks, forms);
+    s.structure_id = static_cast<std::uint64_t>(trial) + 1;
+    CAPTURE(trial, k, slacks, forms);
+    const QpResult dual = solver->solve(s, {});
+    REQUIRE(dual.status == QpStatus::kSolved);
+    // Zero moves and zero slacks meet every row (the bands are positive).
+    const Eigen::VectorXd origin = Eigen::VectorXd::Zero(s.g.size());
+    const QpResult primal = solver->solve_from(s, {}, origin, &dual.active);
+    check_kkt(d, primal, 1e-8);
+    CHECK(primal.objective == Approx(dual.objective).epsilon(1e-9));
+    // A start past a slew bound (0.5) is not feasible: the dual method from no warm set, the
+    // same path as solve(), to the iteration.
+    Eigen::VectorXd outside = origin;
+    outside(0) = 0.6;
+    const QpResult fallback = solver->solve_from(s, {}, outside, nullptr);
+    REQUIRE(fallback.status == QpStatus::kSolved);
+    CHECK(fallback.iterations == dual.iterations);
+    CHECK((fallback.x - dual.x).cwiseAbs().maxCoeff() == 0.0);
+  }
 }
