@@ -24,8 +24,10 @@ constexpr int kStaleIterations = 20;
 
 // A local QP's dual active-set iterations from the warm set before the primal method from the
 // iterate takes over (solve_local). Most warm-started solves end within a few (median 9 on the
-// 16-region mesh); the rest are those that add and drop slew rows for hundreds.
-constexpr int kDualFirstIterations = 30;
+// 16-region mesh), and some need tens (KSA s4's first instant: 77, where the primal method
+// from the iterate took 349); the ones that do not end within 100 are those that add and drop
+// slew rows for thousands (up to 5355 on that mesh).
+constexpr int kDualFirstIterations = 100;
 
 double max_abs_row(const std::vector<Eigen::MatrixXd>& y, Eigen::Index row, Eigen::Index col) {
   double m = 0.0;
