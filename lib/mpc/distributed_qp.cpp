@@ -604,11 +604,13 @@ struct DistributedSolver::Impl {
       rest.max_iterations = qs.max_iterations - spent;
       lc.result = lc.solver->solve_from(P, rest, start_point(lc, Dv), &lc.warm);
       lc.result.iterations += spent;
-      ++lc.primal_solves;
+      if (lc.result.finished_by_primal) ++lc.primal_solves;
     }
     if (lc.result.status == qp::QpStatus::kNumericalError && !lc.warm.rows.empty()) {
       ++lc.cold_restarts;
+      const int spent = lc.result.iterations;
       lc.result = lc.solver->solve(P, qs, nullptr);
+      lc.result.iterations += spent;
     }
     if (lc.result.status == qp::QpStatus::kSolved && lc.result.x.allFinite())
       lc.warm = lc.result.active;

@@ -42,14 +42,32 @@ class GoldfarbIdnani final : public QpSolver {
     const auto t0 = std::chrono::steady_clock::now();
     QpResult res;
     if (!prepare(p, res, t0)) return res;
-    const int primal_iterations = primal(p, s, x0, warm, res);
-    if (primal_iterations < 0) {
-      // Not feasible, or the primal method stopped: the dual method from the warm set.
-      const int spent = -primal_iterations - 1;
+    // The primal method gets at most half the iterations, so that the dual method's fallback
+    // keeps the other half.
+    QpSettings first = s;
+    first.max_iterations = std::max(1, s.max_iterations / 2);
+    QpResult found;
+    const int primal_iterations = primal(p, first, x0, warm, found);
+    if (primal_iterations >= 0) {
+      // Not handed to the dual method for its refinement: its hot start recomputes the point
+      // from the unconstrained minimiser, whose slacks are −η/2 (−5e5 in the MPC), and on
+      // ring-8 s4 that cancellation left a move 1.2e-4 pu off where the primal answer was
+      // exact. The primal method's steps start from a point of the answer's size.
+      res = std::move(found);
+      res.finished_by_primal = true;
+    } else if (const int spent = -primal_iterations - 1; spent < s.max_iterations) {
+      // Not feasible, or the primal method stopped: the dual method from the warm set with
+      // the iterations left.
       QpSettings rest = s;
-      rest.max_iterations = std::max(1, s.max_iterations - spent);
+      rest.max_iterations = s.max_iterations - spent;
       run(p, rest, warm, res);
       res.iterations += spent;
+    } else {
+      res.status = QpStatus::kMaxIterations;
+      res.message = "iteration limit reached";
+      res.iterations = spent;
+      res.x = x0;
+      res.y = Eigen::VectorXd::Zero(p.num_rows());
     }
     finish(p, s, res, t0);
     return res;
@@ -450,17 +468,8 @@ class GoldfarbIdnani final : public QpSolver {
         drop(k_block);
       }
     }
-    res.status = QpStatus::kSolved;
-    res.x = x_;
-    res.iterations = iterations;
-    res.y = Eigen::VectorXd::Zero(m);
-    for (std::size_t k = 0; k < active_.size(); ++k) {
-      res.y(active_[k].row) += active_[k].side * u_[k];
-      res.active.rows.push_back(active_[k].row);
-      res.active.sides.push_back(active_[k].side);
-    }
+    report_solved(p, iterations, res);
     // Residuals: primal from the final scan; dual ||H x + g − Aᵀ y||∞ over the active rows.
-    res.objective = 0.5 * x_.dot(p.H * x_) + p.g.dot(x_);
     res.primal_residual = std::max(0.0, primal);
     res.dual_residual = kkt_residual(x_, u_, z_);
     residuals_known_ = true;
@@ -477,8 +486,9 @@ class GoldfarbIdnani final : public QpSolver {
   // (the distributed MPC's last local answer) it needs about as many iterations as the active
   // set changes by; the dual method from the unconstrained minimiser may add and drop the same
   // bound many times (the local QPs' slew rows: docs/controller.md). Returns the iterations
-  // (res solved) or −(iterations + 1) when x0 is not feasible, the limit is reached or a step
-  // fails (res untouched: the caller falls back on the dual method).
+  // (res solved) or −(iterations + 1) when x0 is not feasible, the limit is reached, a step
+  // fails or the end point misses a row by more than the tolerance (res untouched: the caller
+  // falls back on the dual method).
   int primal(const QpProblem& p, const QpSettings& st, const Eigen::VectorXd& x0,
              const ActiveSet* warm, QpResult& res) {
     const Eigen::Index n = p.g.size(), m = p.num_rows();
@@ -562,17 +572,26 @@ class GoldfarbIdnani final : public QpSolver {
       }
       ++iterations;
       multiply_rows(p, step, ap, bx_);
-      // Pass 1: the longest step that keeps every row within its tolerance.
+      // A row the step leaves unchanged to round-off of its norm times the step's does not
+      // block (a row dependent on the working set's would otherwise block at once and be
+      // refused).
+      const double step_norm = step.cwiseAbs().maxCoeff();
+      auto falls = [&](Eigen::Index i, double rate) {
+        return rate < -1e-13 * std::max(1.0, row_norms_(i)) * step_norm;
+      };
+      // Pass 1: the longest step that keeps every row within its tolerance (not negative: a
+      // row already past it by rounding blocks at once).
       double reach = 1.0;
       for (Eigen::Index i = 0; i < m; ++i) {
         if (is_active_[static_cast<std::size_t>(i)]) continue;
         for (int side = 1; side >= -1; side -= 2) {
           const double b = side > 0 ? p.lower(i) : -p.upper(i);
           const double rate = side * ap(i);
-          if (!std::isfinite(b) || !(rate < 0.0)) continue;
+          if (!std::isfinite(b) || !falls(i, rate)) continue;
           reach = std::min(reach, (side * ax_(i) - b + tolerance(i, b)) / -rate);
         }
       }
+      reach = std::max(reach, 0.0);
       // Pass 2: of the rows that step would reach their bounds, the steepest (per unit norm).
       Constraint block{-1, 0};
       double alpha = 1.0, steepest = 0.0;
@@ -581,7 +600,7 @@ class GoldfarbIdnani final : public QpSolver {
         for (int side = 1; side >= -1; side -= 2) {
           const double b = side > 0 ? p.lower(i) : -p.upper(i);
           const double rate = side * ap(i);
-          if (!std::isfinite(b) || !(rate < 0.0)) continue;
+          if (!std::isfinite(b) || !falls(i, rate)) continue;
           const double to_bound = std::max(0.0, side * ax_(i) - b) / -rate;
           const double slope = -rate / std::max(1.0, row_norms_(i));
           if (to_bound <= reach && slope > steepest) {
@@ -591,33 +610,38 @@ class GoldfarbIdnani final : public QpSolver {
           }
         }
       }
-      if (block.row < 0) alpha = 1.0;
+      if (block.row < 0) alpha = reach;
       x_ += alpha * step;
       ax_ += alpha * ap;
       if (block.row < 0) {
-        at_minimiser = true;
+        at_minimiser = alpha == 1.0;
         continue;
       }
       if (!try_add(block)) return -(iterations + 1);
     }
     if (!x_.allFinite()) return -(iterations + 1);
+    // Every row to the tolerance at the end (the products afresh, not the running ones).
+    multiply_rows(p, x_, ax_, bx_);
+    for (Eigen::Index i = 0; i < m; ++i)
+      if (ax_(i) < p.lower(i) - tolerance(i, p.lower(i)) || ax_(i) > p.upper(i) + tolerance(i, p.upper(i)))
+        return -(iterations + 1);
+    report_solved(p, iterations, res);  // the residuals: finish() computes both
+    return iterations;
+  }
+
+  // res: solved at x_ with the active set's multipliers u_, and the objective.
+  void report_solved(const QpProblem& p, int iterations, QpResult& res) const {
     res.status = QpStatus::kSolved;
     res.x = x_;
     res.iterations = iterations;
-    res.y = Eigen::VectorXd::Zero(m);
+    res.y = Eigen::VectorXd::Zero(p.num_rows());
+    res.active = ActiveSet{};
     for (std::size_t k = 0; k < active_.size(); ++k) {
       res.y(active_[k].row) += active_[k].side * u_[k];
       res.active.rows.push_back(active_[k].row);
       res.active.sides.push_back(active_[k].side);
     }
     res.objective = 0.5 * x_.dot(p.H * x_) + p.g.dot(x_);
-    multiply_rows(p, x_, ax_, bx_);
-    double primal = 0.0;
-    for (Eigen::Index i = 0; i < m; ++i) primal = std::max({primal, p.lower(i) - ax_(i), ax_(i) - p.upper(i)});
-    res.primal_residual = primal;
-    qp_residuals(p, res.x, res.y, primal, res.dual_residual);
-    residuals_known_ = true;
-    return iterations;
   }
 
   // n = side × (constraint's row of A).

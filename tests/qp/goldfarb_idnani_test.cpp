@@ -311,7 +311,7 @@ TEST_CASE("QP: the primal method from a feasible point reaches the dual method's
   // answer on the same problem (unique: H is positive definite).
   std::mt19937 rng(21);
   auto solver = make_goldfarb_idnani_solver();
-  int primal_steps = 0;
+  int primal_steps = 0, primal_moved = 0;
   for (int trial = 0; trial < 100; ++trial) {
     const int n = 5 + trial % 20, m = 2 * n + trial % 7;
     Eigen::VectorXd x0;
@@ -322,24 +322,29 @@ TEST_CASE("QP: the primal method from a feasible point reaches the dual method's
     const QpResult primal = solver->solve_from(p, {}, x0, nullptr);
     // 1e-8 as for the dual method above: the factors' conditioning times ε, with margin.
     check_kkt(p, primal, 1e-8);
+    CHECK(primal.finished_by_primal);
     CHECK(primal.objective == Approx(dual.objective).epsilon(1e-9));
     CHECK((primal.x - dual.x).cwiseAbs().maxCoeff() <= 1e-7 * std::max(1.0, dual.x.cwiseAbs().maxCoeff()));
     primal_steps += primal.iterations;
+    if (primal.finished_by_primal && dual.iterations > 0) ++primal_moved;
     // From the answer itself the primal method has nothing to do but confirm the multipliers
     // (a drop for each row at its bound with a zero multiplier); the dual method from no warm
     // set would take dual.iterations again: fewer shows the primal method ran.
     const QpResult again = solver->solve_from(p, {}, dual.x, nullptr);
     REQUIRE(again.status == QpStatus::kSolved);
+    CHECK(again.finished_by_primal);
     CHECK((again.x - dual.x).cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, dual.x.cwiseAbs().maxCoeff()));
     if (dual.iterations >= 4) CHECK(again.iterations < dual.iterations);
   }
   CHECK(primal_steps > 0);
+  CHECK(primal_moved > 50);  // most trials' answers have active rows the start does not
 }
 
 TEST_CASE("QP: the primal method on shared rows, and its fallback from a point that is not feasible",
           "[qp]") {
   std::mt19937 rng(22);
   auto solver = make_goldfarb_idnani_solver();
+  int past_bound = 0;
   for (int trial = 0; trial < 40; ++trial) {
     const int k = 4 + trial % 9, slacks = 1 + trial % 4, forms = 3 * k + trial % 5;
     auto [s, d] = shared_rows_problem(rng, k, slacks, forms);
@@ -349,16 +354,36 @@ TEST_CASE("QP: the primal method on shared rows, and its fallback from a point t
     REQUIRE(dual.status == QpStatus::kSolved);
     // Zero moves and zero slacks meet every row (the bands are positive).
     const Eigen::VectorXd origin = Eigen::VectorXd::Zero(s.g.size());
-    const QpResult primal = solver->solve_from(s, {}, origin, &dual.active);
-    check_kkt(d, primal, 1e-8);
-    CHECK(primal.objective == Approx(dual.objective).epsilon(1e-9));
+    for (const ActiveSet* warm : {static_cast<const ActiveSet*>(nullptr), &dual.active}) {
+      const QpResult primal = solver->solve_from(s, {}, origin, warm);
+      check_kkt(d, primal, 1e-8);
+      CHECK(primal.finished_by_primal);
+      CHECK(primal.objective == Approx(dual.objective).epsilon(1e-9));
+    }
+    // A start past a row by less than the tolerance counts as feasible (the row at its bound):
+    // the answer with a variable at its bound (a move at its slew limit 0.5, or a slack at 0)
+    // pushed out by a quarter of the 1e-9 tolerance (every other row moves by less than that
+    // times its norm).
+    for (Eigen::Index t = 0; t < s.g.size(); ++t) {
+      const bool move = t < k;
+      if (move ? std::abs(dual.x(t)) < 0.5 - 1e-12 : dual.x(t) > 1e-12) continue;
+      Eigen::VectorXd inside = dual.x;
+      inside(t) += (move && dual.x(t) > 0.0 ? 1.0 : -1.0) * 0.25e-9;
+      const QpResult near = solver->solve_from(s, {}, inside, nullptr);
+      check_kkt(d, near, 1e-8);
+      CHECK(near.finished_by_primal);
+      ++past_bound;
+      break;
+    }
     // A start past a slew bound (0.5) is not feasible: the dual method from no warm set, the
     // same path as solve(), to the iteration.
     Eigen::VectorXd outside = origin;
     outside(0) = 0.6;
     const QpResult fallback = solver->solve_from(s, {}, outside, nullptr);
     REQUIRE(fallback.status == QpStatus::kSolved);
+    CHECK_FALSE(fallback.finished_by_primal);
     CHECK(fallback.iterations == dual.iterations);
     CHECK((fallback.x - dual.x).cwiseAbs().maxCoeff() == 0.0);
   }
+  CHECK(past_bound > 20);  // most answers have a move at its slew limit or a slack at zero
 }
