@@ -579,37 +579,37 @@ class GoldfarbIdnani final : public QpSolver {
       auto falls = [&](Eigen::Index i, double rate) {
         return rate < -1e-13 * std::max(1.0, row_norms_(i)) * step_norm;
       };
+      // fn(row, side, b, slack, rate) for each side of each row outside the working set that the
+      // step moves towards its bound.
+      auto for_each_falling = [&](auto&& fn) {
+        for (Eigen::Index i = 0; i < m; ++i) {
+          if (is_active_[static_cast<std::size_t>(i)]) continue;
+          for (int side = 1; side >= -1; side -= 2) {
+            const double b = side > 0 ? p.lower(i) : -p.upper(i);
+            const double rate = side * ap(i);
+            if (std::isfinite(b) && falls(i, rate)) fn(i, side, b, side * ax_(i) - b, rate);
+          }
+        }
+      };
       // Pass 1: the longest step that keeps every row within its tolerance (not negative: a
       // row already past it by rounding blocks at once).
       double reach = 1.0;
-      for (Eigen::Index i = 0; i < m; ++i) {
-        if (is_active_[static_cast<std::size_t>(i)]) continue;
-        for (int side = 1; side >= -1; side -= 2) {
-          const double b = side > 0 ? p.lower(i) : -p.upper(i);
-          const double rate = side * ap(i);
-          if (!std::isfinite(b) || !falls(i, rate)) continue;
-          reach = std::min(reach, (side * ax_(i) - b + tolerance(i, b)) / -rate);
-        }
-      }
+      for_each_falling([&](Eigen::Index i, int, double b, double slack, double rate) {
+        reach = std::min(reach, (slack + tolerance(i, b)) / -rate);
+      });
       reach = std::max(reach, 0.0);
       // Pass 2: of the rows that step would reach their bounds, the steepest (per unit norm).
       Constraint block{-1, 0};
       double alpha = 1.0, steepest = 0.0;
-      for (Eigen::Index i = 0; i < m; ++i) {
-        if (is_active_[static_cast<std::size_t>(i)]) continue;
-        for (int side = 1; side >= -1; side -= 2) {
-          const double b = side > 0 ? p.lower(i) : -p.upper(i);
-          const double rate = side * ap(i);
-          if (!std::isfinite(b) || !falls(i, rate)) continue;
-          const double to_bound = std::max(0.0, side * ax_(i) - b) / -rate;
-          const double slope = -rate / std::max(1.0, row_norms_(i));
-          if (to_bound <= reach && slope > steepest) {
-            steepest = slope;
-            block = {static_cast<int>(i), side};
-            alpha = to_bound;
-          }
+      for_each_falling([&](Eigen::Index i, int side, double, double slack, double rate) {
+        const double to_bound = std::max(0.0, slack) / -rate;
+        const double slope = -rate / std::max(1.0, row_norms_(i));
+        if (to_bound <= reach && slope > steepest) {
+          steepest = slope;
+          block = {static_cast<int>(i), side};
+          alpha = to_bound;
         }
-      }
+      });
       if (block.row < 0) alpha = reach;
       x_ += alpha * step;
       ax_ += alpha * ap;
