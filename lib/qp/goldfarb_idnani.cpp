@@ -208,7 +208,7 @@ class GoldfarbIdnani final : public QpSolver {
       const int row = warm.rows[k];
       if (row < 0 || row >= m) continue;
       const int side = warm.sides[k] >= 0 ? 1 : -1;
-      const double b = side > 0 ? p.lower(row) : -p.upper(row);
+      const double b = side_bound(p, row, side);
       if (!std::isfinite(b)) continue;
       rows.push_back({row, side});
     }
@@ -263,7 +263,7 @@ class GoldfarbIdnani final : public QpSolver {
     Eigen::VectorXd r(q);
     for (Eigen::Index j = 0; j < q; ++j) {
       const Constraint& c = active_[static_cast<std::size_t>(j)];
-      const double b = c.side > 0 ? p.lower(c.row) : -p.upper(c.row);
+      const double b = side_bound(p, c.row, c.side);
       r(j) = b - c.side * row_dot(p, c.row, x_);
     }
     const auto Rq = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
@@ -295,10 +295,8 @@ class GoldfarbIdnani final : public QpSolver {
     active_.clear();
     u_.clear();
     is_active_.assign(static_cast<std::size_t>(m), 0);
-    auto rhs = [&](const Constraint& c) { return c.side > 0 ? p.lower(c.row) : -p.upper(c.row); };
-    auto tolerance = [&](int row, double b) {
-      return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
-    };
+    auto rhs = [&](const Constraint& c) { return side_bound(p, c.row, c.side); };
+    auto tolerance = [&](int row, double b) { return row_tolerance(st, row, b); };
     const bool hot = warm && hot_start(p, *warm);
     // Removes active constraint k and its multiplier.
     auto drop = [&](std::size_t k) {
@@ -483,8 +481,8 @@ class GoldfarbIdnani final : public QpSolver {
   // blocked by a row adds it (Harris's two-pass ratio test: the rows may cross their bounds by
   // the tolerance, and of those that would, the one the step meets most steeply is taken), and
   // at a minimiser the most negative multiplier is dropped. From a start near the answer
-  // (the distributed MPC's last local answer) it needs about as many iterations as the active
-  // set changes by; the dual method from the unconstrained minimiser may add and drop the same
+  // (the distributed MPC's iterate) it needs about as many iterations as the active set
+  // changes by; the dual method from the unconstrained minimiser may add and drop the same
   // bound many times (the local QPs' slew rows: docs/controller.md). Returns the iterations
   // (res solved) or −(iterations + 1) when x0 is not feasible, the limit is reached, a step
   // fails or the end point misses a row by more than the tolerance (res untouched: the caller
@@ -493,16 +491,17 @@ class GoldfarbIdnani final : public QpSolver {
              const ActiveSet* warm, QpResult& res) {
     const Eigen::Index n = p.g.size(), m = p.num_rows();
     if (x0.size() != n || !x0.allFinite()) return -1;
-    auto tolerance = [&](Eigen::Index row, double b) {
-      return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
+    auto tolerance = [&](Eigen::Index row, double b) { return row_tolerance(st, row, b); };
+    // Whether x_ meets every row to the tolerance (the products afresh into ax_).
+    auto meets_every_row = [&] {
+      multiply_rows(p, x_, ax_, bx_);
+      for (Eigen::Index i = 0; i < m; ++i)
+        if (ax_(i) < p.lower(i) - tolerance(i, p.lower(i)) || ax_(i) > p.upper(i) + tolerance(i, p.upper(i)))
+          return false;
+      return true;
     };
     x_ = x0;
-    multiply_rows(p, x_, ax_, bx_);
-    for (Eigen::Index i = 0; i < m; ++i) {
-      const double a = ax_(i);
-      if (a < p.lower(i) - tolerance(i, p.lower(i)) || a > p.upper(i) + tolerance(i, p.upper(i)))
-        return -1;
-    }
+    if (!meets_every_row()) return -1;
     J_ = J0_;
     R_.setZero(n, n);
     d_.resize(n);
@@ -525,7 +524,7 @@ class GoldfarbIdnani final : public QpSolver {
       return true;
     };
     auto at_bound = [&](Eigen::Index i, int side) {
-      const double b = side > 0 ? p.lower(i) : -p.upper(i);
+      const double b = side_bound(p, i, side);
       return std::isfinite(b) && side * ax_(i) - b <= tolerance(i, b);
     };
     if (warm)
@@ -585,7 +584,7 @@ class GoldfarbIdnani final : public QpSolver {
         for (Eigen::Index i = 0; i < m; ++i) {
           if (is_active_[static_cast<std::size_t>(i)]) continue;
           for (int side = 1; side >= -1; side -= 2) {
-            const double b = side > 0 ? p.lower(i) : -p.upper(i);
+            const double b = side_bound(p, i, side);
             const double rate = side * ap(i);
             if (std::isfinite(b) && falls(i, rate)) fn(i, side, b, side * ax_(i) - b, rate);
           }
@@ -619,14 +618,20 @@ class GoldfarbIdnani final : public QpSolver {
       }
       if (!try_add(block)) return -(iterations + 1);
     }
-    if (!x_.allFinite()) return -(iterations + 1);
     // Every row to the tolerance at the end (the products afresh, not the running ones).
-    multiply_rows(p, x_, ax_, bx_);
-    for (Eigen::Index i = 0; i < m; ++i)
-      if (ax_(i) < p.lower(i) - tolerance(i, p.lower(i)) || ax_(i) > p.upper(i) + tolerance(i, p.upper(i)))
-        return -(iterations + 1);
+    if (!x_.allFinite() || !meets_every_row()) return -(iterations + 1);
     report_solved(p, iterations, res);  // the residuals: finish() computes both
     return iterations;
+  }
+
+  // The bound b of one side of row i as a constraint side·aᵀx >= b (±inf when absent).
+  static double side_bound(const QpProblem& p, Eigen::Index i, int side) {
+    return side > 0 ? p.lower(i) : -p.upper(i);
+  }
+
+  // A row's allowed violation: the tolerance relative to max(1, ‖row‖, |b|).
+  double row_tolerance(const QpSettings& st, Eigen::Index row, double b) const {
+    return st.feasibility_tolerance * std::max({1.0, row_norms_(row), std::abs(b)});
   }
 
   // res: solved at x_ with the active set's multipliers u_, and the objective.

@@ -85,8 +85,8 @@ struct QpResult {
   double solve_time_s = 0.0;
   ActiveSet active;
   std::string message;
-  /// solve_from only: the primal method reached the answer (the dual method then only
-  /// refined it), rather than falling back on the dual method from the warm set.
+  /// solve_from only: the primal method reached the answer, rather than falling back on the
+  /// dual method from the warm set.
   bool finished_by_primal = false;
 };
 
