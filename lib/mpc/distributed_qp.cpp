@@ -271,9 +271,10 @@ struct DistributedSolver::Impl {
   struct Local {
     std::vector<int> movers, regions, lines;  ///< 𝒱(i); the union of their reach
     int nm = 0, nr = 0, nl = 0, nv = 0, nd = 0;  ///< movers, regions, lines, variables, moves
-    Eigen::MatrixXd Sf;  ///< (nr (Ω+1)) x nd: Δf of each region at steps 0..Ω
-    Eigen::MatrixXd Sm;  ///< (nr Ω) x nd: μ_k, k = 0..Ω−1
-    Eigen::MatrixXd St;  ///< (nl Ω) x nd: tie flow k = 1..Ω
+    // The movers' sensitivities are held once, in the rows' base (problem.shared.base, built
+    // in build()): per region f0 Δf at steps 1..Ω, the RoCoF windows, μ at steps 0..Ω−1; then
+    // per line its flow at steps 1..Ω. solve_local reads the movers' share from it.
+    int region_rows = 0;  ///< base rows per region (Ω + RoCoF windows + Ω)
     qp::QpProblem problem;
     std::unique_ptr<qp::QpSolver> solver;
     qp::ActiveSet warm;
@@ -325,9 +326,11 @@ struct DistributedSolver::Impl {
     const int nr = lc.nr, nl = lc.nl, nd = lc.nm * Om;
     lc.nd = nd;
     lc.nv = nd + 3 * nr + nl;
-    lc.Sf = Eigen::MatrixXd::Zero(nr * (Om + 1), nd);
-    lc.Sm = Eigen::MatrixXd::Zero(nr * Om, nd);
-    lc.St = Eigen::MatrixXd::Zero(nl * Om, nd);
+    // Δf (steps 0..Ω), μ (steps 0..Ω−1) and tie flows (steps 1..Ω) for unit moves, while the
+    // rows are built; afterwards only the rows' base holds them.
+    Eigen::MatrixXd Sf = Eigen::MatrixXd::Zero(nr * (Om + 1), nd);
+    Eigen::MatrixXd Sm = Eigen::MatrixXd::Zero(nr * Om, nd);
+    Eigen::MatrixXd St = Eigen::MatrixXd::Zero(nl * Om, nd);
     auto index_of = [](const std::vector<int>& v, int x) {
       return static_cast<int>(std::find(v.begin(), v.end(), x) - v.begin());
     };
@@ -338,23 +341,23 @@ struct DistributedSolver::Impl {
         const int j = bv.regions[av], a = index_of(lc.regions, j);
         const Eigen::Index r = static_cast<Eigen::Index>(av);
         for (int k = 0; k <= Om; ++k)
-          for (int t = 0; t < k; ++t) lc.Sf(a * (Om + 1) + k, m * Om + t) = bv.f(r, k - t);
+          for (int t = 0; t < k; ++t) Sf(a * (Om + 1) + k, m * Om + t) = bv.f(r, k - t);
         for (int k = 0; k < Om; ++k)
           for (int t = 0; t <= k; ++t)
-            lc.Sm(a * Om + k, m * Om + t) = (k > t ? bv.nu(r, k - t) : 0.0) + (j == v ? 1.0 : 0.0);
+            Sm(a * Om + k, m * Om + t) = (k > t ? bv.nu(r, k - t) : 0.0) + (j == v ? 1.0 : 0.0);
       }
       for (std::size_t bl = 0; bl < bv.lines.size(); ++bl) {
         const int a = index_of(lc.lines, bv.lines[bl]);
         for (int k = 1; k <= Om; ++k)
           for (int t = 0; t < k; ++t)
-            lc.St(a * Om + k - 1, m * Om + t) = bv.tie(static_cast<Eigen::Index>(bl), k - t);
+            St(a * Om + k - 1, m * Om + t) = bv.tie(static_cast<Eigen::Index>(bl), k - t);
       }
     }
     // Cost.
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(lc.nv, lc.nv);
     for (int a = 0; a < nr; ++a) {
       const double q = s.q_diag[static_cast<std::size_t>(lc.regions[static_cast<std::size_t>(a)])];
-      const auto S = lc.Sf.block(a * (Om + 1) + 1, 0, Om, nd);
+      const auto S = Sf.block(a * (Om + 1) + 1, 0, Om, nd);
       H.topLeftCorner(nd, nd).noalias() += 2.0 * q * S.transpose() * S;
     }
     for (int m = 0; m < lc.nm; ++m)
@@ -367,10 +370,11 @@ struct DistributedSolver::Impl {
     // distinct linear form once (a soft row's two sides and a region's scheduled-band and
     // headroom rows share theirs), the slacks' ±1 and the slew and sign rows as entries.
     const int nrw = Om - s.rocof_window_steps + 1;
+    lc.region_rows = Om + nrw + Om;
     const int m = nr * (2 * Om + 2 * nrw + 2 * Om + Om) + nl * 2 * Om + nd + (lc.nv - nd);
     lc.problem.A.resize(0, 0);
     qp::SharedRows& R = lc.problem.shared;
-    R.base.resize(nr * (Om + nrw + Om) + nl * Om, nd);
+    R.base.resize(nr * lc.region_rows + nl * Om, nd);
     R.base_of.clear();
     R.start.assign(1, 0);
     R.col.clear();
@@ -394,17 +398,17 @@ struct DistributedSolver::Impl {
     };
     for (int a = 0; a < nr; ++a) {
       const int ef = nd + a, er = nd + nr + a, eu = nd + 2 * nr + a;
-      for (int k = 1; k <= Om; ++k) soft_pair(f0 * lc.Sf.row(a * (Om + 1) + k), ef);
+      for (int k = 1; k <= Om; ++k) soft_pair(f0 * Sf.row(a * (Om + 1) + k), ef);
       for (int k = 0; k < nrw; ++k)
-        soft_pair(rs * (lc.Sf.row(a * (Om + 1) + k + s.rocof_window_steps) - lc.Sf.row(a * (Om + 1) + k)), er);
+        soft_pair(rs * (Sf.row(a * (Om + 1) + k + s.rocof_window_steps) - Sf.row(a * (Om + 1) + k)), er);
       for (int k = 0; k < Om; ++k) {
-        soft_pair(lc.Sm.row(a * Om + k), eu);
+        soft_pair(Sm.row(a * Om + k), eu);
         row(base - 1, -1, 0.0);  // headroom: the same μ, no slack
       }
     }
     for (int a = 0; a < nl; ++a) {
       const int et = nd + 3 * nr + a;
-      for (int k = 1; k <= Om; ++k) soft_pair(lc.St.row(a * Om + k - 1), et);
+      for (int k = 1; k <= Om; ++k) soft_pair(St.row(a * Om + k - 1), et);
     }
     for (int t = 0; t < nd; ++t) row(-1, t, 1.0);          // slew
     for (int j = nd; j < lc.nv; ++j) row(-1, j, 1.0);      // ε >= 0
@@ -532,30 +536,39 @@ struct DistributedSolver::Impl {
     const int nr = lc.nr, nl = lc.nl, nd = lc.nd;
     Eigen::VectorXd Dv(nd);
     for (int m = 0; m < lc.nm; ++m) Dv.segment(m * Om, Om) = D.row(lc.movers[static_cast<std::size_t>(m)]).transpose();
-    // The others' part of each quantity: the trajectory minus the movers' share.
-    const Eigen::VectorXd own_f = lc.Sf * Dv, own_m = lc.Sm * Dv, own_t = lc.St * Dv;
+    // The others' part of each quantity: the trajectory minus the movers' share (the rows'
+    // base times the moves: f0 Δf at steps 1..Ω, μ at 0..Ω−1, tie flows at 1..Ω; Δf at step 0
+    // does not depend on the moves).
+    qp::QpProblem& P = lc.problem;
+    const Eigen::MatrixXd& B = P.shared.base;
+    const int rr = lc.region_rows, nrw = Om - s.rocof_window_steps + 1, lines_at = nr * rr;
+    const Eigen::VectorXd own = B * Dv;
     Eigen::MatrixXd Fo(nr, Om + 1), Mo(nr, Om), To(nl, Om + 1);
     for (int a = 0; a < nr; ++a) {
       const int j = lc.regions[static_cast<std::size_t>(a)];
-      Fo.row(a) = tr.F.row(j) - own_f.segment(a * (Om + 1), Om + 1).transpose();
-      Mo.row(a) = tr.M.row(j) - own_m.segment(a * Om, Om).transpose();
+      Fo(a, 0) = tr.F(j, 0);
+      Fo.row(a).tail(Om) = tr.F.row(j).tail(Om) - own.segment(a * rr, Om).transpose() / f0;
+      Mo.row(a) = tr.M.row(j) - own.segment(a * rr + Om + nrw, Om).transpose();
     }
     for (int a = 0; a < nl; ++a) {
       To.row(a) = tr.T.row(lc.lines[static_cast<std::size_t>(a)]);
-      To.row(a).tail(Om) -= own_t.segment(a * Om, Om).transpose();
+      To.row(a).tail(Om) -= own.segment(lines_at + a * Om, Om).transpose();
     }
-    qp::QpProblem& P = lc.problem;
+    // The moves' linear term: Σ_a 2 q_a S_a^T Fo_a over the frequency rows, as one product
+    // with the base (whose frequency rows are f0 S_a).
+    Eigen::VectorXd w = Eigen::VectorXd::Zero(B.rows());
     P.g.setZero();
     for (int a = 0; a < nr; ++a) {
       const double q = s.q_diag[static_cast<std::size_t>(lc.regions[static_cast<std::size_t>(a)])];
-      P.g.head(nd).noalias() += 2.0 * q * lc.Sf.block(a * (Om + 1) + 1, 0, Om, nd).transpose() *
-                                Fo.row(a).tail(Om).transpose();
+      w.segment(a * rr, Om) = (2.0 * q / f0) * Fo.row(a).tail(Om).transpose();
+    }
+    P.g.head(nd).noalias() = B.transpose() * w;
+    for (int a = 0; a < nr; ++a) {
       P.g(nd + a) = s.eta_frequency;
       P.g(nd + nr + a) = s.eta_rocof;
       P.g(nd + 2 * nr + a) = s.eta_scheduled;
     }
     for (int a = 0; a < nl; ++a) P.g(nd + 3 * nr + a) = s.eta_tie;
-    const int nrw = Om - s.rocof_window_steps + 1;
     const double rs = f0 / (s.rocof_window_steps * s.dt_s);
     int row = 0;
     auto soft = [&](double value, double bound) {
