@@ -276,8 +276,9 @@ ControllerDesign design_controller(const reduce::ReducedArtifact& red,
   const PredictionModel exact = make_prediction_model(red, prim, s.dt_s, PrimaryEmbedding::kExact);
   const PredictionModel tustin =
       make_prediction_model(red, prim, s.dt_s, PrimaryEmbedding::kTustin);
-  c.prediction_error_exact_hz = prediction_error_hz(red, prim, exact, -0.02, steps);
-  c.prediction_error_tustin_hz = prediction_error_hz(red, prim, tustin, -0.02, steps);
+  const std::vector<double> errors = prediction_errors_hz(red, prim, {&exact, &tustin}, -0.02, steps);
+  c.prediction_error_exact_hz = errors[0];
+  c.prediction_error_tustin_hz = errors[1];
   c.prediction = s.embedding == PrimaryEmbedding::kExact ? exact : tustin;
   {
     // A Tustin prediction that diverges where the continuous loop does not (a dt_s too long for

@@ -5,17 +5,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <stdexcept>
-#include <thread>
 
 #include "io/errors.hpp"
 #include "lti/dense.hpp"
 #include "mpc/distributed_polish.hpp"
+#include "mpc/parallel.hpp"
 
 namespace ffr::mpc {
 namespace {
 
+using detail::parallel_for;
 using qp::kInf;
 
 // Coordination iterations without a new best objective (by more than the tolerance) after
@@ -33,35 +33,6 @@ double max_abs_row(const std::vector<Eigen::MatrixXd>& y, Eigen::Index row, Eige
   double m = 0.0;
   for (const Eigen::MatrixXd& Y : y) m = std::max(m, std::abs(Y(row, col)));
   return m;
-}
-
-// fn(i) for i = 0..n−1 on up to `threads` threads (i on thread i mod T); an exception in a
-// worker (a local QP refused) is rethrown here, not left to end the process.
-template <class Fn>
-void parallel_for(int n, int threads, Fn&& fn) {
-  const int T = std::min(threads, n);
-  if (T <= 1) {
-    for (int i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::vector<std::thread> pool;
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
-  try {
-    for (int t = 0; t < T; ++t)
-      pool.emplace_back([&, t] {
-        try {
-          for (int i = t; i < n; i += T) fn(i);
-        } catch (...) {
-          errors[static_cast<std::size_t>(t)] = std::current_exception();
-        }
-      });
-  } catch (...) {  // a thread that could not start: the started ones finish first
-    for (auto& worker : pool) worker.join();
-    throw;
-  }
-  for (auto& worker : pool) worker.join();
-  for (const auto& error : errors)
-    if (error) std::rethrow_exception(error);
 }
 
 }  // namespace
@@ -297,7 +268,7 @@ struct DistributedSolver::Impl {
     N = d.num_regions;
     L = d.num_lines;
     Om = d.horizon_steps;
-    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = detail::worker_threads(threads);
     hard_tol = 10.0 * qs.feasibility_tolerance;
     group_bound.resize(3 * N + L);
     for (int j = 0; j < N; ++j) {

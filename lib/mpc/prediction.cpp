@@ -1,11 +1,13 @@
 #include "mpc/prediction.hpp"
 
 #include <Eigen/Sparse>
+#include <algorithm>
 #include <limits>
-
+#include <stdexcept>
 
 #include "io/errors.hpp"
 #include "lti/dense.hpp"
+#include "mpc/parallel.hpp"
 
 namespace ffr::mpc {
 namespace {
@@ -116,45 +118,74 @@ PredictionModel make_prediction_model(const reduce::ReducedArtifact& red, const 
 
 double prediction_error_hz(const reduce::ReducedArtifact& red, const primary::PrimaryArtifact& prim,
                            const PredictionModel& pm, double magnitude_pu, int steps) {
+  return prediction_errors_hz(red, prim, {&pm}, magnitude_pu, steps, 1).front();
+}
+
+std::vector<double> prediction_errors_hz(const reduce::ReducedArtifact& red,
+                                         const primary::PrimaryArtifact& prim,
+                                         const std::vector<const PredictionModel*>& models,
+                                         double magnitude_pu, int steps, int threads) {
+  if (models.empty()) return {};
+  const double dt = models.front()->dt_s;
+  for (const PredictionModel* pm : models)
+    if (pm->dt_s != dt) throw std::invalid_argument("prediction_errors_hz: the models' dt_s differ");
   const ContinuousLoop c = continuous_loop(red, prim);
   const Eigen::Index N = red.num_regions(), n = c.A.rows();
+  const std::size_t M = models.size();
   // Continuous reference at t = k Δt for a step in each region at once: the columns of
   // [X(t); P] = expm([[A, B_d], [0, 0]] t) [0; magnitude I], taken as powers of expm(. Δt) (the
   // semigroup property: one exponential, not one per k or per region).
   Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(n + N, n + N);
   aug.topLeftCorner(n, n) = c.A;
   aug.topRightCorner(n, N) = c.B_d;
-  const Eigen::MatrixXd step = lti::expm(aug * pm.dt_s);
-  Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(n + N, N);
-  Z.bottomRows(N) = magnitude_pu * Eigen::MatrixXd::Identity(N, N);
-  Eigen::MatrixXd Xi = Eigen::MatrixXd::Zero(pm.Phi.rows(), N);
-  const Eigen::MatrixXd forcing = pm.Gamma_d * magnitude_pu;  // column i: the step in region i
+  const Eigen::MatrixXd step = lti::expm(aug * dt);
   // A large grid's exponentials are mostly zero: the products by their non-zeros (the same
   // sums, in another order).
   using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  const bool sparse_step = lti::mostly_zero(step), sparse_phi = lti::mostly_zero(pm.Phi);
+  const bool sparse_step = lti::mostly_zero(step);
   const Sparse step_s = sparse_step ? Sparse(step.sparseView(0.0, 0.0)) : Sparse();
-  const Sparse phi_s = sparse_phi ? Sparse(pm.Phi.sparseView(0.0, 0.0)) : Sparse();
   // The outputs pick a few states each.
-  const Sparse cf_true = c.C_f.sparseView(0.0, 0.0), cf_pred = pm.C_f.sparseView(0.0, 0.0);
-  Eigen::MatrixXd next, f_true, f_pred;
-  double worst = 0.0;
-  for (int k = 0; k <= steps; ++k) {
-    f_true = cf_true * Z.topRows(n);
-    f_pred = cf_pred * Xi;
-    worst = std::max(worst, red.f0_hz * (f_true - f_pred).cwiseAbs().maxCoeff());
-    if (sparse_phi)
-      next = phi_s * Xi;
-    else
-      next.noalias() = pm.Phi * Xi;
-    Xi = next + forcing;
-    if (sparse_step)
-      next = step_s * Z;
-    else
-      next.noalias() = step * Z;
-    Z.swap(next);
+  const Sparse cf_true = c.C_f.sparseView(0.0, 0.0);
+  std::vector<Sparse> phi_s(M), cf_pred(M);
+  std::vector<char> sparse_phi(M);
+  for (std::size_t m = 0; m < M; ++m) {
+    sparse_phi[m] = lti::mostly_zero(models[m]->Phi);
+    if (sparse_phi[m]) phi_s[m] = models[m]->Phi.sparseView(0.0, 0.0);
+    cf_pred[m] = models[m]->C_f.sparseView(0.0, 0.0);
   }
-  return worst;
+  // The regions' columns in T contiguous chunks, one per worker.
+  const int T = static_cast<int>(std::min<Eigen::Index>(detail::worker_threads(threads), N));
+  std::vector<std::vector<double>> worst(static_cast<std::size_t>(T), std::vector<double>(M, 0.0));
+  detail::parallel_for(T, T, [&](int t) {
+    const Eigen::Index lo = N * t / T, nc = N * (t + 1) / T - lo;
+    Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(n + N, nc), next, f_true, f_pred;
+    for (Eigen::Index j = 0; j < nc; ++j) Z(n + lo + j, j) = magnitude_pu;
+    std::vector<Eigen::MatrixXd> Xi(M);
+    for (std::size_t m = 0; m < M; ++m) Xi[m] = Eigen::MatrixXd::Zero(models[m]->Phi.rows(), nc);
+    std::vector<double>& w = worst[static_cast<std::size_t>(t)];
+    for (int k = 0; k <= steps; ++k) {
+      f_true = cf_true * Z.topRows(n);
+      for (std::size_t m = 0; m < M; ++m) {
+        const PredictionModel& pm = *models[m];
+        f_pred = cf_pred[m] * Xi[m];
+        w[m] = std::max(w[m], red.f0_hz * (f_true - f_pred).cwiseAbs().maxCoeff());
+        if (sparse_phi[m])
+          next = phi_s[m] * Xi[m];
+        else
+          next.noalias() = pm.Phi * Xi[m];
+        Xi[m] = next + magnitude_pu * pm.Gamma_d.middleCols(lo, nc);  // column j: the step in region lo + j
+      }
+      if (sparse_step)
+        next = step_s * Z;
+      else
+        next.noalias() = step * Z;
+      Z.swap(next);
+    }
+  });
+  std::vector<double> out(M, 0.0);
+  for (const std::vector<double>& w : worst)
+    for (std::size_t m = 0; m < M; ++m) out[m] = std::max(out[m], w[m]);
+  return out;
 }
 
 }  // namespace ffr::mpc

@@ -38,4 +38,13 @@ ContinuousLoop continuous_loop(const reduce::ReducedArtifact& reduced, const pri
 double prediction_error_hz(const reduce::ReducedArtifact& reduced, const primary::PrimaryArtifact& primary,
                            const PredictionModel& model, double magnitude_pu, int steps);
 
+/// prediction_error_hz of each model (all at one Δt), the continuous reference computed once;
+/// the regions' steps are split over `threads` worker threads (0: the machine's cores). Each
+/// region's step is its own column, so the split changes no sum.
+/// @throws std::invalid_argument if the models' Δt differ.
+std::vector<double> prediction_errors_hz(const reduce::ReducedArtifact& reduced,
+                                         const primary::PrimaryArtifact& primary,
+                                         const std::vector<const PredictionModel*>& models,
+                                         double magnitude_pu, int steps, int threads = 0);
+
 }  // namespace ffr::mpc

@@ -171,6 +171,22 @@ TEST_CASE("exact prediction matches the continuous loop, Tustin's does not", "[m
   };
   CHECK((steady(exact) - steady(tustin)).cwiseAbs().maxCoeff() <= 1e-9);
   (void)n;
+  // Both models against one continuous reference, the regions split over 1, 2 and 3 threads
+  // (KSA's 4 regions: chunks of 4; 2 + 2; 1 + 1 + 2): each region's step is its own column, so
+  // only the products' blocking may differ, and the errors agree to the check's own round-off
+  // (1e-12 Hz, the bound the exact model meets above).
+  for (int threads : {1, 2, 3}) {
+    const std::vector<double> both =
+        mpc::prediction_errors_hz(a.reduced, a.primary, {&exact, &tustin}, -0.02, 30, threads);
+    CAPTURE(threads, both[0], both[1]);
+    REQUIRE(both.size() == 2);
+    CHECK(std::abs(both[0] - e_exact) <= 1e-12);
+    CHECK(std::abs(both[1] - e_tustin) <= 1e-12);
+  }
+  const mpc::PredictionModel other_dt =
+      mpc::make_prediction_model(a.reduced, a.primary, 0.1, mpc::PrimaryEmbedding::kExact);
+  CHECK_THROWS_AS(mpc::prediction_errors_hz(a.reduced, a.primary, {&exact, &other_dt}, -0.02, 30),
+                  std::invalid_argument);
 }
 
 TEST_CASE("the condensed prediction equals step-by-step simulation", "[mpc][condense]") {
