@@ -513,28 +513,31 @@ struct DistributedSolver::Impl {
     qp::QpProblem& P = lc.problem;
     const Eigen::MatrixXd& B = P.shared.base;
     const int rr = lc.region_rows, nrw = Om - s.rocof_window_steps + 1, lines_at = nr * rr;
-    const Eigen::VectorXd own = B * Dv;
+    // Only the frequency, μ and tie blocks are multiplied (not the RoCoF windows').
     Eigen::MatrixXd Fo(nr, Om + 1), Mo(nr, Om), To(nl, Om + 1);
+    Eigen::VectorXd own(Om);
     for (int a = 0; a < nr; ++a) {
       const int j = lc.regions[static_cast<std::size_t>(a)];
       Fo(a, 0) = tr.F(j, 0);
-      Fo.row(a).tail(Om) = tr.F.row(j).tail(Om) - own.segment(a * rr, Om).transpose() / f0;
-      Mo.row(a) = tr.M.row(j) - own.segment(a * rr + Om + nrw, Om).transpose();
+      own.noalias() = B.middleRows(a * rr, Om) * Dv;
+      Fo.row(a).tail(Om) = tr.F.row(j).tail(Om) - own.transpose() / f0;
+      own.noalias() = B.middleRows(a * rr + Om + nrw, Om) * Dv;
+      Mo.row(a) = tr.M.row(j) - own.transpose();
     }
-    for (int a = 0; a < nl; ++a) {
-      To.row(a) = tr.T.row(lc.lines[static_cast<std::size_t>(a)]);
-      To.row(a).tail(Om) -= own.segment(lines_at + a * Om, Om).transpose();
+    if (nl > 0) {
+      const Eigen::VectorXd own_t = B.middleRows(lines_at, nl * Om) * Dv;
+      for (int a = 0; a < nl; ++a) {
+        To.row(a) = tr.T.row(lc.lines[static_cast<std::size_t>(a)]);
+        To.row(a).tail(Om) -= own_t.segment(a * Om, Om).transpose();
+      }
     }
-    // The moves' linear term: Σ_a 2 q_a S_a^T Fo_a over the frequency rows, as one product
-    // with the base (whose frequency rows are f0 S_a).
-    Eigen::VectorXd w = Eigen::VectorXd::Zero(B.rows());
+    // The moves' linear term: Σ_a 2 q_a S_a^T Fo_a over the regions' frequency blocks of the
+    // base (f0 S_a).
     P.g.setZero();
     for (int a = 0; a < nr; ++a) {
       const double q = s.q_diag[static_cast<std::size_t>(lc.regions[static_cast<std::size_t>(a)])];
-      w.segment(a * rr, Om) = (2.0 * q / f0) * Fo.row(a).tail(Om).transpose();
-    }
-    P.g.head(nd).noalias() = B.transpose() * w;
-    for (int a = 0; a < nr; ++a) {
+      P.g.head(nd).noalias() +=
+          B.middleRows(a * rr, Om).transpose() * ((2.0 * q / f0) * Fo.row(a).tail(Om).transpose());
       P.g(nd + a) = s.eta_frequency;
       P.g(nd + nr + a) = s.eta_rocof;
       P.g(nd + 2 * nr + a) = s.eta_scheduled;
