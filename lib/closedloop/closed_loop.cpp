@@ -1,5 +1,6 @@
 #include "closedloop/closed_loop.hpp"
 
+#include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -41,17 +42,22 @@ void form_outputs(const model::Model& m, const LoopSystem& loop, const Eigen::Ma
     Bdf.row(j) = loop.plant_B_disturbance.row(fs);
     Buf.row(j) = loop.plant_B_ibr.row(fs);
   }
-  r.rocof.noalias() = xp * Af.transpose();
+  // Each output reads a few states: the products with the states by the maps' non-zeros
+  // (samples x non-zeros, not samples x states x outputs: a 400-region run's 3000 states).
+  auto by_nonzeros = [](const Eigen::MatrixXd& map) {
+    return Eigen::SparseMatrix<double>(map.transpose().sparseView(0.0, 0.0));
+  };
+  r.rocof = xp * by_nonzeros(Af);
   r.rocof.noalias() += r.dp * Bdf.transpose();
   r.rocof.noalias() += r.u_secondary * Buf.transpose();
-  r.tie.noalias() = xp * loop.C_outputs.bottomRows(L).transpose();
+  r.tie = xp * by_nonzeros(loop.C_outputs.bottomRows(L));
   if (cut) {
     const Eigen::MatrixXd feedthrough = *primary_input * cut->D.asDiagonal();
     r.rocof.noalias() += feedthrough * Buf.transpose();
-    r.u_primary.noalias() = xp * cut->C_primary_open.transpose();
+    r.u_primary = xp * by_nonzeros(cut->C_primary_open);
     r.u_primary += feedthrough;
   } else {
-    r.u_primary.noalias() = xp * loop.C_primary.transpose();
+    r.u_primary = xp * by_nonzeros(loop.C_primary);
   }
   r.injection = r.u_primary + r.u_secondary;
   const StateLayout::Block de = loop.layout.disturbance_estimate;
