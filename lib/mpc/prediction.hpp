@@ -40,7 +40,8 @@ double prediction_error_hz(const reduce::ReducedArtifact& reduced, const primary
 
 /// prediction_error_hz of each model (all at one Δt), the continuous reference computed once;
 /// the regions' steps are split over `threads` worker threads (0: the machine's cores). Each
-/// region's step is its own column, so the split changes no sum.
+/// region's step is its own column, so the split changes only how the dense products are
+/// blocked (round-off).
 /// @throws std::invalid_argument if the models' Δt differ.
 std::vector<double> prediction_errors_hz(const reduce::ReducedArtifact& reduced,
                                          const primary::PrimaryArtifact& primary,
