@@ -524,12 +524,10 @@ struct DistributedSolver::Impl {
       own.noalias() = B.middleRows(a * rr + Om + nrw, Om) * Dv;
       Mo.row(a) = tr.M.row(j) - own.transpose();
     }
-    if (nl > 0) {
-      const Eigen::VectorXd own_t = B.middleRows(lines_at, nl * Om) * Dv;
-      for (int a = 0; a < nl; ++a) {
-        To.row(a) = tr.T.row(lc.lines[static_cast<std::size_t>(a)]);
-        To.row(a).tail(Om) -= own_t.segment(a * Om, Om).transpose();
-      }
+    const Eigen::VectorXd own_t = B.middleRows(lines_at, nl * Om) * Dv;
+    for (int a = 0; a < nl; ++a) {
+      To.row(a) = tr.T.row(lc.lines[static_cast<std::size_t>(a)]);
+      To.row(a).tail(Om) -= own_t.segment(a * Om, Om).transpose();
     }
     // The moves' linear term: Σ_a 2 q_a S_a^T Fo_a over the regions' frequency blocks of the
     // base (f0 S_a).

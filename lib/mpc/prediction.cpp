@@ -160,20 +160,23 @@ std::vector<double> prediction_errors_hz(const reduce::ReducedArtifact& red,
     const Eigen::Index lo = N * t / T, nc = N * (t + 1) / T - lo;
     Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(n + N, nc), next, f_true, f_pred;
     for (Eigen::Index j = 0; j < nc; ++j) Z(n + lo + j, j) = magnitude_pu;
-    std::vector<Eigen::MatrixXd> Xi(M);
-    for (std::size_t m = 0; m < M; ++m) Xi[m] = Eigen::MatrixXd::Zero(models[m]->Phi.rows(), nc);
+    // Per model its state and its forcing (column j: the step in region lo + j).
+    std::vector<Eigen::MatrixXd> Xi(M), forcing(M);
+    for (std::size_t m = 0; m < M; ++m) {
+      Xi[m] = Eigen::MatrixXd::Zero(models[m]->Phi.rows(), nc);
+      forcing[m] = magnitude_pu * models[m]->Gamma_d.middleCols(lo, nc);
+    }
     std::vector<double>& w = worst[static_cast<std::size_t>(t)];
     for (int k = 0; k <= steps; ++k) {
       f_true = cf_true * Z.topRows(n);
       for (std::size_t m = 0; m < M; ++m) {
-        const PredictionModel& pm = *models[m];
         f_pred = cf_pred[m] * Xi[m];
         w[m] = std::max(w[m], red.f0_hz * (f_true - f_pred).cwiseAbs().maxCoeff());
         if (sparse_phi[m])
           next = phi_s[m] * Xi[m];
         else
-          next.noalias() = pm.Phi * Xi[m];
-        Xi[m] = next + magnitude_pu * pm.Gamma_d.middleCols(lo, nc);  // column j: the step in region lo + j
+          next.noalias() = models[m]->Phi * Xi[m];
+        Xi[m] = next + forcing[m];
       }
       if (sparse_step)
         next = step_s * Z;
